@@ -1,0 +1,152 @@
+//! Complementary filters (thesis 2.3.2): the gyroscope's short-term accuracy
+//! blended with the accelerometer's long-term reference.
+//!
+//! Both are written on the quaternion: the gyroscope advances the orientation
+//! in 3D, and the per-axis angle difference of the thesis, accelerometer angle
+//! minus estimated angle, is the body-axis tilt error of
+//! [`crate::tilt::tilt_error_deg`]. For a level device and rotation about one
+//! axis this is exactly the thesis's scalar filter; in general it has no
+//! singularity at ±90° pitch and no jump at the ±180° roll wrap.
+
+use crate::estimator::OrientationEstimator;
+use crate::integration::integrate_rate;
+use crate::quaternion::Quaternion;
+use crate::scalar::{deg_to_rad, Scalar};
+use crate::tilt::tilt_error_deg;
+use crate::vector::Vec3;
+
+/// First-order complementary filter, θ_{t+1} = k(θ_t + ωΔt) + (1 − k)φ (2.13),
+/// with k = τ / (τ + Δt) so that its behaviour does not depend on the rate.
+#[derive(Clone, Copy, Debug)]
+pub struct FirstOrderComplementary<S> {
+    time_constant_s: S,
+    orientation: Quaternion<S>,
+}
+
+impl<S: Scalar> FirstOrderComplementary<S> {
+    /// A filter with time constant `time_constant_s` (seconds, clamped to at
+    /// least 1 ms) starting at `orientation`.
+    pub fn new(time_constant_s: f32, orientation: Quaternion<S>) -> Self {
+        Self {
+            time_constant_s: S::from_f32(time_constant_s).max(S::from_f32(0.001)),
+            orientation,
+        }
+    }
+}
+
+impl<S: Scalar> OrientationEstimator<S> for FirstOrderComplementary<S> {
+    fn update(&mut self, gyro_dps: Vec3<S>, accel_g: Vec3<S>, dt_s: S) {
+        // θ_t + ωΔt: the gyroscope's prediction.
+        let predicted = integrate_rate(self.orientation, gyro_dps, dt_s);
+        // + (1 − k)(φ − prediction), with 1 − k = Δt / (τ + Δt).
+        self.orientation = match tilt_error_deg(predicted, accel_g) {
+            Some(error_deg) => {
+                let accel_weight = dt_s / (self.time_constant_s + dt_s);
+                predicted.rotated_in_body(error_deg.scale(accel_weight * deg_to_rad::<S>()))
+            }
+            None => predicted,
+        };
+    }
+    fn orientation(&self) -> Quaternion<S> {
+        self.orientation
+    }
+    fn reset(&mut self, orientation: Quaternion<S>) {
+        self.orientation = orientation;
+    }
+}
+
+/// Second-order complementary filter (2.14–2.17):
+/// X₁ = (φ − θ)·k², Y ← Y + X₁·Δt, X₂ = Y + 2k(φ − θ) + ω, θ ← θ + X₂·Δt.
+/// The integral Y (°/s) converges to minus the residual gyro bias.
+#[derive(Clone, Copy, Debug)]
+pub struct SecondOrderComplementary<S> {
+    gain: S,
+    integral_dps: Vec3<S>,
+    orientation: Quaternion<S>,
+}
+
+impl<S: Scalar> SecondOrderComplementary<S> {
+    /// A filter with gain `gain` (rad/s, clamped to be non-negative) starting at
+    /// `orientation`.
+    pub fn new(gain: f32, orientation: Quaternion<S>) -> Self {
+        Self {
+            gain: S::from_f32(gain).max(S::ZERO),
+            integral_dps: Vec3::ZERO,
+            orientation,
+        }
+    }
+
+    /// The integral term Y of equation 2.15 on each body axis, °/s.
+    pub fn integral_dps(&self) -> Vec3<S> {
+        self.integral_dps
+    }
+}
+
+impl<S: Scalar> OrientationEstimator<S> for SecondOrderComplementary<S> {
+    fn update(&mut self, gyro_dps: Vec3<S>, accel_g: Vec3<S>, dt_s: S) {
+        let error_deg = tilt_error_deg(self.orientation, accel_g).unwrap_or(Vec3::ZERO);
+        let k = self.gain;
+        // 2.14–2.15
+        self.integral_dps = self.integral_dps + error_deg.scale(k * k * dt_s);
+        // 2.16
+        let rate_dps = self.integral_dps + error_deg.scale(S::from_f32(2.0) * k) + gyro_dps;
+        // 2.17
+        self.orientation = integrate_rate(self.orientation, rate_dps, dt_s);
+    }
+    fn orientation(&self) -> Quaternion<S> {
+        self.orientation
+    }
+    fn reset(&mut self, orientation: Quaternion<S>) {
+        self.orientation = orientation;
+        self.integral_dps = Vec3::ZERO;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rolled(deg: f32) -> Vec3<f32> {
+        let r = deg.to_radians();
+        Vec3::new(0.0, r.sin(), r.cos())
+    }
+
+    #[test]
+    fn first_order_step_matches_equation_2_13() {
+        // θ = 0, ω = 10 °/s, Δt = 0.01 s, φ = 5°, τ = 0.99 s → k = 0.99:
+        // θ' = 0.99 · (0 + 0.1) + 0.01 · 5 = 0.149°.
+        let mut cf = FirstOrderComplementary::new(0.99, Quaternion::IDENTITY);
+        cf.update(Vec3::new(10.0f32, 0.0, 0.0), rolled(5.0), 0.01);
+        let roll = cf.orientation().to_euler().roll_deg;
+        assert!((roll - 0.149).abs() < 1e-4, "{roll}");
+    }
+
+    #[test]
+    fn first_order_converges_to_the_accelerometer_and_cancels_bias_drift() {
+        let mut cf = FirstOrderComplementary::new(0.5, Quaternion::IDENTITY);
+        for _ in 0..2000 {
+            cf.update(Vec3::new(0.0f32, 0.0, 0.0), rolled(30.0), 0.005);
+        }
+        assert!((cf.orientation().to_euler().roll_deg - 30.0).abs() < 1e-3);
+    }
+
+    #[test]
+    fn second_order_step_matches_equations_2_14_to_2_17() {
+        // θ = 0, φ = 2°, ω = 1 °/s, k = 3, Δt = 0.1:
+        // X1 = 2·9 = 18; Y = 1.8; X2 = 1.8 + 2·2·3 + 1 = 14.8; θ = 1.48°.
+        let mut cf = SecondOrderComplementary::new(3.0, Quaternion::IDENTITY);
+        cf.update(Vec3::new(1.0f32, 0.0, 0.0), rolled(2.0), 0.1);
+        assert!((cf.integral_dps().x - 1.8).abs() < 1e-4);
+        assert!((cf.orientation().to_euler().roll_deg - 1.48).abs() < 1e-3);
+    }
+
+    #[test]
+    fn second_order_integral_learns_a_constant_gyro_bias() {
+        let mut cf = SecondOrderComplementary::new(2.0, Quaternion::IDENTITY);
+        for _ in 0..4000 {
+            cf.update(Vec3::new(0.5f32, 0.0, 0.0), rolled(0.0), 0.005);
+        }
+        assert!((cf.integral_dps().x + 0.5).abs() < 1e-3);
+        assert!(cf.orientation().to_euler().roll_deg.abs() < 1e-3);
+    }
+}

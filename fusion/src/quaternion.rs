@@ -1,0 +1,344 @@
+//! Orientation as a unit quaternion (thesis 2.4.1), free of gimbal lock, and its
+//! conversion to Euler angles (thesis 2.19–2.21).
+//!
+//! Conventions, used throughout the crate:
+//! - A quaternion is `w + xi + yj + zk`, Hamilton product, scalar first. (The
+//!   thesis writes the scalar last, `q = (q0 q1 q2 q3)` with `q3` scalar.)
+//! - It rotates body coordinates into world coordinates (body → world). The
+//!   world frame is East-North-Up, z up; heading is relative to the start.
+//! - Euler angles are the aerospace Z-Y-X sequence: `yaw` about world z, then
+//!   `pitch` about the new y, then `roll` about the body x; all in degrees,
+//!   positive counter-clockwise (right-hand rule), roll and yaw in (-180, 180],
+//!   pitch in [-90, 90]. Equations 2.19–2.21 are this conversion with the
+//!   thesis's own axis names, in which "roll" is the rotation about y and
+//!   "pitch" the rotation about x; here roll is about x, as in most IMU tools.
+
+use crate::scalar::{rad_to_deg, Scalar};
+use crate::vector::Vec3;
+use core::ops::Mul;
+
+/// A rotation, body → world.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Quaternion<S> {
+    /// Scalar part.
+    pub w: S,
+    /// i component.
+    pub x: S,
+    /// j component.
+    pub y: S,
+    /// k component.
+    pub z: S,
+}
+
+/// Roll, pitch and yaw in degrees (Z-Y-X, see the module docs).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EulerAngles<S> {
+    /// Rotation about the body x axis, degrees, (-180, 180].
+    pub roll_deg: S,
+    /// Rotation about the body y axis, degrees, [-90, 90].
+    pub pitch_deg: S,
+    /// Rotation about the world z axis, degrees, (-180, 180].
+    pub yaw_deg: S,
+}
+
+impl<S: Scalar> Default for Quaternion<S> {
+    fn default() -> Self {
+        Self::IDENTITY
+    }
+}
+
+impl<S: Scalar> Quaternion<S> {
+    /// No rotation.
+    pub const IDENTITY: Self = Self {
+        w: S::ONE,
+        x: S::ZERO,
+        y: S::ZERO,
+        z: S::ZERO,
+    };
+
+    /// Builds a quaternion from its components (not normalized).
+    pub const fn new(w: S, x: S, y: S, z: S) -> Self {
+        Self { w, x, y, z }
+    }
+
+    /// The conjugate, which for a unit quaternion is the inverse rotation.
+    pub fn conjugate(self) -> Self {
+        Self::new(self.w, -self.x, -self.y, -self.z)
+    }
+
+    /// Squared norm.
+    pub fn norm_squared(self) -> S {
+        self.w * self.w + self.x * self.x + self.y * self.y + self.z * self.z
+    }
+
+    /// The quaternion scaled to unit norm; the identity if its norm is zero.
+    pub fn normalized(self) -> Self {
+        let norm = self.norm_squared().sqrt();
+        if norm > S::ZERO {
+            Self::new(self.w / norm, self.x / norm, self.y / norm, self.z / norm)
+        } else {
+            Self::IDENTITY
+        }
+    }
+
+    /// The vector part `(x, y, z)`.
+    pub fn vector(self) -> Vec3<S> {
+        Vec3::new(self.x, self.y, self.z)
+    }
+
+    /// The rotation by the rotation vector `angle_rad` (axis × angle, radians):
+    /// `[cos(θ/2), sin(θ/2)·axis]`. Computed by a Taylor series, halving
+    /// large angles first and squaring the result back, so it needs no
+    /// trigonometry and stays accurate for any angle.
+    pub fn from_rotation_vector(angle_rad: Vec3<S>) -> Self {
+        let mut half = angle_rad.map(Scalar::half);
+        let limit = S::from_f32(1.0 / 16.0); // |θ/2| ≤ 0.25 rad: series error < 1e-7
+        let mut squarings = 0;
+        while half.norm_squared() > limit && squarings < 16 {
+            half = half.map(Scalar::half);
+            squarings += 1;
+        }
+        let h2 = half.norm_squared();
+        let sixth = S::from_f32(1.0 / 6.0);
+        let twentieth = S::from_f32(1.0 / 20.0);
+        let twelfth = S::from_f32(1.0 / 12.0);
+        // cos h = 1 − h²/2 (1 − h²/12), sin h / h = 1 − h²/6 (1 − h²/20)
+        let w = S::ONE - h2.half() * (S::ONE - h2 * twelfth);
+        let sin_ratio = S::ONE - h2 * sixth * (S::ONE - h2 * twentieth);
+        let mut q = Self::new(
+            w,
+            half.x * sin_ratio,
+            half.y * sin_ratio,
+            half.z * sin_ratio,
+        );
+        for _ in 0..squarings {
+            q = q * q;
+        }
+        q.normalized()
+    }
+
+    /// This orientation turned by `angle_rad` about body axes (a rotation
+    /// vector in the body frame): `q ⊗ exp(angle/2)`. Gyro integration
+    /// (thesis 3.2.1) is this with `angle = ω·Δt`.
+    pub fn rotated_in_body(self, angle_rad: Vec3<S>) -> Self {
+        (self * Self::from_rotation_vector(angle_rad)).normalized()
+    }
+
+    /// Rotates a body-frame vector into the world frame.
+    pub fn rotate(self, v: Vec3<S>) -> Vec3<S> {
+        let u = self.vector();
+        let t = u.cross(v).scale(S::from_f32(2.0));
+        v + t.scale(self.w) + u.cross(t)
+    }
+
+    /// The world's up axis (0, 0, 1) seen in the body frame: where an ideal
+    /// accelerometer at rest would read +1 g.
+    pub fn up_in_body(self) -> Vec3<S> {
+        let two = S::from_f32(2.0);
+        Vec3::new(
+            two * (self.x * self.z - self.w * self.y),
+            two * (self.y * self.z + self.w * self.x),
+            S::ONE - two * (self.x * self.x + self.y * self.y),
+        )
+    }
+
+    /// Euler angles (thesis 2.19–2.21, Z-Y-X; see the module docs). At ±90°
+    /// pitch only the sum (or difference) of roll and yaw is defined (gimbal
+    /// lock): the quaternion stays exact, the angles stay finite, and passing
+    /// through ±90° pitch shows as pitch turning back while roll and yaw each
+    /// step by 180°.
+    pub fn to_euler(self) -> EulerAngles<S> {
+        let two = S::from_f32(2.0);
+        let q = self.normalized();
+        let sin_pitch = (two * (q.w * q.y - q.x * q.z)).clamp_to(-S::ONE, S::ONE);
+        let cos_pitch = (S::ONE - sin_pitch * sin_pitch).sqrt();
+        let to_deg = rad_to_deg::<S>();
+        let roll = (two * (q.w * q.x + q.y * q.z)).atan2(S::ONE - two * (q.x * q.x + q.y * q.y));
+        let yaw = (two * (q.w * q.z + q.x * q.y)).atan2(S::ONE - two * (q.y * q.y + q.z * q.z));
+        EulerAngles {
+            roll_deg: roll * to_deg,
+            pitch_deg: sin_pitch.atan2(cos_pitch) * to_deg,
+            yaw_deg: yaw * to_deg,
+        }
+    }
+
+    /// The tilt that makes an ideal accelerometer read `accel_g`, with zero yaw:
+    /// roll and pitch of equations 2.1–2.2 (see [`crate::tilt`]), built from
+    /// half-angle identities so no trigonometry is needed. `None` for a zero
+    /// reading.
+    pub fn from_accelerometer(accel_g: Vec3<S>) -> Option<Self> {
+        let a = accel_g.normalized()?;
+        let yz = (a.y * a.y + a.z * a.z).sqrt();
+        // roll: cos = az/|ayz|, sin = ay/|ayz|; a reading straight along x has no
+        // defined roll, take zero.
+        let (cos_roll, sin_roll) = if yz > S::ZERO {
+            (a.z / yz, a.y / yz)
+        } else {
+            (S::ONE, S::ZERO)
+        };
+        // pitch: cos = |ayz|, sin = −ax (cos ≥ 0, pitch in [-90°, 90°])
+        let (cos_pitch, sin_pitch) = (yz, -a.x);
+        let (cr, sr) = half_angle(cos_roll, sin_roll);
+        let (cp, sp) = half_angle(cos_pitch, sin_pitch);
+        // q = q_y(pitch) ⊗ q_x(roll)
+        Some(Self::new(cp * cr, cp * sr, sp * cr, -sp * sr).normalized())
+    }
+
+    /// Angle of the rotation that takes `self` to `other`, degrees in [0, 180].
+    pub fn angle_to_deg(self, other: Self) -> S {
+        let a = self.normalized();
+        let b = other.normalized();
+        let dot = (a.w * b.w + a.x * b.x + a.y * b.y + a.z * b.z)
+            .abs()
+            .min(S::ONE);
+        let sin_half = (S::ONE - dot * dot).sqrt();
+        S::from_f32(2.0) * sin_half.atan2(dot) * rad_to_deg::<S>()
+    }
+
+    /// Inclination error, degrees: the angle between the vertical axes of the
+    /// two orientations, heading ignored (the BROAD benchmark's metric:
+    /// `q_err = self ⊗ other⁻¹`, `e = 2·acos(√(w² + z²))`).
+    pub fn inclination_error_deg(self, truth: Self) -> S {
+        let e = self.normalized() * truth.normalized().conjugate();
+        let c = (e.w * e.w + e.z * e.z).sqrt().min(S::ONE);
+        let s = (e.x * e.x + e.y * e.y).sqrt();
+        S::from_f32(2.0) * s.atan2(c) * rad_to_deg::<S>()
+    }
+}
+
+/// cos and sin of half an angle from its cos and sin, stable in all quadrants.
+fn half_angle<S: Scalar>(cos: S, sin: S) -> (S, S) {
+    let two = S::from_f32(2.0);
+    if cos >= S::ZERO {
+        let ch = ((S::ONE + cos).half()).sqrt();
+        (ch, sin / (two * ch))
+    } else {
+        let sh_magnitude = ((S::ONE - cos).half()).sqrt();
+        let sh = if sin < S::ZERO {
+            -sh_magnitude
+        } else {
+            sh_magnitude
+        };
+        (sin / (two * sh), sh)
+    }
+}
+
+impl<S: Scalar> Mul for Quaternion<S> {
+    type Output = Self;
+    /// Hamilton product: `self ⊗ rhs` applies `rhs` first, then `self`.
+    fn mul(self, r: Self) -> Self {
+        let l = self;
+        Self::new(
+            l.w * r.w - l.x * r.x - l.y * r.y - l.z * r.z,
+            l.w * r.x + l.x * r.w + l.y * r.z - l.z * r.y,
+            l.w * r.y - l.x * r.z + l.y * r.w + l.z * r.x,
+            l.w * r.z + l.x * r.y - l.y * r.x + l.z * r.w,
+        )
+    }
+}
+
+#[cfg(feature = "nalgebra")]
+impl From<Quaternion<f32>> for nalgebra::UnitQuaternion<f32> {
+    fn from(q: Quaternion<f32>) -> Self {
+        nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q.w, q.x, q.y, q.z))
+    }
+}
+
+#[cfg(feature = "nalgebra")]
+impl From<nalgebra::UnitQuaternion<f32>> for Quaternion<f32> {
+    fn from(q: nalgebra::UnitQuaternion<f32>) -> Self {
+        Quaternion::new(q.w, q.i, q.j, q.k)
+    }
+}
+
+#[cfg(all(test, feature = "nalgebra"))]
+mod tests {
+    use super::*;
+    use nalgebra::{UnitQuaternion, Vector3};
+
+    const DEG: f32 = core::f32::consts::PI / 180.0;
+
+    fn close(a: f32, b: f32, tol: f32) -> bool {
+        (a - b).abs() <= tol
+    }
+
+    #[test]
+    fn rotation_vector_matches_nalgebra_for_small_and_large_angles() {
+        for angle in [
+            [0.01f32, -0.02, 0.005],
+            [1.0, 2.0, -0.5],
+            [0.0, 0.0, 3.1],
+            [6.0, 0.0, 0.0],
+        ] {
+            let ours = Quaternion::from_rotation_vector(Vec3::from_array(angle));
+            let theirs = UnitQuaternion::from_scaled_axis(Vector3::from(angle));
+            let ours_na: UnitQuaternion<f32> = ours.into();
+            assert!(ours_na.angle_to(&theirs) < 1e-5, "{angle:?}");
+        }
+    }
+
+    #[test]
+    fn euler_matches_nalgebra_zyx() {
+        let q = UnitQuaternion::from_euler_angles(20.0 * DEG, -35.0 * DEG, 150.0 * DEG);
+        let e = Quaternion::from(q).to_euler();
+        assert!(close(e.roll_deg, 20.0, 1e-3));
+        assert!(close(e.pitch_deg, -35.0, 1e-3));
+        assert!(close(e.yaw_deg, 150.0, 1e-3));
+    }
+
+    #[test]
+    fn rotate_and_up_in_body_agree_with_nalgebra() {
+        let q = UnitQuaternion::from_euler_angles(0.3f32, -1.1, 2.0);
+        let ours = Quaternion::from(q);
+        let v = Vector3::new(0.2f32, -0.7, 0.4);
+        let r = ours.rotate(Vec3::new(v.x, v.y, v.z));
+        let expected = q * v;
+        assert!((Vector3::new(r.x, r.y, r.z) - expected).norm() < 1e-5);
+        let up = ours.up_in_body();
+        let expected_up = q.inverse() * Vector3::z();
+        assert!((Vector3::new(up.x, up.y, up.z) - expected_up).norm() < 1e-5);
+    }
+
+    #[test]
+    fn accelerometer_tilt_reproduces_the_reading_in_every_quadrant() {
+        for (roll, pitch) in [
+            (0.0, 0.0),
+            (30.0, 10.0),
+            (170.0, -60.0),
+            (-120.0, 80.0),
+            (-179.0, 5.0),
+        ] {
+            let truth = UnitQuaternion::from_euler_angles(roll * DEG, pitch * DEG, 0.0);
+            let up = truth.inverse() * Vector3::z();
+            let q = Quaternion::from_accelerometer(Vec3::new(up.x, up.y, up.z)).unwrap();
+            let e = q.to_euler();
+            assert!(close(e.roll_deg, roll, 1e-2), "roll {roll}: {e:?}");
+            assert!(close(e.pitch_deg, pitch, 1e-2), "pitch {pitch}: {e:?}");
+            assert!(close(e.yaw_deg, 0.0, 1e-2));
+        }
+        assert!(Quaternion::<f32>::from_accelerometer(Vec3::ZERO).is_none());
+    }
+
+    #[test]
+    fn inclination_error_ignores_heading() {
+        let truth = UnitQuaternion::from_euler_angles(0.2f32, 0.1, 0.0);
+        let yawed = UnitQuaternion::from_euler_angles(0.0, 0.0, 1.0) * truth;
+        let tilted = UnitQuaternion::from_euler_angles(0.0, 5.0 * DEG, 0.0) * truth;
+        let t = Quaternion::from(truth);
+        assert!(Quaternion::from(yawed).inclination_error_deg(t) < 1e-3);
+        assert!(close(
+            Quaternion::from(tilted).inclination_error_deg(t),
+            5.0,
+            1e-2
+        ));
+        assert!(close(Quaternion::from(tilted).angle_to_deg(t), 5.0, 1e-2));
+    }
+
+    #[test]
+    fn zero_quaternion_normalizes_to_identity() {
+        assert_eq!(
+            Quaternion::new(0.0f32, 0.0, 0.0, 0.0).normalized(),
+            Quaternion::IDENTITY
+        );
+    }
+}

@@ -1,0 +1,192 @@
+//! The numeric type every algorithm is written against.
+//!
+//! Each stage of this crate is generic over [`Scalar`], so one copy of each
+//! algorithm serves both the `f32` path (host, FPU-equipped MCUs) and a
+//! fixed-point path (the ATmega328P, which has no FPU). The trait asks only for
+//! what the algorithms need: field arithmetic, comparisons, `sqrt` and `atan2`.
+//!
+//! Constants and configuration values enter through [`Scalar::from_f32`], which
+//! implementations keep trivially inlinable so that a literal argument folds to a
+//! constant at compile time.
+
+use core::fmt::Debug;
+use core::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
+
+/// A real-number approximation the fusion algorithms can run on.
+///
+/// Arithmetic never panics: implementations either follow IEEE-754 (`f32`) or
+/// saturate (fixed point). Every algorithm in the crate keeps its inputs finite
+/// and bounded, so `f32` never produces NaN or infinity here.
+pub trait Scalar:
+    Copy
+    + Debug
+    + Default
+    + PartialEq
+    + PartialOrd
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + AddAssign
+    + SubAssign
+{
+    /// Additive identity.
+    const ZERO: Self;
+    /// Multiplicative identity.
+    const ONE: Self;
+
+    /// Converts an `f32` (a constant or a configuration value). Non-finite input
+    /// maps to zero.
+    fn from_f32(value: f32) -> Self;
+    /// Converts to `f32` (for display and tests).
+    fn to_f32(self) -> f32;
+    /// Converts a whole number, such as a raw sensor reading in LSB.
+    fn from_i32(value: i32) -> Self;
+    /// A duration in microseconds, converted to seconds.
+    fn from_micros(us: u32) -> Self;
+    /// Square root; zero for negative input.
+    fn sqrt(self) -> Self;
+    /// Four-quadrant arctangent of `self / x` in radians, in [-π, π]; zero when
+    /// both are zero.
+    fn atan2(self, x: Self) -> Self;
+
+    /// Absolute value.
+    #[inline]
+    fn abs(self) -> Self {
+        if self < Self::ZERO {
+            -self
+        } else {
+            self
+        }
+    }
+    /// The smaller of two values.
+    #[inline]
+    fn min(self, other: Self) -> Self {
+        if other < self {
+            other
+        } else {
+            self
+        }
+    }
+    /// The larger of two values.
+    #[inline]
+    fn max(self, other: Self) -> Self {
+        if other > self {
+            other
+        } else {
+            self
+        }
+    }
+    /// `self` limited to `[low, high]`.
+    #[inline]
+    fn clamp_to(self, low: Self, high: Self) -> Self {
+        self.max(low).min(high)
+    }
+    /// Half of the value.
+    #[inline]
+    fn half(self) -> Self {
+        self * Self::from_f32(0.5)
+    }
+}
+
+impl Scalar for f32 {
+    const ZERO: Self = 0.0;
+    const ONE: Self = 1.0;
+
+    #[inline(always)]
+    fn from_f32(value: f32) -> Self {
+        if value.is_finite() {
+            value
+        } else {
+            0.0
+        }
+    }
+    #[inline(always)]
+    fn to_f32(self) -> f32 {
+        self
+    }
+    #[inline(always)]
+    fn from_i32(value: i32) -> Self {
+        value as f32
+    }
+    #[inline(always)]
+    fn from_micros(us: u32) -> Self {
+        us as f32 * 1e-6
+    }
+    #[inline]
+    fn sqrt(self) -> Self {
+        if self > 0.0 {
+            libm::sqrtf(self)
+        } else {
+            0.0
+        }
+    }
+    #[inline]
+    fn atan2(self, x: Self) -> Self {
+        if self == 0.0 && x == 0.0 {
+            0.0
+        } else {
+            libm::atan2f(self, x)
+        }
+    }
+}
+
+/// π as a [`Scalar`].
+#[inline(always)]
+pub fn pi<S: Scalar>() -> S {
+    S::from_f32(core::f32::consts::PI)
+}
+
+/// Multiply degrees by this to get radians.
+#[inline(always)]
+pub fn deg_to_rad<S: Scalar>() -> S {
+    S::from_f32(core::f32::consts::PI / 180.0)
+}
+
+/// Multiply radians by this to get degrees.
+#[inline(always)]
+pub fn rad_to_deg<S: Scalar>() -> S {
+    S::from_f32(180.0 / core::f32::consts::PI)
+}
+
+/// Wraps an angle in degrees into (-180, 180].
+pub fn wrap_degrees<S: Scalar>(angle_deg: S) -> S {
+    let full = S::from_f32(360.0);
+    let half = S::from_f32(180.0);
+    let mut wrapped = angle_deg;
+    // Inputs are bounded by the callers (a few turns at most), so a few
+    // iterations suffice; the bound keeps this total for any input.
+    for _ in 0..8 {
+        if wrapped > half {
+            wrapped -= full;
+        } else if wrapped <= -half {
+            wrapped += full;
+        } else {
+            break;
+        }
+    }
+    wrapped.clamp_to(-half, half)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn f32_sqrt_and_atan2_are_total() {
+        assert_eq!(Scalar::sqrt(-4.0f32), 0.0);
+        assert_eq!(Scalar::sqrt(9.0f32), 3.0);
+        assert_eq!(Scalar::atan2(0.0f32, 0.0), 0.0);
+        assert!((Scalar::atan2(1.0f32, -1.0) - 3.0 * core::f32::consts::FRAC_PI_4).abs() < 1e-6);
+        assert_eq!(<f32 as Scalar>::from_f32(f32::NAN), 0.0);
+    }
+
+    #[test]
+    fn wrap_degrees_maps_into_half_open_range() {
+        assert_eq!(wrap_degrees(190.0f32), -170.0);
+        assert_eq!(wrap_degrees(-180.0f32), 180.0);
+        assert_eq!(wrap_degrees(540.0f32), 180.0);
+        assert_eq!(wrap_degrees(12.5f32), 12.5);
+    }
+}
