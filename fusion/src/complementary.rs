@@ -8,11 +8,11 @@
 //! axis this is exactly the thesis's scalar filter; in general it has no
 //! singularity at ±90° pitch and no jump at the ±180° roll wrap.
 
-use crate::estimator::OrientationEstimator;
+use crate::estimator::{EstimatorSettings, OrientationEstimator};
 use crate::integration::integrate_rate;
 use crate::quaternion::Quaternion;
 use crate::scalar::{deg_to_rad, Scalar};
-use crate::tilt::tilt_error_deg;
+use crate::tilt::GravityReference;
 use crate::vector::Vec3;
 
 /// First-order complementary filter, θ_{t+1} = k(θ_t + ωΔt) + (1 − k)φ (2.13),
@@ -20,15 +20,18 @@ use crate::vector::Vec3;
 #[derive(Clone, Copy, Debug)]
 pub struct FirstOrderComplementary<S> {
     time_constant_s: S,
+    reference: GravityReference<S>,
     orientation: Quaternion<S>,
 }
 
 impl<S: Scalar> FirstOrderComplementary<S> {
-    /// A filter with time constant `time_constant_s` (seconds, clamped to at
-    /// least 1 ms) starting at `orientation`.
-    pub fn new(time_constant_s: f32, orientation: Quaternion<S>) -> Self {
+    /// A filter with the time constant (clamped to at least 1 ms) and
+    /// accelerometer rejection of `settings`, starting at `orientation`.
+    pub fn new(settings: &EstimatorSettings, orientation: Quaternion<S>) -> Self {
         Self {
-            time_constant_s: S::from_f32(time_constant_s).max(S::from_f32(0.001)),
+            time_constant_s: S::from_f32(settings.complementary_time_constant_s)
+                .max(S::from_f32(0.001)),
+            reference: settings.gravity_reference(),
             orientation,
         }
     }
@@ -39,10 +42,11 @@ impl<S: Scalar> OrientationEstimator<S> for FirstOrderComplementary<S> {
         // θ_t + ωΔt: the gyroscope's prediction.
         let predicted = integrate_rate(self.orientation, gyro_dps, dt_s);
         // + (1 − k)(φ − prediction), with 1 − k = Δt / (τ + Δt).
-        self.orientation = match tilt_error_deg(predicted, accel_g) {
-            Some(error_deg) => {
+        self.orientation = match self.reference.innovation(predicted, accel_g) {
+            Some(innovation) => {
                 let accel_weight = dt_s / (self.time_constant_s + dt_s);
-                predicted.rotated_in_body(error_deg.scale(accel_weight * deg_to_rad::<S>()))
+                predicted
+                    .rotated_in_body(innovation.error_deg.scale(accel_weight * deg_to_rad::<S>()))
             }
             None => predicted,
         };
@@ -61,16 +65,18 @@ impl<S: Scalar> OrientationEstimator<S> for FirstOrderComplementary<S> {
 #[derive(Clone, Copy, Debug)]
 pub struct SecondOrderComplementary<S> {
     gain: S,
+    reference: GravityReference<S>,
     integral_dps: Vec3<S>,
     orientation: Quaternion<S>,
 }
 
 impl<S: Scalar> SecondOrderComplementary<S> {
-    /// A filter with gain `gain` (rad/s, clamped to be non-negative) starting at
-    /// `orientation`.
-    pub fn new(gain: f32, orientation: Quaternion<S>) -> Self {
+    /// A filter with the gain (rad/s, clamped to be non-negative) and
+    /// accelerometer rejection of `settings`, starting at `orientation`.
+    pub fn new(settings: &EstimatorSettings, orientation: Quaternion<S>) -> Self {
         Self {
-            gain: S::from_f32(gain).max(S::ZERO),
+            gain: S::from_f32(settings.second_order_gain).max(S::ZERO),
+            reference: settings.gravity_reference(),
             integral_dps: Vec3::ZERO,
             orientation,
         }
@@ -84,10 +90,16 @@ impl<S: Scalar> SecondOrderComplementary<S> {
 
 impl<S: Scalar> OrientationEstimator<S> for SecondOrderComplementary<S> {
     fn update(&mut self, gyro_dps: Vec3<S>, accel_g: Vec3<S>, dt_s: S) {
-        let error_deg = tilt_error_deg(self.orientation, accel_g).unwrap_or(Vec3::ZERO);
+        let (error_deg, limited) = self
+            .reference
+            .innovation(self.orientation, accel_g)
+            .map_or((Vec3::ZERO, false), |i| (i.error_deg, i.limited));
         let k = self.gain;
-        // 2.14–2.15
-        self.integral_dps = self.integral_dps + error_deg.scale(k * k * dt_s);
+        // 2.14–2.15, with anti-windup: a limited error is the accelerometer
+        // measuring motion, and integrating it would teach Y a false bias.
+        if !limited {
+            self.integral_dps = self.integral_dps + error_deg.scale(k * k * dt_s);
+        }
         // 2.16
         let rate_dps = self.integral_dps + error_deg.scale(S::from_f32(2.0) * k) + gyro_dps;
         // 2.17
@@ -106,6 +118,45 @@ impl<S: Scalar> OrientationEstimator<S> for SecondOrderComplementary<S> {
 mod tests {
     use super::*;
 
+    fn settings(time_constant_s: f32, second_order_gain: f32) -> EstimatorSettings {
+        EstimatorSettings {
+            complementary_time_constant_s: time_constant_s,
+            second_order_gain,
+            accel_innovation_limit_deg: 0.0,
+            ..EstimatorSettings::default()
+        }
+    }
+
+    #[test]
+    fn the_innovation_limit_bounds_the_pull_of_linear_acceleration() {
+        // A 0.5 g push along x looks like a 26.6° tilt to the accelerometer.
+        let pushed = Vec3::new(0.5f32, 0.0, 1.0);
+        let mut unlimited = FirstOrderComplementary::new(&settings(0.5, 0.0), Quaternion::IDENTITY);
+        let mut limited =
+            FirstOrderComplementary::new(&EstimatorSettings::default(), Quaternion::IDENTITY);
+        for _ in 0..20 {
+            unlimited.update(Vec3::ZERO, pushed, 0.005);
+            limited.update(Vec3::ZERO, pushed, 0.005);
+        }
+        let tilt = |cf: &FirstOrderComplementary<f32>| cf.orientation().to_euler().pitch_deg.abs();
+        assert!(
+            tilt(&limited) < 0.1 * tilt(&unlimited),
+            "{} {}",
+            tilt(&limited),
+            tilt(&unlimited)
+        );
+    }
+
+    #[test]
+    fn the_second_order_integral_does_not_wind_up_on_limited_errors() {
+        let mut cf =
+            SecondOrderComplementary::new(&EstimatorSettings::default(), Quaternion::IDENTITY);
+        for _ in 0..100 {
+            cf.update(Vec3::ZERO, Vec3::new(0.5f32, 0.0, 1.0), 0.005);
+        }
+        assert_eq!(cf.integral_dps(), Vec3::ZERO);
+    }
+
     fn rolled(deg: f32) -> Vec3<f32> {
         let r = deg.to_radians();
         Vec3::new(0.0, r.sin(), r.cos())
@@ -115,7 +166,7 @@ mod tests {
     fn first_order_step_matches_equation_2_13() {
         // θ = 0, ω = 10 °/s, Δt = 0.01 s, φ = 5°, τ = 0.99 s → k = 0.99:
         // θ' = 0.99 · (0 + 0.1) + 0.01 · 5 = 0.149°.
-        let mut cf = FirstOrderComplementary::new(0.99, Quaternion::IDENTITY);
+        let mut cf = FirstOrderComplementary::new(&settings(0.99, 0.0), Quaternion::IDENTITY);
         cf.update(Vec3::new(10.0f32, 0.0, 0.0), rolled(5.0), 0.01);
         let roll = cf.orientation().to_euler().roll_deg;
         assert!((roll - 0.149).abs() < 1e-4, "{roll}");
@@ -123,7 +174,7 @@ mod tests {
 
     #[test]
     fn first_order_converges_to_the_accelerometer_and_cancels_bias_drift() {
-        let mut cf = FirstOrderComplementary::new(0.5, Quaternion::IDENTITY);
+        let mut cf = FirstOrderComplementary::new(&settings(0.5, 0.0), Quaternion::IDENTITY);
         for _ in 0..2000 {
             cf.update(Vec3::new(0.0f32, 0.0, 0.0), rolled(30.0), 0.005);
         }
@@ -134,7 +185,7 @@ mod tests {
     fn second_order_step_matches_equations_2_14_to_2_17() {
         // θ = 0, φ = 2°, ω = 1 °/s, k = 3, Δt = 0.1:
         // X1 = 2·9 = 18; Y = 1.8; X2 = 1.8 + 2·2·3 + 1 = 14.8; θ = 1.48°.
-        let mut cf = SecondOrderComplementary::new(3.0, Quaternion::IDENTITY);
+        let mut cf = SecondOrderComplementary::new(&settings(0.0, 3.0), Quaternion::IDENTITY);
         cf.update(Vec3::new(1.0f32, 0.0, 0.0), rolled(2.0), 0.1);
         assert!((cf.integral_dps().x - 1.8).abs() < 1e-4);
         assert!((cf.orientation().to_euler().roll_deg - 1.48).abs() < 1e-3);
@@ -142,7 +193,7 @@ mod tests {
 
     #[test]
     fn second_order_integral_learns_a_constant_gyro_bias() {
-        let mut cf = SecondOrderComplementary::new(2.0, Quaternion::IDENTITY);
+        let mut cf = SecondOrderComplementary::new(&settings(0.0, 2.0), Quaternion::IDENTITY);
         for _ in 0..4000 {
             cf.update(Vec3::new(0.5f32, 0.0, 0.0), rolled(0.0), 0.005);
         }

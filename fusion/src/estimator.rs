@@ -6,6 +6,7 @@ use crate::integration::{AccelerometerOrientation, GyroIntegrator};
 use crate::kalman::KalmanOrientation;
 use crate::quaternion::Quaternion;
 use crate::scalar::Scalar;
+use crate::tilt::GravityReference;
 use crate::vector::Vec3;
 
 /// An estimator of orientation from one gyroscope and accelerometer sample at a
@@ -60,6 +61,25 @@ pub struct EstimatorSettings {
     /// Kalman measurement noise of the accelerometer angle, R_measure (deg²).
     /// Default 0.03.
     pub kalman_r_measure: f32,
+    /// Innovation limit (not in the thesis): the tilt error the accelerometer
+    /// may report is limited to this many degrees (see
+    /// [`crate::tilt::GravityReference`]) in the complementary filters; the
+    /// second-order filter also stops integrating while it applies. 0 turns
+    /// it off. Default 2°.
+    pub accel_innovation_limit_deg: f32,
+    /// Kalman innovation gate (not in the thesis), standard deviations: see
+    /// [`crate::kalman::AngleBiasKalman::correct_robust`]. 0 turns it off.
+    /// Default 2.
+    pub kalman_innovation_gate: f32,
+}
+
+impl EstimatorSettings {
+    /// The accelerometer protections these settings ask for.
+    pub fn gravity_reference<S: Scalar>(&self) -> GravityReference<S> {
+        GravityReference {
+            innovation_limit_deg: S::from_f32(self.accel_innovation_limit_deg).max(S::ZERO),
+        }
+    }
 }
 
 impl Default for EstimatorSettings {
@@ -70,6 +90,8 @@ impl Default for EstimatorSettings {
             kalman_q_angle: 0.001,
             kalman_q_bias: 0.003,
             kalman_r_measure: 0.03,
+            accel_innovation_limit_deg: 2.0,
+            kalman_innovation_gate: 2.0,
         }
     }
 }
@@ -103,14 +125,12 @@ impl<S: Scalar> Estimator<S> {
             EstimatorKind::Accelerometer => {
                 Self::Accelerometer(AccelerometerOrientation::new(orientation))
             }
-            EstimatorKind::Complementary1 => Self::Complementary1(FirstOrderComplementary::new(
-                settings.complementary_time_constant_s,
-                orientation,
-            )),
-            EstimatorKind::Complementary2 => Self::Complementary2(SecondOrderComplementary::new(
-                settings.second_order_gain,
-                orientation,
-            )),
+            EstimatorKind::Complementary1 => {
+                Self::Complementary1(FirstOrderComplementary::new(settings, orientation))
+            }
+            EstimatorKind::Complementary2 => {
+                Self::Complementary2(SecondOrderComplementary::new(settings, orientation))
+            }
             EstimatorKind::Kalman => Self::Kalman(KalmanOrientation::new(settings, orientation)),
         }
     }

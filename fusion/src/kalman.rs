@@ -73,20 +73,48 @@ impl<S: Scalar> AngleBiasKalman<S> {
     /// Update, equations 2.8–2.12, from the innovation ỹ = z − Hx̂ (2.8) with
     /// measurement noise `r_measure`. Returns the angle correction K₀·ỹ.
     pub fn correct_innovation(&mut self, innovation_deg: S, r_measure: S) -> S {
+        self.correct(innovation_deg, r_measure, true)
+    }
+
+    /// [`correct_innovation`](Self::correct_innovation) with innovation
+    /// gating (not in the thesis): an innovation beyond `gate` standard
+    /// deviations (ỹ² > gate²·S) is an outlier, the accelerometer measuring
+    /// motion rather than gravity. Its R is raised until it sits at `gate`σ,
+    /// so its pull on the angle shrinks as 1/ỹ instead of growing with it, and
+    /// it does not teach the bias (the gain on the bias is zero for it, with
+    /// the covariance updated for that gain). A gate of zero turns this off.
+    pub fn correct_robust(&mut self, innovation_deg: S, r_measure: S, gate: S) -> S {
+        let p00 = self.covariance[0][0];
+        let squared = innovation_deg * innovation_deg;
+        if gate > S::ZERO && squared > gate * gate * (p00 + r_measure) {
+            let inflated = squared / (gate * gate) - p00;
+            self.correct(innovation_deg, inflated, false)
+        } else {
+            self.correct(innovation_deg, r_measure, true)
+        }
+    }
+
+    fn correct(&mut self, innovation_deg: S, r_measure: S, learn_bias: bool) -> S {
         let [[p00, p01], [p10, p11]] = self.covariance;
         let s = p00 + r_measure; // 2.9
         if s <= S::ZERO {
             return S::ZERO;
         }
         let k0 = p00 / s; // 2.10
-        let k1 = p10 / s;
         let angle_correction = k0 * innovation_deg; // 2.11
         self.angle_deg += angle_correction;
-        self.bias_dps += k1 * innovation_deg;
-        self.covariance = [
-            [p00 - k0 * p00, p01 - k0 * p01], // 2.12
-            [p10 - k1 * p00, p11 - k1 * p01],
-        ];
+        self.covariance = if learn_bias {
+            let k1 = p10 / s;
+            self.bias_dps += k1 * innovation_deg;
+            [
+                [p00 - k0 * p00, p01 - k0 * p01], // 2.12
+                [p10 - k1 * p00, p11 - k1 * p01],
+            ]
+        } else {
+            // (I − KH) P (I − KH)ᵀ + K R Kᵀ with K = [k0, 0]ᵀ.
+            let keep = S::ONE - k0;
+            [[keep * p00, keep * p01], [keep * p10, p11]]
+        };
         angle_correction
     }
 
@@ -112,11 +140,14 @@ const MIN_OBSERVABILITY: f32 = 0.01;
 /// [`tilt_error_deg`] on that axis. An axis is observable by the accelerometer
 /// only as far as it is horizontal, so its R is divided by 1 − u², where u is
 /// the up direction's component on that axis: the filter then never learns a
-/// bias about the vertical, where gravity says nothing.
+/// bias about the vertical, where gravity says nothing. Outlying innovations,
+/// the accelerometer measuring motion, are gated (see
+/// [`AngleBiasKalman::correct_robust`]).
 #[derive(Clone, Copy, Debug)]
 pub struct KalmanOrientation<S> {
     axes: [AngleBiasKalman<S>; 3],
     noise: KalmanNoise<S>,
+    gate: S,
     orientation: Quaternion<S>,
 }
 
@@ -127,6 +158,7 @@ impl<S: Scalar> KalmanOrientation<S> {
         Self {
             axes: [AngleBiasKalman::new(noise, S::ZERO); 3],
             noise,
+            gate: S::from_f32(settings.kalman_innovation_gate).max(S::ZERO),
             orientation,
         }
     }
@@ -164,7 +196,7 @@ impl<S: Scalar> OrientationEstimator<S> for KalmanOrientation<S> {
         for (i, axis) in self.axes.iter_mut().enumerate() {
             let observability = (S::ONE - up[i] * up[i]).max(floor);
             let r = self.noise.r_measure / observability;
-            corrections[i] = axis.correct_innovation(error_deg.to_array()[i], r);
+            corrections[i] = axis.correct_robust(error_deg.to_array()[i], r, self.gate);
         }
         self.orientation = predicted.rotated_in_body(Vec3::from_array(corrections).scale(to_rad));
     }
@@ -172,11 +204,8 @@ impl<S: Scalar> OrientationEstimator<S> for KalmanOrientation<S> {
         self.orientation
     }
     fn reset(&mut self, orientation: Quaternion<S>) {
-        *self = Self {
-            axes: [AngleBiasKalman::new(self.noise, S::ZERO); 3],
-            noise: self.noise,
-            orientation,
-        };
+        self.axes = [AngleBiasKalman::new(self.noise, S::ZERO); 3];
+        self.orientation = orientation;
     }
 }
 
@@ -200,6 +229,26 @@ mod tests {
         assert_eq!(kf.bias_dps, 0.0);
         assert!((kf.covariance[0][0] - (1e-5 - 1e-5 * 3.322_259e-4)).abs() < 1e-10);
         assert!((kf.covariance[1][1] - 3e-5).abs() < 1e-10);
+    }
+
+    #[test]
+    fn outliers_are_gated_and_do_not_teach_the_bias() {
+        let mut gated = AngleBiasKalman::new(noise(), 0.0);
+        let mut plain = gated;
+        for _ in 0..400 {
+            gated.predict(0.0, 0.005);
+            plain.predict(0.0, 0.005);
+            gated.correct_robust(0.1, 0.03, 3.0); // inside the gate: same as plain
+            plain.correct_innovation(0.1, 0.03);
+        }
+        assert_eq!(gated, plain);
+        let before = gated.bias_dps;
+        gated.predict(0.0, 0.005);
+        plain.predict(0.0, 0.005);
+        let small = gated.correct_robust(20.0, 0.03, 3.0);
+        let large = plain.correct_innovation(20.0, 0.03);
+        assert_eq!(gated.bias_dps, before);
+        assert!(small > 0.0 && small < 0.05 * large, "{small} vs {large}");
     }
 
     #[test]

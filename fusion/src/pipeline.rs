@@ -5,14 +5,27 @@
 //!
 //! Per sample: sanitize → (calibrate on the leading stationary window) →
 //! subtract the averages → median → average → noise gate on the gyroscope →
-//! orientation estimator → gravity low-pass and linear high-pass → velocity and
-//! displacement → direction.
+//! orientation estimator → accelerometer into the world frame → gravity
+//! low-pass and linear high-pass → velocity and displacement → direction.
+//!
+//! Translation is computed in a world frame carried by the gyroscope alone:
+//! it starts at the estimated orientation (East-North-Up, heading relative to
+//! the start) and then turns only with the calibrated gyro. The accelerometer
+//! is rotated into it before gravity is separated, so turning the device does
+//! not leak gravity into the linear acceleration; and the gyroscope, unlike an
+//! estimator that trusts the accelerometer, is not fooled by linear
+//! acceleration into tilting the frame. The frame drifts at the residual gyro
+//! bias, which the gravity low-pass absorbs at rest; the gravity estimate is
+//! held while the device moves (up to [`PipelineConfig::gravity_hold_s`]). For
+//! a level device that does not turn, this is exactly the thesis's computation
+//! in body axes.
 
 use crate::average::AverageSmoother;
 use crate::calibration::{Calibration, CalibrationAccumulator};
 use crate::direction::{Direction, DirectionDetector, DirectionSettings};
 use crate::estimator::{Estimator, EstimatorKind, EstimatorSettings, OrientationEstimator};
 use crate::gravity::GravityLowPass;
+use crate::integration::integrate_rate;
 use crate::median::{MedianFilter, DEFAULT_MEDIAN_WINDOW};
 use crate::noise_gate::NoiseGate;
 use crate::quaternion::{EulerAngles, Quaternion};
@@ -51,6 +64,9 @@ pub struct PipelineConfig {
     pub gyro_gate_dps: f32,
     /// Time constant `a` of the gravity low-pass (2.18), s. Default 1.
     pub gravity_time_constant_s: f32,
+    /// Longest time the gravity estimate is held while the device moves, s;
+    /// after that it adapts again, so a wrong estimate cannot stick. Default 3.
+    pub gravity_hold_s: f32,
     /// Longest step integrated, s: a gap between samples longer than this is
     /// integrated as this long (a lost sample must not fling the estimate).
     /// Default 0.1.
@@ -75,6 +91,7 @@ impl Default for PipelineConfig {
             noise_gate: false,
             gyro_gate_dps: 0.3,
             gravity_time_constant_s: 1.0,
+            gravity_hold_s: 3.0,
             max_dt_s: 0.1,
             estimators: EstimatorSettings::default(),
             translation: TranslationSettings::default(),
@@ -90,13 +107,14 @@ pub struct PipelineOutput<S> {
     pub t_us: u32,
     /// Orientation, body → world (ENU, heading relative to the start).
     pub orientation: Quaternion<S>,
-    /// Linear acceleration (gravity removed), body axes, m/s².
+    /// Linear acceleration (gravity removed), world axes (see the module
+    /// docs), m/s².
     pub linear_accel_mps2: Vec3<S>,
-    /// Velocity, body axes, m/s.
+    /// Velocity, world axes, m/s.
     pub velocity_mps: Vec3<S>,
-    /// Displacement since the start or the last reset, body axes, m.
+    /// Displacement since the start or the last reset, world axes, m.
     pub displacement_m: Vec3<S>,
-    /// Direction of travel.
+    /// Direction of travel along the world axes.
     pub direction: Direction,
     /// True while the calibration window is being recorded; the orientation
     /// is then the accelerometer's tilt and nothing is integrated.
@@ -140,6 +158,10 @@ pub struct Pipeline<S, const MEDIAN_N: usize = DEFAULT_MEDIAN_WINDOW> {
     accel_average: AverageSmoother<S>,
     estimator: Estimator<S>,
     gravity: GravityLowPass<S>,
+    gravity_hold_s: S,
+    moving_s: S,
+    /// The gyro-only frame translation is computed in.
+    translation_frame: Quaternion<S>,
     translation: Translation<S>,
     direction: DirectionDetector<S>,
     last_t_us: Option<u32>,
@@ -167,6 +189,9 @@ impl<S: Scalar, const MEDIAN_N: usize> Pipeline<S, MEDIAN_N> {
             accel_average: AverageSmoother::new(),
             estimator: Estimator::new(config.estimator, &config.estimators, Quaternion::IDENTITY),
             gravity: GravityLowPass::new(config.gravity_time_constant_s),
+            gravity_hold_s: S::from_f32(config.gravity_hold_s).clamp_to(S::ZERO, S::from_f32(60.0)),
+            moving_s: S::ZERO,
+            translation_frame: Quaternion::IDENTITY,
             translation: Translation::new(&config.translation),
             direction: DirectionDetector::new(&config.direction),
             last_t_us: None,
@@ -248,14 +273,13 @@ impl<S: Scalar, const MEDIAN_N: usize> Pipeline<S, MEDIAN_N> {
 
     /// The thesis's reset (key R): orientation from the accelerometer at the
     /// next sample, displacement and velocity to zero, direction to rest. The
-    /// calibration is kept.
+    /// calibration and the gravity estimate are kept.
     pub fn reset(&mut self) {
         if !self.is_calibrating() {
             self.phase = Phase::Starting;
         }
         self.translation.reset();
         self.direction.reset();
-        self.gravity.reset();
     }
 
     /// Feeds one sample and returns the state after it.
@@ -293,13 +317,22 @@ impl<S: Scalar, const MEDIAN_N: usize> Pipeline<S, MEDIAN_N> {
         if matches!(self.phase, Phase::Starting) {
             let start = Quaternion::from_accelerometer(sample.accel_g).unwrap_or_default();
             self.estimator.reset(start);
-            self.gravity.reset();
+            self.translation_frame = start;
             self.phase = Phase::Running;
         } else {
             self.estimator.update(gyro_dps, sample.accel_g, dt_s);
+            self.translation_frame = integrate_rate(self.translation_frame, gyro_dps, dt_s);
         }
 
-        let linear_g = self.gravity.update(sample.accel_g, dt_s);
+        let accel_world_g = self.translation_frame.rotate(sample.accel_g);
+        let moving = !self.translation.is_at_rest();
+        self.moving_s = if moving {
+            self.moving_s + dt_s
+        } else {
+            S::ZERO
+        };
+        let hold = moving && self.moving_s < self.gravity_hold_s;
+        let linear_g = self.gravity.update(accel_world_g, dt_s, hold);
         let linear_mps2 = linear_g.scale(S::from_f32(STANDARD_GRAVITY_MPS2));
         self.translation
             .update(linear_mps2, dt_s, self.config.noise_gate);

@@ -67,6 +67,44 @@ pub fn tilt_error_deg<S: Scalar>(predicted: Quaternion<S>, accel_g: Vec3<S>) -> 
     Some(axis.scale(angle_rad / sin_angle * rad_to_deg::<S>()))
 }
 
+/// The accelerometer as a gravity reference for an estimator, with a
+/// protection against linear acceleration that the thesis's filters lack.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GravityReference<S> {
+    /// Largest tilt error passed on, degrees (0: no limit). A gravity
+    /// reference is only ever a little off from a gyro-propagated estimate;
+    /// a large disagreement means the accelerometer is measuring motion, and
+    /// limiting it bounds how fast motion can drag the estimate while still
+    /// letting a real error be corrected, at a bounded rate.
+    pub innovation_limit_deg: S,
+}
+
+/// What the accelerometer says about a predicted orientation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Innovation<S> {
+    /// The tilt error ([`tilt_error_deg`]), its norm limited to the
+    /// reference's `innovation_limit_deg`, degrees.
+    pub error_deg: Vec3<S>,
+    /// Whether the limit cut the error down.
+    pub limited: bool,
+}
+
+impl<S: Scalar> GravityReference<S> {
+    /// What `accel_g` says about `predicted`; `None` for a zero reading.
+    pub fn innovation(&self, predicted: Quaternion<S>, accel_g: Vec3<S>) -> Option<Innovation<S>> {
+        let raw_error_deg = tilt_error_deg(predicted, accel_g)?;
+        let limit = self.innovation_limit_deg;
+        let norm = raw_error_deg.norm();
+        let limited = limit > S::ZERO && norm > limit;
+        let error_deg = if limited {
+            raw_error_deg.scale(limit / norm)
+        } else {
+            raw_error_deg
+        };
+        Some(Innovation { error_deg, limited })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -123,6 +161,23 @@ mod tests {
         let up = corrected.up_in_body();
         assert!((up - accel).norm() < 1e-5);
         assert!(tilt_error_deg(Quaternion::<f32>::IDENTITY, Vec3::ZERO).is_none());
+    }
+
+    #[test]
+    fn large_disagreements_are_limited() {
+        let reference = GravityReference {
+            innovation_limit_deg: 2.0f32,
+        };
+        let roll = 30.0f32.to_radians();
+        let accel = Vec3::new(0.0, roll.sin(), roll.cos());
+        let innovation = reference.innovation(Quaternion::IDENTITY, accel).unwrap();
+        assert!(close(innovation.error_deg.x, 2.0));
+        assert!(innovation.limited);
+        let unlimited = GravityReference {
+            innovation_limit_deg: 0.0,
+        };
+        let innovation = unlimited.innovation(Quaternion::IDENTITY, accel).unwrap();
+        assert!(!innovation.limited && close(innovation.error_deg.x, 30.0));
     }
 
     #[test]

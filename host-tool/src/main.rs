@@ -1,1 +1,187 @@
-fn main() {}
+//! `host-tool`: replay fixtures through `fusion`, generate fixtures, report the
+//! thesis's error tables.
+
+use clap::{Parser, Subcommand};
+use host_tool::replay::{self, Mode, ReplayOptions};
+use host_tool::{fixture, generate, metrics};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "host-tool", version, about = "imu-fusion host tool")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a fixture CSV through the fusion pipeline and write the estimates.
+    Replay {
+        /// Input fixture (t,gx,gy,gz,ax,ay,az[,truth…]).
+        input: PathBuf,
+        /// raw, avgsub, accel, cf1, cf2 or kalman.
+        #[arg(long, default_value = "kalman")]
+        mode: Mode,
+        /// Median filter (3 samples).
+        #[arg(long)]
+        median: bool,
+        /// Average smoothing (current and previous sample).
+        #[arg(long)]
+        average: bool,
+        /// Noise gate (thesis "optimization" mode).
+        #[arg(long)]
+        gate: bool,
+        /// Length of the leading stationary calibration window, s.
+        #[arg(long, default_value_t = 5.0)]
+        calib: f32,
+        /// Calibrate the gyro only: for a device that rests tilted while it
+        /// calibrates (the accelerometer offsets assume it lies level).
+        #[arg(long)]
+        no_accel_calib: bool,
+        /// Output CSV (t,roll,pitch,yaw,qw,qx,qy,qz,vx,vy,vz,dx,dy,dz,dir).
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Turn a motion script into an MPU-6050-like fixture with ground truth.
+    Generate {
+        /// Motion script (see fixtures/README.md).
+        script: PathBuf,
+        /// Output fixture CSV.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Print the thesis's error table (Table 4.1) for a stationary fixture, and
+    /// the inclination RMSE of every mode when it has ground truth.
+    Report {
+        /// Input fixture.
+        input: PathBuf,
+        /// Length of the leading stationary calibration window, s.
+        #[arg(long, default_value_t = 5.0)]
+        calib: f32,
+        /// Calibrate the gyro only (see `replay --no-accel-calib`).
+        #[arg(long)]
+        no_accel_calib: bool,
+    },
+}
+
+fn main() -> ExitCode {
+    match run(Cli::parse().command) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(message) => {
+            eprintln!("host-tool: error: {message}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(command: Command) -> Result<(), String> {
+    match command {
+        Command::Replay {
+            input,
+            mode,
+            median,
+            average,
+            gate,
+            calib,
+            no_accel_calib,
+            out,
+        } => {
+            let fixture = read_fixture(&input)?;
+            let options = ReplayOptions {
+                mode,
+                median,
+                average,
+                gate,
+                calibration_s: calib,
+                calibrate_accel: !no_accel_calib,
+            };
+            let outputs = replay::run(&fixture, &options);
+            replay::write_atomically(&out, &replay::to_csv(&fixture, &outputs))
+                .map_err(|e| format!("cannot write {}: {e}", out.display()))?;
+            let last = outputs.last().expect("a parsed fixture has rows");
+            let e = last.euler();
+            let d = last.displacement_m;
+            println!(
+                "{}: {} samples, mode {}; final roll {:.2}°, pitch {:.2}°, yaw {:.2}°, \
+                 displacement ({:.3}, {:.3}, {:.3}) m; wrote {}",
+                input.display(),
+                outputs.len(),
+                mode.name(),
+                e.roll_deg,
+                e.pitch_deg,
+                e.yaw_deg,
+                d.x,
+                d.y,
+                d.z,
+                out.display()
+            );
+            Ok(())
+        }
+        Command::Generate { script, out } => {
+            let text = std::fs::read_to_string(&script)
+                .map_err(|e| format!("cannot read {}: {e}", script.display()))?;
+            let parsed =
+                generate::parse_script(&text).map_err(|e| format!("{}: {e}", script.display()))?;
+            let name = script
+                .file_name()
+                .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+            let recording = generate::generate(&parsed, &name);
+            replay::write_atomically(&out, &recording.to_csv())
+                .map_err(|e| format!("cannot write {}: {e}", out.display()))?;
+            println!(
+                "{}: {} samples over {:.1} s at {} Hz; wrote {}",
+                script.display(),
+                recording.rows.len(),
+                parsed.duration_s(),
+                parsed.sensor.rate_hz,
+                out.display()
+            );
+            Ok(())
+        }
+        Command::Report {
+            input,
+            calib,
+            no_accel_calib,
+        } => {
+            let fixture = read_fixture(&input)?;
+            println!("{}: {} samples", input.display(), fixture.rows.len());
+            println!(
+                "{:<8} {:>9} {:>9} {:>9} {:>9} {:>11} {:>12}",
+                "mode", "roll °", "pitch °", "yaw °", "mean °", "displ. m", "incl. RMSE °"
+            );
+            for mode in Mode::ALL {
+                let options = ReplayOptions {
+                    calibration_s: calib,
+                    calibrate_accel: !no_accel_calib,
+                    ..ReplayOptions::new(mode)
+                };
+                let outputs = replay::run(&fixture, &options);
+                let drift = metrics::stationary_drift(&fixture, &outputs, calib as f64);
+                let rmse = metrics::inclination_rmse(&fixture, &outputs);
+                let cell = |v: Option<f64>, digits: usize| {
+                    v.map_or_else(|| "-".to_string(), |v| format!("{v:.digits$}"))
+                };
+                println!(
+                    "{:<8} {:>9} {:>9} {:>9} {:>9} {:>11} {:>12}",
+                    mode.name(),
+                    cell(drift.map(|d| d.roll_deg), 3),
+                    cell(drift.map(|d| d.pitch_deg), 3),
+                    cell(drift.map(|d| d.yaw_deg), 3),
+                    cell(drift.map(|d| d.mean_angle_deg()), 3),
+                    cell(drift.map(|d| d.displacement_m), 4),
+                    cell(rmse, 2),
+                );
+            }
+            println!(
+                "drift = |value(calib + 61 s) − value(calib + 1 s)| (thesis Chapter 4); \
+                 RMSE over valid rows with ground truth"
+            );
+            Ok(())
+        }
+    }
+}
+
+fn read_fixture(path: &std::path::Path) -> Result<fixture::Fixture, String> {
+    fixture::read(path).map_err(|e| format!("{}: {e}", path.display()))
+}

@@ -1,0 +1,193 @@
+//! `host-tool replay`: a fixture through the `fusion` pipeline, one output row
+//! per input row.
+
+use crate::fixture::Fixture;
+use fusion::{EstimatorKind, Pipeline, PipelineConfig, PipelineOutput};
+use std::fmt::Write as _;
+use std::io;
+use std::path::Path;
+use std::str::FromStr;
+
+/// The thesis's modes (3.1) as `replay --mode` names them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    /// Gyro integration of the raw data.
+    Raw,
+    /// Gyro integration after average subtraction.
+    AverageSubtraction,
+    /// Accelerometer tilt only.
+    Accelerometer,
+    /// First-order complementary filter.
+    Complementary1,
+    /// Second-order complementary filter.
+    Complementary2,
+    /// Angle + bias Kalman filter.
+    Kalman,
+}
+
+impl Mode {
+    /// Every mode, in the order reports list them.
+    pub const ALL: [Mode; 6] = [
+        Mode::Raw,
+        Mode::AverageSubtraction,
+        Mode::Complementary1,
+        Mode::Complementary2,
+        Mode::Kalman,
+        Mode::Accelerometer,
+    ];
+
+    /// The command-line name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Mode::Raw => "raw",
+            Mode::AverageSubtraction => "avgsub",
+            Mode::Accelerometer => "accel",
+            Mode::Complementary1 => "cf1",
+            Mode::Complementary2 => "cf2",
+            Mode::Kalman => "kalman",
+        }
+    }
+
+    /// The estimator this mode runs.
+    pub fn estimator(self) -> EstimatorKind {
+        match self {
+            Mode::Raw | Mode::AverageSubtraction => EstimatorKind::GyroIntegration,
+            Mode::Accelerometer => EstimatorKind::Accelerometer,
+            Mode::Complementary1 => EstimatorKind::Complementary1,
+            Mode::Complementary2 => EstimatorKind::Complementary2,
+            Mode::Kalman => EstimatorKind::Kalman,
+        }
+    }
+
+    /// Whether the mode calibrates and subtracts averages (every mode but raw).
+    pub fn subtracts_average(self) -> bool {
+        self != Mode::Raw
+    }
+}
+
+impl FromStr for Mode {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Mode::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| {
+                let names: Vec<_> = Mode::ALL.iter().map(|m| m.name()).collect();
+                format!("unknown mode {s:?}; expected one of {}", names.join(", "))
+            })
+    }
+}
+
+/// What `replay` was asked to do.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReplayOptions {
+    /// The mode.
+    pub mode: Mode,
+    /// Median filter on.
+    pub median: bool,
+    /// Average smoothing on.
+    pub average: bool,
+    /// Noise gate on.
+    pub gate: bool,
+    /// Calibration window, s.
+    pub calibration_s: f32,
+    /// Subtract the accelerometer offsets too (assumes the device rests level
+    /// while it calibrates).
+    pub calibrate_accel: bool,
+}
+
+impl ReplayOptions {
+    /// The options for `mode` with everything else at its default.
+    pub fn new(mode: Mode) -> Self {
+        Self {
+            mode,
+            median: false,
+            average: false,
+            gate: false,
+            calibration_s: PipelineConfig::default().calibration_s,
+            calibrate_accel: true,
+        }
+    }
+
+    /// The pipeline configuration these options select.
+    pub fn config(&self) -> PipelineConfig {
+        PipelineConfig {
+            estimator: self.mode.estimator(),
+            subtract_average: self.mode.subtracts_average(),
+            calibration_s: self.calibration_s,
+            calibrate_accel: self.calibrate_accel,
+            median: self.median,
+            average: self.average,
+            noise_gate: self.gate,
+            ..PipelineConfig::default()
+        }
+    }
+}
+
+/// Runs the pipeline over every row; one output per row.
+pub fn run(fixture: &Fixture, options: &ReplayOptions) -> Vec<PipelineOutput<f32>> {
+    run_with_config(fixture, options.config())
+}
+
+/// Runs the pipeline with an explicit configuration.
+pub fn run_with_config(fixture: &Fixture, config: PipelineConfig) -> Vec<PipelineOutput<f32>> {
+    let mut pipeline: Pipeline<f32> = Pipeline::new(config);
+    fixture
+        .rows
+        .iter()
+        .map(|row| pipeline.update(row.to_sample()))
+        .collect()
+}
+
+/// The header of a replay CSV.
+pub const OUTPUT_HEADER: &str = "t,roll,pitch,yaw,qw,qx,qy,qz,vx,vy,vz,dx,dy,dz,dir";
+
+/// The replay CSV: the input's times beside the outputs.
+pub fn to_csv(fixture: &Fixture, outputs: &[PipelineOutput<f32>]) -> String {
+    let mut out = String::with_capacity(outputs.len() * 120);
+    out.push_str(OUTPUT_HEADER);
+    out.push('\n');
+    for (row, o) in fixture.rows.iter().zip(outputs) {
+        let e = o.euler();
+        let q = o.orientation;
+        let (v, d) = (o.velocity_mps, o.displacement_m);
+        let _ = writeln!(
+            out,
+            "{:.6},{:.4},{:.4},{:.4},{:.6},{:.6},{:.6},{:.6},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{}",
+            row.t_s,
+            e.roll_deg,
+            e.pitch_deg,
+            e.yaw_deg,
+            q.w,
+            q.x,
+            q.y,
+            q.z,
+            v.x,
+            v.y,
+            v.z,
+            d.x,
+            d.y,
+            d.z,
+            o.direction.label()
+        );
+    }
+    out
+}
+
+/// Writes `contents` to `path` whole or not at all: into a temporary file
+/// beside it, then renamed over it.
+pub fn write_atomically(path: &Path, contents: &str) -> io::Result<()> {
+    let file_name = path.file_name().ok_or_else(|| {
+        io::Error::new(io::ErrorKind::InvalidInput, "output path has no file name")
+    })?;
+    let mut temporary_name = std::ffi::OsString::from(".");
+    temporary_name.push(file_name);
+    temporary_name.push(format!(".{}.tmp", std::process::id()));
+    let temporary = path.with_file_name(temporary_name);
+    let result =
+        std::fs::write(&temporary, contents).and_then(|()| std::fs::rename(&temporary, path));
+    if result.is_err() {
+        let _ = std::fs::remove_file(&temporary);
+    }
+    result
+}
