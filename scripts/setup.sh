@@ -1,6 +1,9 @@
 #!/usr/bin/env bash
-# Installs what a fresh machine lacks to build and test imu-fusion, idempotently.
-# Fast when everything is present; stops with a clear message when something cannot be installed.
+# Installs what a fresh machine lacks to build and test imu-fusion, idempotently:
+# the AVR toolchain and simavr (Debian packages), what avr-tester needs to build
+# simavr, the nightly toolchain's rust-src (for -Zbuild-std), rustfmt and clippy.
+# Fast when everything is present; stops with a clear message when something
+# cannot be installed. Called by scripts/demo.sh and scripts/test.sh.
 set -euo pipefail
 
 DEBIAN_PACKAGES=(gcc-avr avr-libc binutils-avr simavr libelf-dev libclang-dev clang libzstd-dev zlib1g-dev pkg-config)
@@ -31,3 +34,9 @@ rustup component list --toolchain nightly --installed 2>/dev/null | grep -q '^ru
   echo "setup: adding rust-src to nightly"
   rustup component add rust-src --toolchain nightly || { echo "setup: error: could not add rust-src" >&2; exit 1; }
 }
+for component in rustfmt clippy; do
+  rustup component list --installed 2>/dev/null | grep -q "^$component" || {
+    echo "setup: adding $component to the default toolchain"
+    rustup component add "$component" || { echo "setup: error: could not add $component" >&2; exit 1; }
+  }
+done

@@ -17,6 +17,9 @@ pub struct Calibration<S> {
     /// Largest per-axis standard deviation of the gyroscope over the window,
     /// °/s. A large value means the device moved while it was calibrated.
     pub gyro_noise_dps: S,
+    /// Mean accelerometer reading over the window, g: the rest direction of
+    /// gravity, far less noisy than any single reading.
+    pub mean_accel_g: Vec3<S>,
 }
 
 impl<S: Scalar> Calibration<S> {
@@ -83,6 +86,7 @@ impl<S: Scalar> CalibrationAccumulator<S> {
             gyro_bias_dps: self.mean_gyro_dps,
             accel_offset_g: mean - expected,
             gyro_noise_dps: largest_variance.sqrt(),
+            mean_accel_g: mean,
         })
     }
 }
@@ -121,6 +125,7 @@ mod tests {
         assert!((offset.y + 0.02).abs() < 1e-6);
         assert!((offset.z - 0.02).abs() < 1e-6);
         assert!((cal.gyro_noise_dps - 1.0).abs() < 1e-6);
+        assert!((cal.mean_accel_g - Vec3::new(0.03, -0.02, 1.02)).norm() < 1e-6);
 
         let corrected = cal.apply(sample([2.0, -3.0, 0.5], [0.03, -0.02, 1.02]), true);
         assert_eq!(corrected.gyro_dps, Vec3::ZERO);

@@ -62,13 +62,26 @@ impl<S: Scalar> OrientationEstimator<S> for FirstOrderComplementary<S> {
 /// Second-order complementary filter (2.14–2.17):
 /// X₁ = (φ − θ)·k², Y ← Y + X₁·Δt, X₂ = Y + 2k(φ − θ) + ω, θ ← θ + X₂·Δt.
 /// The integral Y (°/s) converges to minus the residual gyro bias.
+///
+/// Anti-windup (not in the thesis): Y stops integrating while the
+/// accelerometer disagrees with the estimate by more than the innovation limit
+/// on average over [`DISAGREEMENT_TIME_CONSTANT_S`]: a lasting disagreement is
+/// linear acceleration, and integrating it would teach Y a false bias. The
+/// average matters: deciding sample by sample, a vibration whose swings reach
+/// the limit would be integrated only on one side of an offset, and that
+/// feedback walks the estimate away.
 #[derive(Clone, Copy, Debug)]
 pub struct SecondOrderComplementary<S> {
     gain: S,
     reference: GravityReference<S>,
     integral_dps: Vec3<S>,
+    disagreement_deg: Vec3<S>,
     orientation: Quaternion<S>,
 }
+
+/// Time constant of the averaged disagreement that pauses the second-order
+/// filter's integral, s.
+pub const DISAGREEMENT_TIME_CONSTANT_S: f32 = 0.2;
 
 impl<S: Scalar> SecondOrderComplementary<S> {
     /// A filter with the gain (rad/s, clamped to be non-negative) and
@@ -78,6 +91,7 @@ impl<S: Scalar> SecondOrderComplementary<S> {
             gain: S::from_f32(settings.second_order_gain).max(S::ZERO),
             reference: settings.gravity_reference(),
             integral_dps: Vec3::ZERO,
+            disagreement_deg: Vec3::ZERO,
             orientation,
         }
     }
@@ -90,14 +104,18 @@ impl<S: Scalar> SecondOrderComplementary<S> {
 
 impl<S: Scalar> OrientationEstimator<S> for SecondOrderComplementary<S> {
     fn update(&mut self, gyro_dps: Vec3<S>, accel_g: Vec3<S>, dt_s: S) {
-        let (error_deg, limited) = self
+        let (error_deg, raw_error_deg) = self
             .reference
             .innovation(self.orientation, accel_g)
-            .map_or((Vec3::ZERO, false), |i| (i.error_deg, i.limited));
+            .map_or((Vec3::ZERO, Vec3::ZERO), |i| (i.error_deg, i.raw_error_deg));
+        let tau = S::from_f32(DISAGREEMENT_TIME_CONSTANT_S);
+        self.disagreement_deg = self.disagreement_deg
+            + (raw_error_deg - self.disagreement_deg).scale(dt_s / (tau + dt_s));
+        let limit = self.reference.innovation_limit_deg;
+        let agrees = limit <= S::ZERO || self.disagreement_deg.norm_squared() <= limit * limit;
         let k = self.gain;
-        // 2.14–2.15, with anti-windup: a limited error is the accelerometer
-        // measuring motion, and integrating it would teach Y a false bias.
-        if !limited {
+        // 2.14–2.15, paused by the anti-windup.
+        if agrees {
             self.integral_dps = self.integral_dps + error_deg.scale(k * k * dt_s);
         }
         // 2.16
@@ -111,6 +129,7 @@ impl<S: Scalar> OrientationEstimator<S> for SecondOrderComplementary<S> {
     fn reset(&mut self, orientation: Quaternion<S>) {
         self.orientation = orientation;
         self.integral_dps = Vec3::ZERO;
+        self.disagreement_deg = Vec3::ZERO;
     }
 }
 
@@ -148,13 +167,23 @@ mod tests {
     }
 
     #[test]
-    fn the_second_order_integral_does_not_wind_up_on_limited_errors() {
+    fn the_second_order_integral_does_not_wind_up_on_a_lasting_disagreement() {
         let mut cf =
             SecondOrderComplementary::new(&EstimatorSettings::default(), Quaternion::IDENTITY);
-        for _ in 0..100 {
-            cf.update(Vec3::ZERO, Vec3::new(0.5f32, 0.0, 1.0), 0.005);
+        let pushed = Vec3::new(0.5f32, 0.0, 1.0); // looks like a 26.6° tilt
+        for _ in 0..60 {
+            cf.update(Vec3::ZERO, pushed, 0.005);
         }
-        assert_eq!(cf.integral_dps(), Vec3::ZERO);
+        let after_onset = cf.integral_dps();
+        for _ in 0..400 {
+            cf.update(Vec3::ZERO, pushed, 0.005);
+        }
+        assert_eq!(
+            cf.integral_dps(),
+            after_onset,
+            "paused once the disagreement lasts"
+        );
+        assert!(after_onset.norm() < 0.1);
     }
 
     fn rolled(deg: f32) -> Vec3<f32> {

@@ -136,8 +136,10 @@ enum Phase<S> {
         elapsed_us: u32,
         accumulator: CalibrationAccumulator<S>,
     },
-    /// The next sample initialises the orientation from the accelerometer.
-    Starting,
+    /// The next sample initialises the orientation from the accelerometer:
+    /// from `rest_accel_g` when a calibration has just measured it, else from
+    /// the sample itself.
+    Starting { rest_accel_g: Option<Vec3<S>> },
     /// Fusing.
     Running,
 }
@@ -181,7 +183,7 @@ impl<S: Scalar, const MEDIAN_N: usize> Pipeline<S, MEDIAN_N> {
             calibration_window_us: (calibration_s * 1e6) as u32,
             max_dt_s: S::from_f32(config.max_dt_s).clamp_to(S::ZERO, S::ONE),
             gyro_gate: NoiseGate::new(S::from_f32(config.gyro_gate_dps)),
-            phase: Phase::Starting,
+            phase: Phase::Starting { rest_accel_g: None },
             calibration: None,
             gyro_median: MedianFilter::new(),
             accel_median: MedianFilter::new(),
@@ -228,7 +230,7 @@ impl<S: Scalar, const MEDIAN_N: usize> Pipeline<S, MEDIAN_N> {
     /// recording a new one, and restarts the orientation from the next sample.
     pub fn set_calibration(&mut self, calibration: Calibration<S>) {
         self.calibration = Some(calibration);
-        self.phase = Phase::Starting;
+        self.phase = Phase::Starting { rest_accel_g: None };
     }
 
     /// Starts recording a new calibration window with the next sample.
@@ -276,7 +278,7 @@ impl<S: Scalar, const MEDIAN_N: usize> Pipeline<S, MEDIAN_N> {
     /// calibration and the gravity estimate are kept.
     pub fn reset(&mut self) {
         if !self.is_calibrating() {
-            self.phase = Phase::Starting;
+            self.phase = Phase::Starting { rest_accel_g: None };
         }
         self.translation.reset();
         self.direction.reset();
@@ -301,7 +303,12 @@ impl<S: Scalar, const MEDIAN_N: usize> Pipeline<S, MEDIAN_N> {
             *elapsed_us = elapsed_us.saturating_add(dt_us);
             if *elapsed_us >= self.calibration_window_us {
                 self.calibration = accumulator.finish();
-                self.phase = Phase::Starting;
+                let include_accel = self.config.calibrate_accel;
+                let rest_accel_g = self.calibration.map(|c| {
+                    let mean = ImuSample::new(0, Vec3::ZERO, c.mean_accel_g);
+                    c.apply(mean, include_accel).accel_g
+                });
+                self.phase = Phase::Starting { rest_accel_g };
             }
             let tilt = Quaternion::from_accelerometer(sample.accel_g).unwrap_or_default();
             return self.output(sample.t_us, tilt, Vec3::ZERO, true);
@@ -314,8 +321,9 @@ impl<S: Scalar, const MEDIAN_N: usize> Pipeline<S, MEDIAN_N> {
             sample.gyro_dps
         };
 
-        if matches!(self.phase, Phase::Starting) {
-            let start = Quaternion::from_accelerometer(sample.accel_g).unwrap_or_default();
+        if let Phase::Starting { rest_accel_g } = self.phase {
+            let start = Quaternion::from_accelerometer(rest_accel_g.unwrap_or(sample.accel_g))
+                .unwrap_or_default();
             self.estimator.reset(start);
             self.translation_frame = start;
             self.phase = Phase::Running;

@@ -43,8 +43,7 @@ impl<S: Scalar> ImuSample<S> {
         let rate_limit = S::from_f32(MAX_RATE_DPS);
         let accel_limit = S::from_f32(MAX_ACCEL_G);
         let finite = |c: S, limit: S| {
-            // NaN fails every comparison: it is the only value unequal to itself.
-            if c != c {
+            if c.is_nan() {
                 S::ZERO
             } else {
                 c.clamp_to(-limit, limit)

@@ -45,6 +45,8 @@ pub trait Scalar:
     fn from_i32(value: i32) -> Self;
     /// A duration in microseconds, converted to seconds.
     fn from_micros(us: u32) -> Self;
+    /// Whether the value is not a number (never, for fixed point).
+    fn is_nan(self) -> bool;
     /// Square root; zero for negative input.
     fn sqrt(self) -> Self;
     /// Four-quadrant arctangent of `self / x` in radians, in [-π, π]; zero when
@@ -113,6 +115,10 @@ impl Scalar for f32 {
     #[inline(always)]
     fn from_micros(us: u32) -> Self {
         us as f32 * 1e-6
+    }
+    #[inline(always)]
+    fn is_nan(self) -> bool {
+        f32::is_nan(self)
     }
     #[inline]
     fn sqrt(self) -> Self {

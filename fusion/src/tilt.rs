@@ -85,8 +85,8 @@ pub struct Innovation<S> {
     /// The tilt error ([`tilt_error_deg`]), its norm limited to the
     /// reference's `innovation_limit_deg`, degrees.
     pub error_deg: Vec3<S>,
-    /// Whether the limit cut the error down.
-    pub limited: bool,
+    /// The tilt error before the limit, degrees.
+    pub raw_error_deg: Vec3<S>,
 }
 
 impl<S: Scalar> GravityReference<S> {
@@ -101,7 +101,10 @@ impl<S: Scalar> GravityReference<S> {
         } else {
             raw_error_deg
         };
-        Some(Innovation { error_deg, limited })
+        Some(Innovation {
+            error_deg,
+            raw_error_deg,
+        })
     }
 }
 
@@ -133,7 +136,8 @@ mod tests {
         let t = accelerometer_tilt(Vec3::new(0.0f32, 0.5, 0.866_025_4));
         assert!(close(t.roll_deg, 30.0) && close(t.pitch_deg, 0.0));
         // Nose up 45° about y: up in body = (−sin 45°, 0, cos 45°).
-        let t = accelerometer_tilt(Vec3::new(-0.707_106_8f32, 0.0, 0.707_106_8));
+        let half = core::f32::consts::FRAC_1_SQRT_2;
+        let t = accelerometer_tilt(Vec3::new(-half, 0.0, half));
         assert!(close(t.pitch_deg, 45.0) && close(t.roll_deg, 0.0));
         // Rolled 120°: beyond atan's ±90°.
         let t = accelerometer_tilt(Vec3::new(0.0f32, 0.866_025_4, -0.5));
@@ -172,12 +176,12 @@ mod tests {
         let accel = Vec3::new(0.0, roll.sin(), roll.cos());
         let innovation = reference.innovation(Quaternion::IDENTITY, accel).unwrap();
         assert!(close(innovation.error_deg.x, 2.0));
-        assert!(innovation.limited);
+        assert!(close(innovation.raw_error_deg.x, 30.0));
         let unlimited = GravityReference {
             innovation_limit_deg: 0.0,
         };
         let innovation = unlimited.innovation(Quaternion::IDENTITY, accel).unwrap();
-        assert!(!innovation.limited && close(innovation.error_deg.x, 30.0));
+        assert!(close(innovation.error_deg.x, 30.0));
     }
 
     #[test]

@@ -201,11 +201,25 @@ pub fn parse_script(text: &str) -> Result<Script, ScriptError> {
                 .and_then(|w| axis_index(w))
                 .ok_or_else(|| err("axis must be x, y or z".into()))
         };
+        const SETTINGS: [&str; 11] = [
+            "rate_hz",
+            "gyro_fs_dps",
+            "accel_fs_g",
+            "bandwidth_hz",
+            "seed",
+            "gyro_noise_dps_rthz",
+            "accel_noise_g_rthz",
+            "gyro_bias_dps",
+            "accel_offset_g",
+            "gyro_bias_walk_dps_rts",
+            "accel_bias_walk_g_rts",
+        ];
         let arity = match words[0] {
             "rest" => 2,
             "wobble" => 3,
             "rotate" | "move" | "vibrate" => 4,
-            _ => 2,
+            setting if SETTINGS.contains(&setting) => 2,
+            other => return Err(err(format!("unknown command {other:?}"))),
         };
         if words.len() != arity {
             return Err(err(format!("{} takes {} argument(s)", words[0], arity - 1)));
@@ -253,8 +267,7 @@ pub fn parse_script(text: &str) -> Result<Script, ScriptError> {
             "wobble" => {
                 let duration = positive(1)?;
                 let peak = positive(2)?;
-                let random =
-                    motion_random.get_or_insert_with(|| Random(sensor.seed ^ 0x5EED_0F_A11));
+                let random = motion_random.get_or_insert(Random(sensor.seed ^ 0x0005_EED0_FA11));
                 let mut terms = [[(0.0, 0.0, 0.0); 3]; 3];
                 for axis_terms in &mut terms {
                     for term in axis_terms.iter_mut() {

@@ -62,6 +62,10 @@ enum Command {
         /// Calibrate the gyro only (see `replay --no-accel-calib`).
         #[arg(long)]
         no_accel_calib: bool,
+        /// Run every mode with the noise gate (the thesis's optimization mode,
+        /// which also resets the velocity at rest).
+        #[arg(long)]
+        gate: bool,
     },
 }
 
@@ -143,6 +147,7 @@ fn run(command: Command) -> Result<(), String> {
             input,
             calib,
             no_accel_calib,
+            gate,
         } => {
             let fixture = read_fixture(&input)?;
             println!("{}: {} samples", input.display(), fixture.rows.len());
@@ -154,6 +159,7 @@ fn run(command: Command) -> Result<(), String> {
                 let options = ReplayOptions {
                     calibration_s: calib,
                     calibrate_accel: !no_accel_calib,
+                    gate,
                     ..ReplayOptions::new(mode)
                 };
                 let outputs = replay::run(&fixture, &options);
@@ -175,7 +181,12 @@ fn run(command: Command) -> Result<(), String> {
             }
             println!(
                 "drift = |value(calib + 61 s) − value(calib + 1 s)| (thesis Chapter 4); \
-                 RMSE over valid rows with ground truth"
+                 RMSE over valid rows with ground truth; noise gate {}",
+                if gate {
+                    "on"
+                } else {
+                    "off (--gate resets the velocity at rest)"
+                }
             );
             Ok(())
         }

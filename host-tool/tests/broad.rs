@@ -1,0 +1,116 @@
+//! The six real BROAD trials (optical ground truth): each estimator's
+//! inclination RMSE beside the public filters' figures from the dataset's
+//! README, and kalman and cf1 must beat the per-axis Kalman and complementary
+//! filters there on every trial.
+
+mod common;
+
+use fusion::PipelineConfig;
+use host_tool::fixture;
+use host_tool::metrics::inclination_rmse;
+use host_tool::replay::{self, Mode, ReplayOptions};
+
+/// From `shared/datasets/broad/README.md`: trial, VQF, Madgwick, Fusion,
+/// per-axis Kalman, per-axis complementary (k = 0.98), degrees.
+const PUBLIC: [(&str, [f64; 5]); 6] = [
+    (
+        "01_undisturbed_slow_rotation_A",
+        [0.60, 0.72, 0.68, 7.18, 5.58],
+    ),
+    (
+        "06_undisturbed_fast_rotation_A",
+        [0.80, 1.03, 1.17, 7.47, 7.97],
+    ),
+    (
+        "10_undisturbed_slow_translation_A",
+        [0.30, 1.26, 1.61, 10.58, 9.60],
+    ),
+    (
+        "15_undisturbed_fast_translation_A",
+        [0.47, 3.27, 15.16, 36.34, 37.94],
+    ),
+    ("24_disturbed_tapping_A", [0.61, 1.31, 1.09, 10.56, 8.61]),
+    (
+        "28_disturbed_stationary_magnet_A",
+        [1.21, 2.29, 4.77, 53.30, 44.86],
+    ),
+];
+
+const MODES: [Mode; 4] = [
+    Mode::AverageSubtraction,
+    Mode::Complementary1,
+    Mode::Complementary2,
+    Mode::Kalman,
+];
+
+fn config(mode: Mode) -> PipelineConfig {
+    PipelineConfig {
+        // The trials begin with over 30 s at rest, but not level: calibrate the
+        // gyroscope only.
+        calibrate_accel: false,
+        ..ReplayOptions::new(mode).config()
+    }
+}
+
+#[test]
+fn kalman_and_cf1_beat_the_per_axis_filters_on_every_trial() {
+    let dir = common::broad_dir();
+    println!(
+        "inclination RMSE, degrees (public figures from {}/README.md)",
+        dir.display()
+    );
+    println!(
+        "{:<36} {:>7} {:>7} {:>7} {:>7} | {:>5} {:>8} {:>6} {:>9} {:>7}",
+        "trial",
+        "avgsub",
+        "cf1",
+        "cf2",
+        "kalman",
+        "VQF",
+        "Madgwick",
+        "Fusion",
+        "axisKalm",
+        "axisCF"
+    );
+    let mut failures = Vec::new();
+    let mut sums = [0.0; 4];
+    for (trial, public) in PUBLIC {
+        let path = dir.join(format!("{trial}.csv"));
+        let recording = fixture::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let rmse: Vec<f64> = MODES
+            .iter()
+            .map(|&mode| {
+                let outputs = replay::run_with_config(&recording, config(mode));
+                inclination_rmse(&recording, &outputs).expect("trials have scored rows")
+            })
+            .collect();
+        for (sum, r) in sums.iter_mut().zip(&rmse) {
+            *sum += r / PUBLIC.len() as f64;
+        }
+        println!(
+            "{trial:<36} {:>7.2} {:>7.2} {:>7.2} {:>7.2} | {:>5.2} {:>8.2} {:>6.2} {:>9.2} {:>7.2}",
+            rmse[0],
+            rmse[1],
+            rmse[2],
+            rmse[3],
+            public[0],
+            public[1],
+            public[2],
+            public[3],
+            public[4]
+        );
+        let per_axis_best = public[3].min(public[4]);
+        for (name, value) in [("cf1", rmse[1]), ("kalman", rmse[3])] {
+            if value >= per_axis_best {
+                failures.push(format!(
+                    "{trial}: {name} {value:.2}° ≥ per-axis {per_axis_best:.2}°"
+                ));
+            }
+        }
+    }
+    println!(
+        "{:<36} {:>7.2} {:>7.2} {:>7.2} {:>7.2} | {:>5.2} {:>8.2} {:>6.2} {:>9.2} {:>7.2}",
+        "mean", sums[0], sums[1], sums[2], sums[3], 0.67, 1.65, 4.08, 20.91, 19.09
+    );
+    assert!(failures.is_empty(), "{failures:#?}");
+}

@@ -1,0 +1,239 @@
+//! The thesis's motion test (4.2) and the harder motions: rotate and return,
+//! random rotation, pitch through 90°, roll through 180°, and translation.
+
+mod common;
+
+use fusion::direction::Direction;
+use fusion::{PipelineOutput, Quaternion};
+use host_tool::fixture::Fixture;
+use host_tool::metrics::{inclination_rmse, index_at};
+use host_tool::replay::{self, Mode, ReplayOptions};
+
+const ESTIMATORS: [Mode; 4] = [
+    Mode::AverageSubtraction,
+    Mode::Complementary1,
+    Mode::Complementary2,
+    Mode::Kalman,
+];
+
+fn run(fixture: &Fixture, mode: Mode) -> Vec<PipelineOutput<f32>> {
+    replay::run(fixture, &ReplayOptions::new(mode))
+}
+
+fn truth_at(fixture: &Fixture, i: usize) -> Quaternion<f32> {
+    fixture.rows[i]
+        .truth_quaternion()
+        .expect("generated fixtures carry truth")
+}
+
+#[test]
+fn every_estimator_returns_to_its_start_after_each_rotation() {
+    // rotations.motion: rest 6; then for x, y, z: rotate 90° (2 s), rest 2,
+    // rotate back (2 s), rest 3. The device is back at rest at 12, 21, 30 s.
+    let fixture = common::load("rotations");
+    for mode in ESTIMATORS {
+        let out = run(&fixture, mode);
+        let start = out[index_at(&fixture, 5.5).unwrap()].orientation;
+        for (axis, back_s) in [("x", 12.5), ("y", 21.5), ("z", 30.5)] {
+            let back = out[index_at(&fixture, back_s).unwrap()].orientation;
+            let error = start.angle_to_deg(back);
+            println!(
+                "{:<7} after {axis}: {error:.3}° from the start",
+                mode.name()
+            );
+            assert!(
+                error <= 0.5,
+                "{} after the {axis} rotation: {error}°",
+                mode.name()
+            );
+        }
+        // And it really turned: 90° away halfway through each.
+        let turned = out[index_at(&fixture, 9.0).unwrap()].orientation;
+        assert!((start.angle_to_deg(turned) - 90.0).abs() < 2.0);
+    }
+}
+
+#[test]
+fn random_rotation_keeps_the_inclination_within_one_and_a_half_degrees() {
+    let fixture = common::load("random_rotation");
+    for mode in [Mode::Complementary1, Mode::Complementary2, Mode::Kalman] {
+        let rmse = inclination_rmse(&fixture, &run(&fixture, mode)).unwrap();
+        println!(
+            "random_rotation {:<7} inclination RMSE {rmse:.3}°",
+            mode.name()
+        );
+        assert!(rmse <= 1.5, "{}: {rmse}°", mode.name());
+    }
+}
+
+/// Largest change of orientation between consecutive outputs after
+/// calibration (which ends with a step: its outputs are the uncalibrated
+/// accelerometer's tilt), degrees.
+fn largest_step(out: &[PipelineOutput<f32>]) -> f32 {
+    out.windows(2)
+        .filter(|w| !w[0].calibrating)
+        .map(|w| w[0].orientation.angle_to_deg(w[1].orientation))
+        .fold(0.0, f32::max)
+}
+
+/// Largest orientation error against the truth after calibration, degrees.
+fn largest_error(fixture: &Fixture, out: &[PipelineOutput<f32>]) -> f32 {
+    out.iter()
+        .enumerate()
+        .filter(|(_, o)| !o.calibrating)
+        .map(|(i, o)| o.orientation.angle_to_deg(truth_at(fixture, i)))
+        .fold(0.0, f32::max)
+}
+
+fn all_finite(out: &[PipelineOutput<f32>]) -> bool {
+    out.iter().all(|o| {
+        let e = o.euler();
+        let q = o.orientation;
+        [e.roll_deg, e.pitch_deg, e.yaw_deg, q.w, q.x, q.y, q.z]
+            .iter()
+            .all(|v| v.is_finite())
+    })
+}
+
+#[test]
+fn pitch_through_ninety_degrees_has_no_jump_and_no_nan() {
+    // What each estimator does there: the quaternion turns smoothly through
+    // the vertical and back; in Euler angles pitch rises to 90° and falls back
+    // to 60° while roll and yaw each flip by 180° (the same orientation,
+    // written the other way round). The accelerometer-only estimate is the
+    // exception below: at the vertical its roll is undefined.
+    let fixture = common::load("pitch_past_90");
+    let peak = index_at(&fixture, 9.0).unwrap(); // 120° nose up
+    for mode in ESTIMATORS {
+        let out = run(&fixture, mode);
+        assert!(all_finite(&out), "{}", mode.name());
+        let step = largest_step(&out);
+        let error = largest_error(&fixture, &out);
+        let e = out[peak].euler();
+        println!(
+            "{:<7} largest step {step:.3}°, largest error {error:.3}°, at 120° nose up: roll {:.1} pitch {:.1} yaw {:.1}",
+            mode.name(),
+            e.roll_deg,
+            e.pitch_deg,
+            e.yaw_deg
+        );
+        assert!(step < 1.0, "{}: a {step}° jump", mode.name());
+        assert!(error < 2.0, "{}: {error}° off the truth", mode.name());
+        assert!((e.pitch_deg - 60.0).abs() < 2.0 && (e.roll_deg.abs() - 180.0).abs() < 2.0);
+        let max_pitch = out
+            .iter()
+            .map(|o| o.euler().pitch_deg)
+            .fold(f32::MIN, f32::max);
+        assert!(max_pitch > 85.0);
+    }
+    // The accelerometer alone cannot tell 60° from 120° nose up (both read
+    // the same x), so it only tracks the inclination; it still never fails.
+    let accel = run(&fixture, Mode::Accelerometer);
+    assert!(all_finite(&accel));
+}
+
+#[test]
+fn roll_through_one_eighty_degrees_wraps_without_a_jump() {
+    let fixture = common::load("roll_past_180");
+    for mode in ESTIMATORS {
+        let out = run(&fixture, mode);
+        assert!(all_finite(&out));
+        let step = largest_step(&out);
+        let error = largest_error(&fixture, &out);
+        let largest_roll_change = out
+            .windows(2)
+            .filter(|w| !w[0].calibrating)
+            .map(|w| {
+                fusion::scalar::wrap_degrees(w[1].euler().roll_deg - w[0].euler().roll_deg).abs()
+            })
+            .fold(0.0, f32::max);
+        println!("{:<7} largest step {step:.3}°, largest error {error:.3}°, roll change {largest_roll_change:.3}°", mode.name());
+        assert!(step < 1.0 && largest_roll_change < 1.0, "{}", mode.name());
+        assert!(error < 2.0, "{}: {error}°", mode.name());
+    }
+}
+
+/// The moves of a fixture from its ground truth: (start s, end s, axis, sign).
+fn moves(fixture: &Fixture) -> Vec<(f64, f64, Direction)> {
+    let mut found = Vec::new();
+    let mut start: Option<usize> = None;
+    for i in 1..fixture.rows.len() {
+        let p = |k: usize| fixture.rows[k].truth_position_m.unwrap();
+        let moving = (0..3).any(|a| (p(i)[a] - p(i - 1)[a]).abs() > 1e-9);
+        match (moving, start) {
+            (true, None) => start = Some(i - 1),
+            (false, Some(s)) => {
+                let delta: Vec<f64> = (0..3).map(|a| p(i)[a] - p(s)[a]).collect();
+                let axis = (0..3)
+                    .max_by(|&a, &b| delta[a].abs().total_cmp(&delta[b].abs()))
+                    .unwrap();
+                let label = format!(
+                    "{}{}",
+                    if delta[axis] > 0.0 { "+" } else { "-" },
+                    ["x", "y", "z"][axis]
+                );
+                found.push((
+                    fixture.rows[s].t_s,
+                    fixture.rows[i].t_s,
+                    Direction::from_label(&label).unwrap(),
+                ));
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    found
+}
+
+#[test]
+fn direction_names_every_move_within_three_tenths_of_a_second() {
+    let fixture = common::load("translation");
+    let found = moves(&fixture);
+    assert_eq!(found.len(), 6, "the fixture moves ± along x, y and z");
+    for mode in [Mode::Kalman, Mode::Complementary1, Mode::Complementary2] {
+        let options = ReplayOptions {
+            gate: true,
+            ..ReplayOptions::new(mode)
+        };
+        let out = replay::run(&fixture, &options);
+        for &(start, end, expected) in &found {
+            let first = (index_at(&fixture, start).unwrap()..index_at(&fixture, end).unwrap())
+                .find(|&i| out[i].direction != Direction::Rest)
+                .expect("a direction is named during the move");
+            let latency = fixture.rows[first].t_s - start;
+            println!(
+                "{:<7} move {:>2} at {start:.1} s: {} after {latency:.3} s",
+                mode.name(),
+                expected.label(),
+                out[first].direction.label()
+            );
+            assert_eq!(
+                out[first].direction,
+                expected,
+                "{} at {start} s",
+                mode.name()
+            );
+            assert!(latency <= 0.3, "{}: named after {latency} s", mode.name());
+            // Displacement over the move, against the truth.
+            let i0 = index_at(&fixture, start).unwrap();
+            let i1 = index_at(&fixture, end + 0.5).unwrap();
+            let moved = out[i1].displacement_m - out[i0].displacement_m;
+            let p = |k: usize| fixture.rows[k].truth_position_m.unwrap();
+            let truth: Vec<f64> = (0..3).map(|a| p(i1)[a] - p(i0)[a]).collect();
+            let error = ((moved.x as f64 - truth[0]).powi(2)
+                + (moved.y as f64 - truth[1]).powi(2)
+                + (moved.z as f64 - truth[2]).powi(2))
+            .sqrt();
+            assert!(
+                error < 0.03,
+                "{} move at {start} s: {error} m off",
+                mode.name()
+            );
+            assert_eq!(
+                out[i1].direction,
+                Direction::Rest,
+                "back at rest after the move"
+            );
+        }
+    }
+}

@@ -1,0 +1,118 @@
+//! The thesis's stationary test (4.1, Table 4.1) on the generated 3-minute
+//! recording, with its own metric: |value(61 s) − value(1 s)| per axis, the
+//! window starting when calibration ends.
+
+mod common;
+
+use host_tool::metrics::{stationary_drift, StationaryDrift};
+use host_tool::replay::{self, Mode, ReplayOptions};
+
+fn drift(name: &str, mode: Mode, gate: bool) -> StationaryDrift {
+    let fixture = common::load(name);
+    let options = ReplayOptions {
+        gate,
+        ..ReplayOptions::new(mode)
+    };
+    let outputs = replay::run(&fixture, &options);
+    stationary_drift(&fixture, &outputs, options.calibration_s as f64)
+        .expect("fixture is long enough")
+}
+
+#[test]
+fn fused_angles_beat_the_thesis_at_rest() {
+    println!(
+        "stationary.csv, no noise gate (thesis Table 4.1: kalman 0.279°, cf1 0.309°, cf2 0.288°)"
+    );
+    for mode in [Mode::Kalman, Mode::Complementary1, Mode::Complementary2] {
+        let d = drift("stationary", mode, false);
+        println!(
+            "{:<7} roll {:.4}° pitch {:.4}° yaw {:.4}° mean {:.4}°",
+            mode.name(),
+            d.roll_deg,
+            d.pitch_deg,
+            d.yaw_deg,
+            d.mean_angle_deg()
+        );
+        assert!(
+            d.roll_deg <= 0.05,
+            "{}: roll drift {}",
+            mode.name(),
+            d.roll_deg
+        );
+        assert!(
+            d.pitch_deg <= 0.05,
+            "{}: pitch drift {}",
+            mode.name(),
+            d.pitch_deg
+        );
+        assert!(
+            d.yaw_deg <= 0.25,
+            "{}: yaw drift {}",
+            mode.name(),
+            d.yaw_deg
+        );
+        assert!(
+            d.mean_angle_deg() <= 0.1,
+            "{}: mean {}",
+            mode.name(),
+            d.mean_angle_deg()
+        );
+    }
+}
+
+#[test]
+fn displacement_stays_put_with_the_zero_velocity_rule() {
+    // Translation needs the thesis's optimization mode (Listing 3.3): without
+    // it, double integration of the sensor's bias walk drifts (printed below).
+    for mode in [Mode::Kalman, Mode::Complementary1, Mode::Complementary2] {
+        let gated = drift("stationary", mode, true);
+        let ungated = drift("stationary", mode, false);
+        println!(
+            "{:<7} displacement over 60 s: {:.5} m with the gate, {:.3} m without (thesis high-pass: 0.155 m)",
+            mode.name(),
+            gated.displacement_m,
+            ungated.displacement_m
+        );
+        assert!(
+            gated.displacement_m <= 0.01,
+            "{}: {} m",
+            mode.name(),
+            gated.displacement_m
+        );
+        assert!(gated.mean_angle_deg() <= 0.1);
+    }
+}
+
+#[test]
+fn raw_integration_drifts_and_average_subtraction_removes_most_of_it() {
+    let raw = drift("stationary", Mode::Raw, false);
+    let avgsub = drift("stationary", Mode::AverageSubtraction, false);
+    println!(
+        "raw mean {:.3}°, avgsub mean {:.3}° (thesis: 115.159°, 1.018°)",
+        raw.mean_angle_deg(),
+        avgsub.mean_angle_deg()
+    );
+    assert!(
+        raw.mean_angle_deg() > 10.0,
+        "the fixture has a turn-on bias to drift on"
+    );
+    assert!(avgsub.mean_angle_deg() < 0.05 * raw.mean_angle_deg());
+}
+
+#[test]
+fn vibration_does_not_shake_the_fused_angles() {
+    for mode in [Mode::Kalman, Mode::Complementary1, Mode::Complementary2] {
+        let d = drift("vibration", mode, false);
+        println!(
+            "vibration.csv {:<7} mean drift {:.4}°",
+            mode.name(),
+            d.mean_angle_deg()
+        );
+        assert!(
+            d.mean_angle_deg() <= 0.2,
+            "{}: {}",
+            mode.name(),
+            d.mean_angle_deg()
+        );
+    }
+}
