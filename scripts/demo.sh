@@ -1,13 +1,20 @@
 #!/usr/bin/env bash
-# The main job, as far as it goes today: a recorded motion replayed through the
-# `fusion` pipeline on the host, and the thesis's error table. (The firmware in
-# the simulator takes this place once the firmware issue lands.)
+# The main job, as far as it goes today: the real firmware running in the
+# cycle-accurate simulator against a simulated MPU-6050 that replays a
+# recorded motion (its serial readout), then the same motion fused by the
+# `fusion` pipeline on the host, and the thesis's error table.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
+(cd firmware-avr && cargo build --quiet --release)
 cargo build --quiet --release -p host-tool
 tool=target/release/host-tool
 mkdir -p target/demo
+
+printf '\n== The firmware (ATmega328P in simavr) reading a simulated MPU-6050, 2 s\n'
+"$tool" sim fixtures/rotations.csv --seconds 2 > target/demo/firmware-serial.txt
+head -n 14 target/demo/firmware-serial.txt
+printf '  … (%s lines in target/demo/firmware-serial.txt)\n' "$(wc -l < target/demo/firmware-serial.txt)"
 
 printf '\n== Rotate 90° about x, y and z and back (thesis 4.2), Kalman mode\n'
 "$tool" replay fixtures/rotations.csv --mode kalman --out target/demo/rotations-kalman.csv

@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # Every test of imu-fusion, on a fresh machine too: installs what is missing,
 # checks formatting and lints, builds `fusion` for the AVR and a Cortex-M4F,
-# builds the firmware and prints its size, then runs every cargo test (fusion
-# unit and property tests, host-tool tests on the fixtures and the BROAD trials).
+# builds the firmware and prints its size, then runs every cargo test: fusion
+# unit and property tests, the mpu6050 driver against exact bus transactions,
+# host-tool tests on the fixtures and the BROAD trials, and the firmware ELF
+# in simavr against the simulated MPU-6050.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -11,6 +13,7 @@ step() { printf '\n== %s\n' "$*"; }
 
 step "formatting"
 cargo fmt --all -- --check
+(cd firmware-avr && cargo fmt -- --check)
 
 step "lints"
 cargo clippy --workspace --all-targets --quiet -- -D warnings
@@ -21,8 +24,8 @@ RUSTFLAGS="-C target-cpu=atmega328p" cargo +nightly build --quiet -p fusion --no
 cargo +nightly build --quiet -p fusion --target thumbv7em-none-eabihf -Zbuild-std=core --release \
   --target-dir target/cross
 
-step "firmware (avr-none, release)"
-(cd firmware-avr && cargo build --quiet --release)
+step "firmware (avr-none, release): lints, build, size"
+(cd firmware-avr && cargo clippy --quiet --release -- -D warnings && cargo build --quiet --release)
 avr-size firmware-avr/target/avr-none/release/firmware-avr.elf
 
 step "cargo test"

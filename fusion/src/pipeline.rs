@@ -220,6 +220,18 @@ impl<S: Scalar, const MEDIAN_N: usize> Pipeline<S, MEDIAN_N> {
         matches!(self.phase, Phase::Calibrating { .. })
     }
 
+    /// How far the calibration window is, 0–100 %, while it is recorded.
+    pub fn calibration_progress_percent(&self) -> Option<u8> {
+        match self.phase {
+            Phase::Calibrating { elapsed_us, .. } => {
+                // u32 only: 64-bit division is slow and fragile on the AVR.
+                let per_percent = (self.calibration_window_us / 100).max(1);
+                Some((elapsed_us / per_percent).min(100) as u8)
+            }
+            _ => None,
+        }
+    }
+
     /// Number of gaps between samples that were longer than `max_dt_s` (or
     /// went back in time by less than a wrap) and were integrated as `max_dt_s`.
     pub fn clamped_gaps(&self) -> u32 {
@@ -422,11 +434,17 @@ mod tests {
             ..PipelineConfig::default()
         });
         let mut t = 0;
+        let mut previous_percent = 0;
         while p.is_calibrating() {
+            let percent = p.calibration_progress_percent().unwrap();
+            assert!(percent >= previous_percent && percent < 100, "{percent}");
+            previous_percent = percent;
             let out = p.update(level(t, [1.0, -2.0, 3.0]));
             assert!(out.calibrating);
             t += 10_000;
         }
+        assert!(previous_percent >= 98);
+        assert_eq!(p.calibration_progress_percent(), None);
         let cal = p.calibration().unwrap();
         assert!((cal.gyro_bias_dps - Vec3::new(1.0, -2.0, 3.0)).norm() < 1e-5);
         let mut out = p.update(level(t, [1.0, -2.0, 3.0]));

@@ -3,7 +3,7 @@
 
 use clap::{Parser, Subcommand};
 use host_tool::replay::{self, Mode, ReplayOptions};
-use host_tool::{fixture, generate, metrics};
+use host_tool::{fixture, generate, metrics, sim};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -50,6 +50,30 @@ enum Command {
         /// Output fixture CSV.
         #[arg(long)]
         out: PathBuf,
+    },
+    /// Run the real firmware in the simulator (simavr) with a simulated MPU-6050
+    /// replaying a fixture, and show its serial output as it comes.
+    Sim {
+        /// Fixture the simulated sensor replays.
+        fixture: PathBuf,
+        /// Simulated seconds to run.
+        #[arg(long, default_value_t = 10.0)]
+        seconds: f64,
+        /// Firmware ELF (default: the release build of firmware-avr).
+        #[arg(long)]
+        elf: Option<PathBuf>,
+        /// Fault: no sensor on the bus.
+        #[arg(long)]
+        absent: bool,
+        /// Fault: the sensor disappears at FROM s and comes back at TO s.
+        #[arg(long, value_name = "FROM,TO", value_parser = parse_span)]
+        vanish: Option<(f64, f64)>,
+        /// Fault: the sensor reads all 0xFF between FROM s and TO s.
+        #[arg(long, value_name = "FROM,TO", value_parser = parse_span)]
+        ones: Option<(f64, f64)>,
+        /// Fault: WHO_AM_I answers this (0x70, 0x72, 0x98 are clones).
+        #[arg(long, value_parser = parse_byte)]
+        who_am_i: Option<u8>,
     },
     /// Print the thesis's error table (Table 4.1) for a stationary fixture, and
     /// the inclination RMSE of every mode when it has ground truth.
@@ -143,6 +167,43 @@ fn run(command: Command) -> Result<(), String> {
             );
             Ok(())
         }
+        Command::Sim {
+            fixture,
+            seconds,
+            elf,
+            absent,
+            vanish,
+            ones,
+            who_am_i,
+        } => {
+            let recording = read_fixture(&fixture)?;
+            let faults = sim::Faults {
+                absent,
+                vanish,
+                ones,
+                who_am_i,
+            };
+            let elf = elf.unwrap_or_else(sim::default_elf);
+            let mut simulation = sim::Simulation::new(&elf, recording, faults)?;
+            let started = std::time::Instant::now();
+            let mut stdout = std::io::stdout();
+            simulation.run_for(seconds, |bytes| {
+                use std::io::Write;
+                let _ = stdout.write_all(bytes);
+                let _ = stdout.flush();
+            });
+            let activity = simulation.sensor().activity().clone();
+            eprintln!(
+                "host-tool sim: {:.1} s simulated in {:.1} s; sensor made {} samples, the firmware read {} ({} overwritten unread); {} resets",
+                simulation.now_s(),
+                started.elapsed().as_secs_f64(),
+                activity.samples_made,
+                activity.samples_read,
+                activity.samples_overwritten,
+                simulation.resets()
+            );
+            Ok(())
+        }
         Command::Report {
             input,
             calib,
@@ -191,6 +252,22 @@ fn run(command: Command) -> Result<(), String> {
             Ok(())
         }
     }
+}
+
+/// `FROM,TO` in seconds.
+fn parse_span(text: &str) -> Result<(f64, f64), String> {
+    let (from, to) = text.split_once(',').ok_or("expected FROM,TO")?;
+    let number = |s: &str| s.trim().parse::<f64>().map_err(|e| format!("{s:?}: {e}"));
+    Ok((number(from)?, number(to)?))
+}
+
+/// A byte, decimal or 0x-hexadecimal.
+fn parse_byte(text: &str) -> Result<u8, String> {
+    match text.strip_prefix("0x") {
+        Some(hex) => u8::from_str_radix(hex, 16),
+        None => text.parse(),
+    }
+    .map_err(|e| format!("{text:?}: {e}"))
 }
 
 fn read_fixture(path: &std::path::Path) -> Result<fixture::Fixture, String> {

@@ -1,0 +1,28 @@
+//! Key commands. The thesis's mode keys (Table 3.1) arrive with the on-chip
+//! fusion; these are the ones the raw readout has.
+
+/// What a key asks for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Command {
+    /// `B`: back to the status view (banner and configuration).
+    Status,
+    /// `E`: end: stop streaming lines; pressed again, resume.
+    End,
+    /// `?`: list the keys.
+    Help,
+}
+
+impl Command {
+    /// The command of a received byte (either case), if any.
+    pub fn from_key(byte: u8) -> Option<Self> {
+        Some(match byte.to_ascii_uppercase() {
+            b'B' => Command::Status,
+            b'E' => Command::End,
+            b'?' | b'H' => Command::Help,
+            _ => return None,
+        })
+    }
+}
+
+/// The help text for `?`.
+pub const HELP: &str = "keys: B status, E end/resume lines, ? help\r\n";

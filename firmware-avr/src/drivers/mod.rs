@@ -1,0 +1,9 @@
+//! Drivers for the ATmega328P peripherals the firmware uses, on the
+//! avr-device PAC. All `unsafe` of the firmware lives in this module.
+
+pub mod clock;
+pub mod exint;
+pub mod stack;
+pub mod twi;
+pub mod usart;
+pub mod watchdog;

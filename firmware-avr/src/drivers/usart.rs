@@ -1,0 +1,172 @@
+//! USART0, interrupt-driven both ways: a transmit ring buffer drained by the
+//! data-register-empty interrupt, so printing never stalls sampling, and a
+//! receive buffer filled by the receive interrupt, for key commands. The main
+//! loop never polls the status register (which also keeps simavr from
+//! throttling to wall-clock time).
+
+use avr_device::atmega328p::USART0;
+use avr_device::interrupt::{self, Mutex};
+use core::cell::RefCell;
+use heapless::Deque;
+
+/// Transmit buffer size, bytes: several output lines.
+pub const TX_CAPACITY: usize = 160;
+/// Receive buffer size, bytes: a burst of typed keys.
+pub const RX_CAPACITY: usize = 16;
+
+static TX: Mutex<RefCell<Deque<u8, TX_CAPACITY>>> = Mutex::new(RefCell::new(Deque::new()));
+static RX: Mutex<RefCell<Deque<u8, RX_CAPACITY>>> = Mutex::new(RefCell::new(Deque::new()));
+
+/// Baud rates of the port (U2X mode on a 16 MHz Uno).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Baud {
+    /// 115200 (117647 actual, +2.1 %, as on every 16 MHz Arduino).
+    B115200,
+}
+
+impl Baud {
+    /// UBRR0 in double-speed mode: 16 MHz / (8·baud) − 1.
+    const fn ubrr(self) -> u16 {
+        match self {
+            Baud::B115200 => 16,
+        }
+    }
+}
+
+/// The serial port; it owns USART0 (the interrupts reach it by address).
+pub struct Serial {
+    _usart: USART0,
+}
+
+impl Serial {
+    /// Configures 8N1 at `baud` and enables both directions and the receive
+    /// interrupt.
+    pub fn new(usart: USART0, baud: Baud) -> Self {
+        usart.ubrr0().write(|w| w.set(baud.ubrr()));
+        usart.ucsr0a().write(|w| w.u2x0().set_bit());
+        usart
+            .ucsr0b()
+            .write(|w| w.txen0().set_bit().rxen0().set_bit().rxcie0().set_bit());
+        Serial { _usart: usart }
+    }
+
+    /// Queues as much of `bytes` as fits; returns how many were queued.
+    pub fn try_write(&mut self, bytes: &[u8]) -> usize {
+        let queued = interrupt::free(|cs| {
+            let mut tx = TX.borrow(cs).borrow_mut();
+            bytes
+                .iter()
+                .take_while(|&&b| tx.push_back(b).is_ok())
+                .count()
+        });
+        if queued > 0 {
+            start_transmitting();
+        }
+        queued
+    }
+
+    /// Free space in the transmit buffer, bytes.
+    pub fn free_space(&self) -> usize {
+        interrupt::free(|cs| TX_CAPACITY - TX.borrow(cs).borrow().len())
+    }
+
+    /// Queues all of `bytes`, waiting for room when the buffer is full. For
+    /// start-up text and replies to keys, never in the sampling path.
+    pub fn write_blocking(&mut self, mut bytes: &[u8]) {
+        while !bytes.is_empty() {
+            let queued = self.try_write(bytes);
+            bytes = &bytes[queued..];
+        }
+    }
+
+    /// Waits until everything queued has been handed to the hardware.
+    pub fn flush(&mut self) {
+        while interrupt::free(|cs| !TX.borrow(cs).borrow().is_empty()) {}
+    }
+
+    /// The next received byte, if any.
+    pub fn read_byte(&mut self) -> Option<u8> {
+        interrupt::free(|cs| RX.borrow(cs).borrow_mut().pop_front())
+    }
+}
+
+/// Lets the data-register-empty interrupt drain the buffer.
+fn start_transmitting() {
+    // SAFETY: setting UDRIE0 only; the ISR clears it when the buffer is empty.
+    let usart = unsafe { &*USART0::ptr() };
+    interrupt::free(|_| usart.ucsr0b().modify(|_, w| w.udrie0().set_bit()));
+}
+
+impl ufmt::uWrite for Serial {
+    type Error = core::convert::Infallible;
+    fn write_str(&mut self, s: &str) -> Result<(), Self::Error> {
+        self.write_blocking(s.as_bytes());
+        Ok(())
+    }
+}
+
+impl embedded_io::ErrorType for Serial {
+    type Error = core::convert::Infallible;
+}
+
+impl embedded_io::Write for Serial {
+    /// Queues what fits without waiting, at least one byte (waiting for room
+    /// for that one if the buffer is full).
+    fn write(&mut self, bytes: &[u8]) -> Result<usize, Self::Error> {
+        if bytes.is_empty() {
+            return Ok(0);
+        }
+        loop {
+            let queued = self.try_write(bytes);
+            if queued > 0 {
+                return Ok(queued);
+            }
+        }
+    }
+    fn flush(&mut self) -> Result<(), Self::Error> {
+        Serial::flush(self);
+        Ok(())
+    }
+}
+
+impl embedded_io::Read for Serial {
+    /// Returns the bytes received so far (at least one, waiting for it).
+    fn read(&mut self, buffer: &mut [u8]) -> Result<usize, Self::Error> {
+        if buffer.is_empty() {
+            return Ok(0);
+        }
+        loop {
+            let count = interrupt::free(|cs| {
+                let mut rx = RX.borrow(cs).borrow_mut();
+                buffer
+                    .iter_mut()
+                    .map_while(|slot| rx.pop_front().map(|b| *slot = b))
+                    .count()
+            });
+            if count > 0 {
+                return Ok(count);
+            }
+        }
+    }
+}
+
+#[avr_device::interrupt(atmega328p)]
+fn USART_UDRE() {
+    // SAFETY: the ISR owns UDR0 and UDRIE0 while it runs.
+    let usart = unsafe { &*USART0::ptr() };
+    interrupt::free(|cs| match TX.borrow(cs).borrow_mut().pop_front() {
+        Some(byte) => usart.udr0().write(|w| w.set(byte)),
+        None => usart.ucsr0b().modify(|_, w| w.udrie0().clear_bit()),
+    });
+}
+
+#[avr_device::interrupt(atmega328p)]
+fn USART_RX() {
+    // SAFETY: reading UDR0 is the ISR's job; it clears the interrupt.
+    let usart = unsafe { &*USART0::ptr() };
+    let byte = usart.udr0().read().bits();
+    interrupt::free(|cs| {
+        // A full buffer drops the key: the user can press it again.
+        let _ = RX.borrow(cs).borrow_mut().push_back(byte);
+    });
+}

@@ -1,0 +1,291 @@
+//! The real firmware ELF in simavr with the simulated MPU-6050: what it writes
+//! to the sensor, what it prints, how it survives faults, and its budgets.
+//! The ELF is the release build of `firmware-avr` (scripts/test.sh builds it).
+
+mod common;
+
+use host_tool::sim::{default_elf, Faults, Simulation};
+use std::collections::HashMap;
+
+fn simulate(faults: Faults, seconds: f64) -> Simulation {
+    let mut simulation =
+        Simulation::new(&default_elf(), common::load("rotations"), faults).unwrap();
+    simulation.run_for(seconds, |_| {});
+    simulation
+}
+
+/// The `label:value` pairs of a Serial Plotter line.
+fn fields(line: &str) -> HashMap<&str, &str> {
+    line.split(',')
+        .filter_map(|pair| pair.split_once(':'))
+        .collect()
+}
+
+fn data_lines(text: &str) -> Vec<HashMap<&str, &str>> {
+    text.lines()
+        .filter(|l| l.starts_with("t_ms:"))
+        .map(fields)
+        .collect()
+}
+
+fn number(fields: &HashMap<&str, &str>, key: &str) -> i64 {
+    fields[key]
+        .parse()
+        .unwrap_or_else(|_| panic!("{key} in {fields:?}"))
+}
+
+#[test]
+fn the_banner_tells_version_configuration_and_ram() {
+    let simulation = simulate(Faults::default(), 0.5);
+    let text = simulation.output_text();
+    assert!(text.starts_with("imu-fusion firmware-avr "), "{text}");
+    assert!(
+        text.contains("config: rate 200 Hz, dlpf 3, gyro +-250 dps, accel +-2 g"),
+        "{text}"
+    );
+    assert!(text.contains("sensor: MPU-6050 ready"), "{text}");
+    assert!(!text.contains("error"), "{text}");
+}
+
+#[test]
+fn the_sensor_is_reset_woken_and_configured_as_intended() {
+    let simulation = simulate(Faults::default(), 0.5);
+    let sensor = simulation.sensor();
+    let writes: Vec<(u8, u8)> = sensor
+        .activity()
+        .writes
+        .iter()
+        .map(|&(_, r, v)| (r, v))
+        .collect();
+    assert_eq!(
+        writes,
+        [
+            (0x6B, 0x80),
+            (0x6B, 0x01),
+            (0x19, 4),
+            (0x1A, 3),
+            (0x1B, 0x00),
+            (0x1C, 0x00),
+            (0x37, 0x00),
+            (0x38, 0x01)
+        ],
+        "reset, wake on the PLL, 200 Hz, DLPF 44 Hz, ±250 °/s, ±2 g, INT pulse, data-ready"
+    );
+    assert!(!sensor.is_asleep());
+    assert_eq!(sensor.sample_rate_hz(), 200.0);
+}
+
+#[test]
+fn every_sample_is_read_at_200_hz_for_a_minute() {
+    let simulation = simulate(Faults::default(), 60.0);
+    let activity = simulation.sensor().activity().clone();
+    println!(
+        "60 s at 200 Hz: {} samples made, {} read, {} overwritten",
+        activity.samples_made, activity.samples_read, activity.samples_overwritten
+    );
+    assert!(activity.samples_made >= 11_900, "{activity:?}");
+    assert_eq!(activity.samples_overwritten, 0, "a sample was missed");
+    assert!(
+        activity.samples_made - activity.samples_read <= 1,
+        "{activity:?}"
+    );
+    let text = simulation.output_text();
+    let lines = data_lines(&text);
+    let last = lines.last().unwrap();
+    assert_eq!(number(last, "missed"), 0);
+    // Lines at 20 Hz: one per ten samples, 50 ms apart.
+    let times: Vec<i64> = lines.iter().map(|l| number(l, "t_ms")).collect();
+    assert!(
+        times.windows(2).all(|w| (w[1] - w[0] - 50).abs() <= 1),
+        "{times:?}"
+    );
+    assert_eq!(simulation.resets(), 0);
+}
+
+#[test]
+fn printed_readings_are_exactly_the_samples_the_sensor_served() {
+    let simulation = simulate(Faults::default(), 3.0);
+    let text = simulation.output_text();
+    let sensor = simulation.sensor();
+    let served = sensor.served();
+    let lines = data_lines(&text);
+    assert!(lines.len() >= 50);
+    for line in lines {
+        let n = number(&line, "n") as usize;
+        let raw = fusion::RawSample::from_burst(&served[n - 1].bytes);
+        let printed = ["ax", "ay", "az", "gx", "gy", "gz"].map(|k| number(&line, k) as i16);
+        assert_eq!(printed[..3], raw.accel_lsb, "sample {n}");
+        assert_eq!(printed[3..], raw.gyro_lsb, "sample {n}");
+        assert_eq!(number(&line, "temp") as i16, raw.temperature_lsb);
+    }
+}
+
+#[test]
+fn an_absent_sensor_is_reported_every_second_without_a_hang() {
+    let simulation = simulate(
+        Faults {
+            absent: true,
+            ..Faults::default()
+        },
+        3.5,
+    );
+    let text = simulation.output_text();
+    let errors = text
+        .lines()
+        .filter(|l| l.starts_with("error: no sensor at 0x68"))
+        .count();
+    assert_eq!(errors, 4, "at 0, 1, 2 and 3 s:\n{text}");
+    assert_eq!(simulation.resets(), 0);
+}
+
+#[test]
+fn a_sensor_that_vanishes_is_reported_and_picked_up_again() {
+    let simulation = simulate(
+        Faults {
+            vanish: Some((2.0, 3.0)),
+            ..Faults::default()
+        },
+        5.0,
+    );
+    let text = simulation.output_text();
+    let lost = text.find("error: sensor sends no samples").expect(&text);
+    let back = text[lost..]
+        .find("sensor: MPU-6050 ready")
+        .expect("it comes back")
+        + lost;
+    assert!(
+        text[back..]
+            .lines()
+            .filter(|l| l.starts_with("t_ms:"))
+            .count()
+            > 20,
+        "lines resume:\n{text}"
+    );
+    let lines = data_lines(&text);
+    let resumed = lines
+        .iter()
+        .map(|l| number(l, "t_ms"))
+        .find(|&t| t > 3000)
+        .unwrap();
+    assert!(resumed < 4200, "resumed at {resumed} ms");
+    assert_eq!(simulation.resets(), 0);
+}
+
+#[test]
+fn all_ones_data_is_refused_and_sampling_resumes() {
+    let simulation = simulate(
+        Faults {
+            ones: Some((1.0, 1.5)),
+            ..Faults::default()
+        },
+        4.0,
+    );
+    let text = simulation.output_text();
+    assert!(
+        text.contains("error: sensor returns only 0xFF; paused"),
+        "{text}"
+    );
+    let after = text.rfind("error").unwrap();
+    assert!(
+        text[after..]
+            .lines()
+            .filter(|l| l.starts_with("t_ms:"))
+            .count()
+            > 20,
+        "{text}"
+    );
+    assert!(data_lines(&text)
+        .iter()
+        .all(|l| number(l, "ax") != -1 || number(l, "gz") != -1));
+}
+
+#[test]
+fn a_clone_is_accepted_with_a_warning() {
+    let simulation = simulate(
+        Faults {
+            who_am_i: Some(0x70),
+            ..Faults::default()
+        },
+        1.0,
+    );
+    let text = simulation.output_text();
+    assert!(text.contains("warning: WHO_AM_I 0x70 is a clone"), "{text}");
+    assert!(data_lines(&text).len() > 10);
+    let stranger = simulate(
+        Faults {
+            who_am_i: Some(0x12),
+            ..Faults::default()
+        },
+        1.5,
+    );
+    assert!(stranger
+        .output_text()
+        .contains("error: WHO_AM_I 0x12 is no MPU-6050; retrying"));
+}
+
+#[test]
+fn keys_pause_resume_and_show_status_and_help() {
+    let mut simulation = simulate(Faults::default(), 1.0);
+    simulation.send(b"E");
+    simulation.run_for(0.05, |_| {});
+    let paused_at = simulation.output().len();
+    simulation.run_for(1.0, |_| {});
+    assert_eq!(simulation.output().len(), paused_at, "E stops the lines");
+    simulation.send(b"e?");
+    simulation.run_for(0.5, |_| {});
+    let text = simulation.output_text();
+    let tail = &text[paused_at..];
+    assert!(tail.contains("keys: B status"), "{tail}");
+    assert!(data_lines(tail).len() >= 8, "E again resumes:\n{tail}");
+    simulation.send(b"B");
+    simulation.run_for(0.2, |_| {});
+    assert_eq!(
+        simulation
+            .output_text()
+            .matches("imu-fusion firmware-avr")
+            .count(),
+        2
+    );
+}
+
+#[test]
+fn flash_and_ram_stay_within_budget() {
+    // Flash from the ELF's sections (avr-size); RAM from the firmware itself:
+    // static data from the linker, stack peak from the paint (status view).
+    let output = std::process::Command::new("avr-size")
+        .arg(default_elf())
+        .output()
+        .expect("avr-size (binutils-avr)");
+    let table = String::from_utf8(output.stdout).unwrap();
+    let sizes: Vec<u64> = table
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split_whitespace()
+        .take(3)
+        .map(|v| v.parse().unwrap())
+        .collect();
+    let flash = sizes[0] + sizes[1];
+    let mut simulation = simulate(Faults::default(), 2.0);
+    simulation.send(b"B");
+    simulation.run_for(0.3, |_| {});
+    let text = simulation.output_text();
+    let ram = text.lines().rfind(|l| l.starts_with("ram: ")).unwrap();
+    let numbers: Vec<u64> = ram
+        .split(|c: char| !c.is_ascii_digit())
+        .filter(|s| !s.is_empty())
+        .map(|s| s.parse().unwrap())
+        .collect();
+    let (static_ram, stack) = (numbers[0], numbers[1]);
+    println!(
+        "flash {flash} B (text {} + data {}), static RAM {static_ram} B, stack peak {stack} B",
+        sizes[0], sizes[1]
+    );
+    assert!(flash <= 28 * 1024, "flash {flash} B");
+    assert_eq!(
+        static_ram,
+        sizes[1] + sizes[2],
+        "the firmware's static RAM is .data + .bss"
+    );
+    assert!(static_ram + stack <= 1536, "RAM {static_ram} + {stack} B");
+}
