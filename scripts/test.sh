@@ -18,10 +18,10 @@ cargo fmt --all -- --check
 step "lints"
 cargo clippy --workspace --all-targets --quiet -- -D warnings
 
-step "fusion builds for avr-none (ATmega328P) and thumbv7em-none-eabihf"
-RUSTFLAGS="-C target-cpu=atmega328p" cargo +nightly build --quiet -p fusion --no-default-features \
+step "fusion and protocol build for avr-none (ATmega328P) and thumbv7em-none-eabihf"
+RUSTFLAGS="-C target-cpu=atmega328p" cargo +nightly build --quiet -p fusion -p protocol --no-default-features \
   --target avr-none -Zbuild-std=core --release --target-dir target/cross
-cargo +nightly build --quiet -p fusion --target thumbv7em-none-eabihf -Zbuild-std=core --release \
+cargo +nightly build --quiet -p fusion -p protocol --target thumbv7em-none-eabihf -Zbuild-std=core --release \
   --target-dir target/cross
 
 step "firmware (avr-none, release): lints, build, size"

@@ -1,0 +1,404 @@
+//! The frames: their types, payload layouts and byte encoding.
+//!
+//! A packet is `version (1) | type (1) | sequence (u16) | payload | CRC-32`,
+//! all little-endian, the CRC over everything before it; on the wire it is
+//! COBS-encoded and followed by a zero byte. See `docs/protocol.md`.
+
+use crate::cobs;
+use crate::crc::crc32;
+
+/// The protocol version this crate speaks.
+pub const VERSION: u8 = 1;
+/// Bytes before the payload: version, type, sequence.
+pub const HEADER_LEN: usize = 4;
+/// Bytes of the CRC.
+pub const CRC_LEN: usize = 4;
+/// Largest payload of any frame type.
+pub const MAX_PAYLOAD: usize = 64;
+/// Largest packet (before COBS).
+pub const MAX_PACKET: usize = HEADER_LEN + MAX_PAYLOAD + CRC_LEN;
+/// Largest frame on the wire, delimiter included.
+pub const MAX_FRAME: usize = cobs::max_encoded_len(MAX_PACKET) + 1;
+
+/// One raw sample as the sensor gave it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RawFrame {
+    /// Device time of the sample, µs (wraps at 2³²).
+    pub t_us: u32,
+    /// Accelerometer, LSB.
+    pub accel_lsb: [i16; 3],
+    /// Temperature, LSB.
+    pub temperature_lsb: i16,
+    /// Gyroscope, LSB.
+    pub gyro_lsb: [i16; 3],
+}
+
+/// Which estimator produced a [`FusedFrame`] (fusion's `EstimatorKind`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Estimator {
+    /// Gyro integration.
+    GyroIntegration = 0,
+    /// Accelerometer tilt.
+    Accelerometer = 1,
+    /// First-order complementary.
+    Complementary1 = 2,
+    /// Second-order complementary.
+    Complementary2 = 3,
+    /// Angle + bias Kalman.
+    #[default]
+    Kalman = 4,
+}
+
+impl Estimator {
+    fn from_byte(byte: u8) -> Option<Self> {
+        Some(match byte {
+            0 => Self::GyroIntegration,
+            1 => Self::Accelerometer,
+            2 => Self::Complementary1,
+            3 => Self::Complementary2,
+            4 => Self::Kalman,
+            _ => return None,
+        })
+    }
+}
+
+/// [`FusedFrame::flags`] bits.
+pub mod flags {
+    /// Average subtraction on.
+    pub const SUBTRACT_AVERAGE: u8 = 1 << 0;
+    /// Median filter on.
+    pub const MEDIAN: u8 = 1 << 1;
+    /// Average smoothing on.
+    pub const AVERAGE: u8 = 1 << 2;
+    /// Noise gate on.
+    pub const NOISE_GATE: u8 = 1 << 3;
+    /// Calibrating: the orientation is the accelerometer's tilt.
+    pub const CALIBRATING: u8 = 1 << 4;
+}
+
+/// One fused output, in integer units.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FusedFrame {
+    /// Device time of the sample, µs.
+    pub t_us: u32,
+    /// The estimator.
+    pub estimator: Estimator,
+    /// [`flags`] bits.
+    pub flags: u8,
+    /// Orientation body → world, w x y z, scaled by 2³⁰.
+    pub quaternion_q30: [i32; 4],
+    /// Roll, pitch, yaw, millidegrees.
+    pub euler_mdeg: [i32; 3],
+    /// Velocity, µm/s.
+    pub velocity_um_s: [i32; 3],
+    /// Displacement, µm.
+    pub displacement_um: [i32; 3],
+    /// Direction of travel: 0 rest, 1 +x, 2 −x, 3 +y, 4 −y, 5 +z, 6 −z.
+    pub direction: u8,
+}
+
+/// What an [`EventFrame`] reports.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EventKind {
+    /// Estimator or smoothing changed; value = estimator | flags << 8.
+    ModeChanged = 1,
+    /// Calibration started.
+    CalibrationStarted = 2,
+    /// Calibration finished and stored.
+    CalibrationDone = 3,
+    /// The sensor answered and is configured; value = WHO_AM_I.
+    SensorReady = 4,
+    /// The sensor stopped answering; fusion paused.
+    SensorLost = 5,
+    /// An error; value = an error code of the firmware.
+    Error = 6,
+}
+
+impl EventKind {
+    fn from_byte(byte: u8) -> Option<Self> {
+        Some(match byte {
+            1 => Self::ModeChanged,
+            2 => Self::CalibrationStarted,
+            3 => Self::CalibrationDone,
+            4 => Self::SensorReady,
+            5 => Self::SensorLost,
+            6 => Self::Error,
+            _ => return None,
+        })
+    }
+}
+
+/// Something that happened on the device.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct EventFrame {
+    /// Device time, µs.
+    pub t_us: u32,
+    /// What happened.
+    pub kind: EventKind,
+    /// Detail, per kind.
+    pub value: u16,
+}
+
+/// The device's identity and configuration.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct DeviceInfo {
+    /// Firmware version, major.minor.patch.
+    pub firmware_version: [u8; 3],
+    /// The sensor's WHO_AM_I (0 if none answered).
+    pub who_am_i: u8,
+    /// Sample rate, Hz.
+    pub sample_rate_hz: u16,
+    /// DLPF_CFG.
+    pub dlpf: u8,
+    /// Gyro full scale, °/s.
+    pub gyro_full_scale_dps: u16,
+    /// Accel full scale, g.
+    pub accel_full_scale_g: u8,
+    /// 1 when the fusion runs in fixed point, 0 for f32.
+    pub fixed_point: u8,
+    /// 1 when a calibration is in use.
+    pub calibrated: u8,
+    /// Gyro bias, millidegrees per second.
+    pub gyro_bias_mdps: [i32; 3],
+    /// Accelerometer offset, µg.
+    pub accel_offset_ug: [i32; 3],
+}
+
+/// Any frame's content.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Message {
+    /// Type 0x01.
+    Raw(RawFrame),
+    /// Type 0x02.
+    Fused(FusedFrame),
+    /// Type 0x03.
+    Event(EventFrame),
+    /// Type 0x04.
+    DeviceInfo(DeviceInfo),
+}
+
+/// Why a packet was refused.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FrameError {
+    /// Not valid COBS, or too long.
+    Malformed,
+    /// The CRC does not match.
+    Crc,
+    /// A protocol version this reader does not speak.
+    Version(u8),
+    /// A frame type this reader does not know.
+    UnknownType(u8),
+    /// The payload length is wrong for the type, or a field is out of range.
+    BadPayload,
+}
+
+/// Little-endian field writer.
+struct Writer<'a> {
+    bytes: &'a mut [u8],
+    at: usize,
+}
+
+impl Writer<'_> {
+    fn put(&mut self, field: &[u8]) {
+        self.bytes[self.at..self.at + field.len()].copy_from_slice(field);
+        self.at += field.len();
+    }
+    fn u8(&mut self, v: u8) {
+        self.put(&[v]);
+    }
+    fn u16(&mut self, v: u16) {
+        self.put(&v.to_le_bytes());
+    }
+    fn u32(&mut self, v: u32) {
+        self.put(&v.to_le_bytes());
+    }
+    fn i16s(&mut self, vs: &[i16]) {
+        for v in vs {
+            self.put(&v.to_le_bytes());
+        }
+    }
+    fn i32s(&mut self, vs: &[i32]) {
+        for v in vs {
+            self.put(&v.to_le_bytes());
+        }
+    }
+}
+
+/// Little-endian field reader; reading past the end gives `None`.
+struct Reader<'a> {
+    bytes: &'a [u8],
+    at: usize,
+}
+
+impl Reader<'_> {
+    fn take<const N: usize>(&mut self) -> Option<[u8; N]> {
+        let field = self.bytes.get(self.at..self.at + N)?;
+        self.at += N;
+        field.try_into().ok()
+    }
+    fn u8(&mut self) -> Option<u8> {
+        Some(self.take::<1>()?[0])
+    }
+    fn u16(&mut self) -> Option<u16> {
+        Some(u16::from_le_bytes(self.take()?))
+    }
+    fn u32(&mut self) -> Option<u32> {
+        Some(u32::from_le_bytes(self.take()?))
+    }
+    fn i16s<const N: usize>(&mut self) -> Option<[i16; N]> {
+        let mut out = [0i16; N];
+        for v in &mut out {
+            *v = i16::from_le_bytes(self.take()?);
+        }
+        Some(out)
+    }
+    fn i32s<const N: usize>(&mut self) -> Option<[i32; N]> {
+        let mut out = [0i32; N];
+        for v in &mut out {
+            *v = i32::from_le_bytes(self.take()?);
+        }
+        Some(out)
+    }
+    fn finished(&self) -> bool {
+        self.at == self.bytes.len()
+    }
+}
+
+impl Message {
+    /// The frame type byte.
+    pub fn type_byte(&self) -> u8 {
+        match self {
+            Message::Raw(_) => 0x01,
+            Message::Fused(_) => 0x02,
+            Message::Event(_) => 0x03,
+            Message::DeviceInfo(_) => 0x04,
+        }
+    }
+
+    fn write_payload(&self, w: &mut Writer<'_>) {
+        match self {
+            Message::Raw(f) => {
+                w.u32(f.t_us);
+                w.i16s(&f.accel_lsb);
+                w.i16s(&[f.temperature_lsb]);
+                w.i16s(&f.gyro_lsb);
+            }
+            Message::Fused(f) => {
+                w.u32(f.t_us);
+                w.u8(f.estimator as u8);
+                w.u8(f.flags);
+                w.i32s(&f.quaternion_q30);
+                w.i32s(&f.euler_mdeg);
+                w.i32s(&f.velocity_um_s);
+                w.i32s(&f.displacement_um);
+                w.u8(f.direction);
+            }
+            Message::Event(f) => {
+                w.u32(f.t_us);
+                w.u8(f.kind as u8);
+                w.u16(f.value);
+            }
+            Message::DeviceInfo(f) => {
+                w.put(&f.firmware_version);
+                w.u8(f.who_am_i);
+                w.u16(f.sample_rate_hz);
+                w.u8(f.dlpf);
+                w.u16(f.gyro_full_scale_dps);
+                w.u8(f.accel_full_scale_g);
+                w.u8(f.fixed_point);
+                w.u8(f.calibrated);
+                w.i32s(&f.gyro_bias_mdps);
+                w.i32s(&f.accel_offset_ug);
+            }
+        }
+    }
+
+    fn read_payload(kind: u8, r: &mut Reader<'_>) -> Option<Message> {
+        let message = match kind {
+            0x01 => Message::Raw(RawFrame {
+                t_us: r.u32()?,
+                accel_lsb: r.i16s()?,
+                temperature_lsb: r.i16s::<1>()?[0],
+                gyro_lsb: r.i16s()?,
+            }),
+            0x02 => Message::Fused(FusedFrame {
+                t_us: r.u32()?,
+                estimator: Estimator::from_byte(r.u8()?)?,
+                flags: r.u8()?,
+                quaternion_q30: r.i32s()?,
+                euler_mdeg: r.i32s()?,
+                velocity_um_s: r.i32s()?,
+                displacement_um: r.i32s()?,
+                direction: r.u8().filter(|&d| d <= 6)?,
+            }),
+            0x03 => Message::Event(EventFrame {
+                t_us: r.u32()?,
+                kind: EventKind::from_byte(r.u8()?)?,
+                value: r.u16()?,
+            }),
+            0x04 => Message::DeviceInfo(DeviceInfo {
+                firmware_version: r.take()?,
+                who_am_i: r.u8()?,
+                sample_rate_hz: r.u16()?,
+                dlpf: r.u8()?,
+                gyro_full_scale_dps: r.u16()?,
+                accel_full_scale_g: r.u8()?,
+                fixed_point: r.u8()?,
+                calibrated: r.u8()?,
+                gyro_bias_mdps: r.i32s()?,
+                accel_offset_ug: r.i32s()?,
+            }),
+            _ => return None,
+        };
+        r.finished().then_some(message)
+    }
+
+    /// The whole frame for the wire (COBS packet and the zero delimiter) into
+    /// `out`; returns its length.
+    pub fn encode(&self, sequence: u16, out: &mut [u8; MAX_FRAME]) -> usize {
+        let mut packet = [0u8; MAX_PACKET];
+        let mut w = Writer {
+            bytes: &mut packet,
+            at: 0,
+        };
+        w.u8(VERSION);
+        w.u8(self.type_byte());
+        w.u16(sequence);
+        self.write_payload(&mut w);
+        let body = w.at;
+        let crc = crc32(&packet[..body]);
+        packet[body..body + CRC_LEN].copy_from_slice(&crc.to_le_bytes());
+        let packet_len = body + CRC_LEN;
+        // A MAX_FRAME buffer always holds the encoding of a MAX_PACKET.
+        let encoded = cobs::encode(&packet[..packet_len], &mut out[..MAX_FRAME - 1]).unwrap_or(0);
+        out[encoded] = 0;
+        encoded + 1
+    }
+
+    /// Parses one decoded packet (COBS already undone): its sequence number
+    /// and message.
+    pub fn parse(packet: &[u8]) -> Result<(u16, Message), FrameError> {
+        if packet.len() < HEADER_LEN + CRC_LEN {
+            return Err(FrameError::Malformed);
+        }
+        let (body, crc) = packet.split_at(packet.len() - CRC_LEN);
+        let stored = u32::from_le_bytes([crc[0], crc[1], crc[2], crc[3]]);
+        if crc32(body) != stored {
+            return Err(FrameError::Crc);
+        }
+        if body[0] != VERSION {
+            return Err(FrameError::Version(body[0]));
+        }
+        let kind = body[1];
+        if !(0x01..=0x04).contains(&kind) {
+            return Err(FrameError::UnknownType(kind));
+        }
+        let sequence = u16::from_le_bytes([body[2], body[3]]);
+        let mut reader = Reader {
+            bytes: &body[HEADER_LEN..],
+            at: 0,
+        };
+        let message = Message::read_payload(kind, &mut reader).ok_or(FrameError::BadPayload)?;
+        Ok((sequence, message))
+    }
+}

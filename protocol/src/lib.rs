@@ -1,0 +1,22 @@
+//! # protocol
+//!
+//! imu-fusion's binary serial protocol, defined once for the firmware (which
+//! encodes) and the host tool (which decodes). Each frame is a packet
+//! `version | type | sequence | payload | CRC-32`, COBS-encoded and ended by a
+//! zero byte, so a reader that lost bytes resynchronises at the next zero,
+//! refuses any frame whose CRC fails, and counts lost frames from the
+//! sequence numbers. The byte-level description, with an example, is
+//! `docs/protocol.md`.
+#![no_std]
+#![deny(missing_docs, unsafe_code)]
+
+pub mod cobs;
+pub mod crc;
+mod decoder;
+mod frame;
+
+pub use decoder::{Decoded, Decoder, Stats};
+pub use frame::{
+    flags, DeviceInfo, Estimator, EventFrame, EventKind, FrameError, FusedFrame, Message, RawFrame,
+    CRC_LEN, HEADER_LEN, MAX_FRAME, MAX_PACKET, MAX_PAYLOAD, VERSION,
+};
