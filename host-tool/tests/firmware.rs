@@ -289,3 +289,70 @@ fn flash_and_ram_stay_within_budget() {
     );
     assert!(static_ram + stack <= 1536, "RAM {static_ram} + {stack} B");
 }
+
+#[test]
+fn binary_mode_sends_every_sample_as_a_checked_frame() {
+    use protocol::{Decoder, Message};
+    let mut simulation = simulate(Faults::default(), 1.0);
+    simulation.send(b"X");
+    simulation.run_for(3.0, |_| {});
+    let output = simulation.output().to_vec();
+    // Text ends with the last line before the switch; frames follow.
+    let start = output.windows(2).rposition(|w| w == b"\r\n").unwrap() + 2;
+    let mut decoder = Decoder::new();
+    let mut frames = Vec::new();
+    decoder.feed(&output[start..], |result| {
+        frames.push(result.expect("every frame passes its CRC"))
+    });
+    let stats = decoder.stats();
+    assert_eq!(
+        (stats.dropped, stats.crc_errors, stats.malformed),
+        (0, 0, 0),
+        "{stats:?}"
+    );
+    let Message::DeviceInfo(info) = frames[0].message else {
+        panic!("device info first: {:?}", frames[0])
+    };
+    assert_eq!(
+        (
+            info.who_am_i,
+            info.sample_rate_hz,
+            info.gyro_full_scale_dps,
+            info.accel_full_scale_g
+        ),
+        (0x68, 200, 250, 2)
+    );
+    let raws: Vec<protocol::RawFrame> = frames[1..]
+        .iter()
+        .map(|f| match f.message {
+            Message::Raw(raw) => raw,
+            other => panic!("{other:?}"),
+        })
+        .collect();
+    assert!(
+        raws.len() >= 590,
+        "all samples of 3 s at 200 Hz: {}",
+        raws.len()
+    );
+    // Every sample, in order, exactly as the sensor served it.
+    let sensor = simulation.sensor();
+    let served = sensor.served();
+    let first = served.len() - raws.len();
+    for (raw, sample) in raws.iter().zip(&served[first..]) {
+        let expected = fusion::RawSample::from_burst(&sample.bytes);
+        assert_eq!(
+            (raw.accel_lsb, raw.temperature_lsb, raw.gyro_lsb),
+            (
+                expected.accel_lsb,
+                expected.temperature_lsb,
+                expected.gyro_lsb
+            )
+        );
+    }
+    let bad: Vec<u32> = raws
+        .windows(2)
+        .map(|w| w[1].t_us.wrapping_sub(w[0].t_us))
+        .filter(|d| (*d as i64 - 5000).abs() >= 200)
+        .collect();
+    assert!(bad.is_empty(), "5 ms apart: {bad:?}");
+}

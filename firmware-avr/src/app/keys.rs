@@ -8,6 +8,8 @@ pub enum Command {
     Status,
     /// `E`: end: stop streaming lines; pressed again, resume.
     End,
+    /// `X`: switch between text lines and binary frames (docs/protocol.md).
+    Binary,
     /// `?`: list the keys.
     Help,
 }
@@ -18,6 +20,7 @@ impl Command {
         Some(match byte.to_ascii_uppercase() {
             b'B' => Command::Status,
             b'E' => Command::End,
+            b'X' => Command::Binary,
             b'?' | b'H' => Command::Help,
             _ => return None,
         })
@@ -25,4 +28,4 @@ impl Command {
 }
 
 /// The help text for `?`.
-pub const HELP: &str = "keys: B status, E end/resume lines, ? help\r\n";
+pub const HELP: &str = "keys: B status, E end/resume lines, X text/binary, ? help\r\n";

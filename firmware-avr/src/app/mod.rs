@@ -1,7 +1,8 @@
 //! The application: bring the sensor up (and keep retrying while it is not
-//! there), read every sample when its data-ready pulse arrives, and print the
-//! raw readings (the thesis's "raw data" view) at the display rate. On-chip
-//! fusion plugs into [`App::sample`].
+//! there), read every sample when its data-ready pulse arrives, and report
+//! the raw readings: as text lines at the display rate (the thesis's "raw
+//! data" view), or, after the `X` key, as binary frames for every sample
+//! (docs/protocol.md). On-chip fusion plugs into [`App::sample`].
 
 mod keys;
 
@@ -16,6 +17,7 @@ use fusion::RawSample;
 use keys::Command;
 use mpu6050::register::ADDRESS_AD0_LOW;
 use mpu6050::{Config, Error as SensorError, Identity, Mpu6050};
+use protocol::{DeviceInfo, EventFrame, EventKind, Message, RawFrame, MAX_FRAME};
 use ufmt::{uWrite, uwrite};
 
 /// Lines per second on the terminal; the sensor is read at its full rate.
@@ -48,8 +50,8 @@ pub struct App {
     state: SensorState,
     /// No INT edge arrived after configuration: poll INT_STATUS instead.
     polling: bool,
-    /// A data-ready pulse was taken but its sample not yet read.
-    sample_pending: bool,
+    /// A data-ready pulse was taken but its sample not yet read: its time, µs.
+    sample_pending: Option<u32>,
     /// Lines are being streamed (`E` toggles).
     streaming: bool,
     samples_per_line: u16,
@@ -59,6 +61,42 @@ pub struct App {
     samples: u32,
     /// Data-ready pulses that came while the previous sample was unread.
     missed: u32,
+    /// Binary frames instead of text.
+    binary: bool,
+    /// Sequence number of the next frame (incremented for frames the link
+    /// had no room for too, so the host counts them as dropped).
+    sequence: u16,
+    /// WHO_AM_I of the sensor that answered last.
+    who_am_i: u8,
+}
+
+/// Error codes of [`EventKind::Error`] frames.
+mod error_code {
+    pub const ABSENT: u16 = 1;
+    pub const BUS: u16 = 2;
+    pub const UNKNOWN_DEVICE: u16 = 3;
+    pub const CONFIG_MISMATCH: u16 = 4;
+    pub const SILENT: u16 = 5;
+    pub const ALL_ONES: u16 = 6;
+}
+
+/// `major.minor.patch` of this firmware.
+const VERSION: [u8; 3] = [
+    parse_u8(env!("CARGO_PKG_VERSION_MAJOR")),
+    parse_u8(env!("CARGO_PKG_VERSION_MINOR")),
+    parse_u8(env!("CARGO_PKG_VERSION_PATCH")),
+];
+
+/// A decimal number of at most 255, at compile time.
+const fn parse_u8(text: &str) -> u8 {
+    let bytes = text.as_bytes();
+    let mut value: u8 = 0;
+    let mut i = 0;
+    while i < bytes.len() {
+        value = value * 10 + (bytes[i] - b'0');
+        i += 1;
+    }
+    value
 }
 
 impl App {
@@ -76,13 +114,16 @@ impl App {
             sensor_config,
             state: SensorState::Absent { retry_at_us: 0 },
             polling: false,
-            sample_pending: false,
+            sample_pending: None,
             streaming: true,
             samples_per_line,
             samples_since_line: 0,
             last_sample_us: 0,
             samples: 0,
             missed: 0,
+            binary: false,
+            sequence: 0,
+            who_am_i: 0,
         }
     }
 
@@ -106,7 +147,51 @@ impl App {
         }
     }
 
+    /// The port for text, or `None` in binary mode.
+    fn text(&mut self) -> Option<&mut Serial> {
+        (!self.binary).then_some(&mut self.serial)
+    }
+
+    /// Sends `message` as the next frame in binary mode; a frame the link has
+    /// no room for is skipped, but its sequence number is used up.
+    fn send_frame(&mut self, message: &Message) {
+        if !self.binary {
+            return;
+        }
+        let mut frame = [0u8; MAX_FRAME];
+        let len = message.encode(self.sequence, &mut frame);
+        self.sequence = self.sequence.wrapping_add(1);
+        if self.serial.free_space() >= len {
+            self.serial.try_write(&frame[..len]);
+        }
+    }
+
+    fn event(&mut self, kind: EventKind, value: u16) {
+        let t_us = self.clock.micros();
+        self.send_frame(&Message::Event(EventFrame { t_us, kind, value }));
+    }
+
+    fn send_device_info(&mut self) {
+        let c = self.sensor_config;
+        let info = DeviceInfo {
+            firmware_version: VERSION,
+            who_am_i: self.who_am_i,
+            sample_rate_hz: c.sample_rate_hz() as u16,
+            dlpf: c.dlpf as u8,
+            gyro_full_scale_dps: c.gyro_range.full_scale_dps() as u16,
+            accel_full_scale_g: c.accel_range.full_scale_g() as u8,
+            fixed_point: 0,
+            calibrated: 0,
+            gyro_bias_mdps: [0; 3],
+            accel_offset_ug: [0; 3],
+        };
+        self.send_frame(&Message::DeviceInfo(info));
+    }
+
     fn print_banner(&mut self) {
+        if self.binary {
+            return self.send_device_info();
+        }
         let c = self.sensor_config;
         let s = &mut self.serial;
         let _ = uwrite!(
@@ -141,18 +226,17 @@ impl App {
     fn bring_up_sensor(&mut self) {
         match self.sensor.init(&mut self.clock, &self.sensor_config) {
             Ok(identity) => {
-                match identity {
-                    Identity::Genuine => {
-                        let _ = self.serial.write_str("sensor: MPU-6050 ready\r\n");
+                self.who_am_i = identity.who_am_i();
+                match (identity, self.text()) {
+                    (_, None) => {}
+                    (Identity::Genuine, Some(s)) => {
+                        let _ = s.write_str("sensor: MPU-6050 ready\r\n");
                     }
-                    Identity::Clone(id) => {
-                        let _ = uwrite!(
-                            self.serial,
-                            "warning: WHO_AM_I 0x{} is a clone\r\n",
-                            Hex(id)
-                        );
+                    (Identity::Clone(id), Some(s)) => {
+                        let _ = uwrite!(s, "warning: WHO_AM_I 0x{} is a clone\r\n", Hex(id));
                     }
                 }
+                self.event(EventKind::SensorReady, u16::from(self.who_am_i));
                 self.start_sampling();
             }
             Err(error) => self.fault(&error),
@@ -165,42 +249,57 @@ impl App {
         let _ = self.data_ready.take();
         let start = self.clock.micros();
         let timeout = 3 * self.sensor_config.sample_period_us();
-        let mut pulsed = false;
-        while !pulsed && self.clock.micros().wrapping_sub(start) < timeout {
-            pulsed = self.data_ready.take() > 0;
+        self.sample_pending = None;
+        while self.sample_pending.is_none() && self.clock.micros().wrapping_sub(start) < timeout {
+            let (pulses, at_us) = self.data_ready.take();
+            self.sample_pending = (pulses > 0).then_some(at_us);
         }
-        self.polling = !pulsed;
-        self.sample_pending = pulsed;
-        if self.polling {
-            let _ = self
-                .serial
-                .write_str("sensor: no pulse on INT (D2); polling\r\n");
+        self.polling = self.sample_pending.is_none();
+        if let (true, Some(s)) = (self.polling, self.text()) {
+            let _ = s.write_str("sensor: no pulse on INT (D2); polling\r\n");
         }
         self.last_sample_us = self.clock.micros();
         self.state = SensorState::Running;
     }
 
     /// Reports `error` and schedules a retry of the bring-up.
+    /// Tells the user: `text` in text mode, an event frame in binary mode.
+    fn report(&mut self, text: &str, kind: EventKind, value: u16) {
+        if let Some(s) = self.text() {
+            let _ = s.write_str(text);
+        }
+        self.event(kind, value);
+    }
+
+    /// Reports `error` and schedules a retry of the bring-up.
     fn fault(&mut self, error: &SensorError<TwiError>) {
-        let s = &mut self.serial;
-        let _ = match error {
-            SensorError::Bus(TwiError::AddressNack) => {
-                s.write_str("error: no sensor at 0x68; retrying every 1 s\r\n")
-            }
-            SensorError::Bus(bus) => {
-                uwrite!(s, "error: i2c {}; retrying\r\n", bus_error_name(*bus))
-            }
-            SensorError::UnknownDevice(id) => uwrite!(
-                s,
-                "error: WHO_AM_I 0x{} is no MPU-6050; retrying\r\n",
-                Hex(*id)
-            ),
-            SensorError::ConfigMismatch { register, .. } => uwrite!(
-                s,
-                "error: register 0x{} lost its value; retrying\r\n",
-                Hex(*register)
-            ),
+        let code = match error {
+            SensorError::Bus(TwiError::AddressNack) => error_code::ABSENT,
+            SensorError::Bus(_) => error_code::BUS,
+            SensorError::UnknownDevice(_) => error_code::UNKNOWN_DEVICE,
+            SensorError::ConfigMismatch { .. } => error_code::CONFIG_MISMATCH,
         };
+        if let Some(s) = self.text() {
+            let _ = match error {
+                SensorError::Bus(TwiError::AddressNack) => {
+                    s.write_str("error: no sensor at 0x68; retrying every 1 s\r\n")
+                }
+                SensorError::Bus(bus) => {
+                    uwrite!(s, "error: i2c {}; retrying\r\n", bus_error_name(*bus))
+                }
+                SensorError::UnknownDevice(id) => uwrite!(
+                    s,
+                    "error: WHO_AM_I 0x{} is no MPU-6050; retrying\r\n",
+                    Hex(*id)
+                ),
+                SensorError::ConfigMismatch { register, .. } => uwrite!(
+                    s,
+                    "error: register 0x{} lost its value; retrying\r\n",
+                    Hex(*register)
+                ),
+            };
+        }
+        self.event(EventKind::Error, code);
         self.retry_later();
     }
 
@@ -210,17 +309,19 @@ impl App {
         };
     }
 
-    fn sample_due(&mut self) -> Result<bool, SensorError<TwiError>> {
-        if core::mem::take(&mut self.sample_pending) {
-            Ok(true)
+    /// The time of a sample that is ready to read, if one is: its data-ready
+    /// pulse's, or, when polling, now.
+    fn sample_due(&mut self) -> Result<Option<u32>, SensorError<TwiError>> {
+        if let Some(at_us) = self.sample_pending.take() {
+            Ok(Some(at_us))
         } else if self.polling {
-            self.sensor.data_ready()
+            Ok(self.sensor.data_ready()?.then(|| self.clock.micros()))
         } else {
-            let pulses = self.data_ready.take();
+            let (pulses, at_us) = self.data_ready.take();
             self.missed = self
                 .missed
                 .saturating_add(u32::from(pulses.saturating_sub(1)));
-            Ok(pulses > 0)
+            Ok((pulses > 0).then_some(at_us))
         }
     }
 
@@ -231,28 +332,41 @@ impl App {
             Ok(due) => due,
             Err(error) => return self.lost(&error),
         };
-        let now = self.clock.micros();
-        if !due {
+        let Some(now) = due else {
+            let now = self.clock.micros();
             if now.wrapping_sub(self.last_sample_us) > SILENCE_US {
-                let _ = self
-                    .serial
-                    .write_str("error: sensor sends no samples; restarting it\r\n");
+                self.report(
+                    "error: sensor sends no samples; restarting it\r\n",
+                    EventKind::SensorLost,
+                    error_code::SILENT,
+                );
                 self.state = SensorState::Absent { retry_at_us: now };
             }
             return;
-        }
+        };
         let raw = match self.sensor.read_sample() {
             Ok(raw) => raw,
             Err(error) => return self.lost(&error),
         };
         if raw.to_burst() == [0xFF; RawSample::BURST_LEN] {
-            let _ = self
-                .serial
-                .write_str("error: sensor returns only 0xFF; paused\r\n");
+            self.report(
+                "error: sensor returns only 0xFF; paused\r\n",
+                EventKind::Error,
+                error_code::ALL_ONES,
+            );
             return self.retry_later();
         }
         self.last_sample_us = now;
         self.samples = self.samples.wrapping_add(1);
+        if self.binary {
+            // Every sample, not only the displayed ones.
+            return self.send_frame(&Message::Raw(RawFrame {
+                t_us: now,
+                accel_lsb: raw.accel_lsb,
+                temperature_lsb: raw.temperature_lsb,
+                gyro_lsb: raw.gyro_lsb,
+            }));
+        }
         self.samples_since_line += 1;
         if self.samples_since_line >= self.samples_per_line {
             self.samples_since_line = 0;
@@ -263,7 +377,7 @@ impl App {
     }
 
     fn lost(&mut self, error: &SensorError<TwiError>) {
-        let _ = self.serial.write_str("error: sensor lost; paused\r\n");
+        self.report("error: sensor lost; paused\r\n", EventKind::SensorLost, 0);
         self.fault(error);
     }
 
@@ -294,8 +408,14 @@ impl App {
         match Command::from_key(byte) {
             Some(Command::Status) => self.print_banner(),
             Some(Command::End) => self.streaming = !self.streaming,
+            Some(Command::Binary) => {
+                self.binary = !self.binary;
+                self.print_banner();
+            }
             Some(Command::Help) => {
-                let _ = self.serial.write_str(keys::HELP);
+                if let Some(s) = self.text() {
+                    let _ = s.write_str(keys::HELP);
+                }
             }
             None => {}
         }

@@ -1,11 +1,13 @@
 //! External interrupt INT0 (Uno pin D2): the MPU-6050's data-ready pulse.
 
+use crate::drivers::clock::micros;
 use avr_device::atmega328p::EXINT;
 use avr_device::interrupt::{self, Mutex};
 use core::cell::Cell;
 
-/// Rising edges seen since the last [`DataReadyPin::take`].
-static EDGES: Mutex<Cell<u8>> = Mutex::new(Cell::new(0));
+/// Rising edges seen since the last [`DataReadyPin::take`], and the time of
+/// the latest, µs.
+static EDGES: Mutex<Cell<(u8, u32)>> = Mutex::new(Cell::new((0, 0)));
 
 /// INT0 configured for rising edges; it owns the external-interrupt unit.
 pub struct DataReadyPin {
@@ -22,17 +24,25 @@ impl DataReadyPin {
         DataReadyPin { _exint: exint }
     }
 
-    /// How many edges arrived since the last call (saturating at 255): more
-    /// than one means samples were missed.
-    pub fn take(&self) -> u8 {
-        interrupt::free(|cs| EDGES.borrow(cs).replace(0))
+    /// How many edges arrived since the last call (saturating at 255; more
+    /// than one means samples were missed) and when the latest came, µs: the
+    /// sample's own time, whatever the main loop was doing then.
+    pub fn take(&self) -> (u8, u32) {
+        interrupt::free(|cs| {
+            let edges = EDGES.borrow(cs);
+            let (count, at_us) = edges.get();
+            edges.set((0, at_us));
+            (count, at_us)
+        })
     }
 }
 
 #[avr_device::interrupt(atmega328p)]
 fn INT0() {
+    let now = micros();
     interrupt::free(|cs| {
         let edges = EDGES.borrow(cs);
-        edges.set(edges.get().saturating_add(1));
+        let (count, _) = edges.get();
+        edges.set((count.saturating_add(1), now));
     });
 }

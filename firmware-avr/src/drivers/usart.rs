@@ -42,8 +42,9 @@ impl Serial {
     /// Configures 8N1 at `baud` and enables both directions and the receive
     /// interrupt.
     pub fn new(usart: USART0, baud: Baud) -> Self {
-        usart.ubrr0().write(|w| w.set(baud.ubrr()));
+        // U2X first: simavr derives its byte time when UBRR0 is written.
         usart.ucsr0a().write(|w| w.u2x0().set_bit());
+        usart.ubrr0().write(|w| w.set(baud.ubrr()));
         usart
             .ucsr0b()
             .write(|w| w.txen0().set_bit().rxen0().set_bit().rxcie0().set_bit());
