@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The main job, as far as it goes today: the real firmware running in the
 # cycle-accurate simulator against a simulated MPU-6050 that replays a
-# recorded motion (its serial readout), then the same motion fused by the
-# `fusion` pipeline on the host, and the thesis's error table.
+# recorded motion (its serial readout), the same board on a pseudo-terminal
+# recorded to MCAP, then motions fused by the `fusion` pipeline on the host,
+# and the thesis's error table.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -16,7 +17,16 @@ printf '\n== The firmware (ATmega328P in simavr) reading a simulated MPU-6050, 2
 head -n 14 target/demo/firmware-serial.txt
 printf '  … (%s lines in target/demo/firmware-serial.txt)\n' "$(wc -l < target/demo/firmware-serial.txt)"
 
-printf '\n== Rotate 90° about x, y and z and back (thesis 4.2), Kalman mode\n'
+printf '\n== The same board on a pseudo-terminal, recorded to MCAP by host-tool record (8 s, real time)\n'
+"$tool" sim fixtures/rotations.csv --pty --seconds 11 > target/demo/pty.txt 2> /dev/null &
+board=$!
+for _ in $(seq 50); do grep -q '^pty:' target/demo/pty.txt 2> /dev/null && break; sleep 0.1; done
+port=$(awk '/^pty:/ { print $2 }' target/demo/pty.txt)
+"$tool" record --port "$port" --out target/demo/recording.mcap --duration 8 2> /dev/null
+wait "$board" || true
+printf '  open target/demo/recording.mcap in Foxglove: /imu/raw, /host/orientation/* (3D panel), /host/fused (plots)\n'
+
+printf '\n== Rotate 90° about x, y and z and back (thesis 4.2), fused on the host, Kalman mode\n'
 "$tool" replay fixtures/rotations.csv --mode kalman --out target/demo/rotations-kalman.csv
 printf 'every second of it (t s, roll °, pitch °, yaw °):\n'
 awk -F, 'NR > 1 && (NR - 2) % 200 == 0 { printf "  %5.1f  %8.2f %8.2f %8.2f\n", $1, $2, $3, $4 }' \

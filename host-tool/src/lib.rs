@@ -6,5 +6,6 @@
 pub mod fixture;
 pub mod generate;
 pub mod metrics;
+pub mod record;
 pub mod replay;
 pub mod sim;

@@ -74,6 +74,28 @@ enum Command {
         /// Fault: WHO_AM_I answers this (0x70, 0x72, 0x98 are clones).
         #[arg(long, value_parser = parse_byte)]
         who_am_i: Option<u8>,
+        /// Bridge the simulated serial port to a pseudo-terminal (its path is
+        /// printed) and pace the simulation to real time, so that `record`,
+        /// picocom or screen can open it as they would a board. Runs until
+        /// Ctrl-C unless --seconds is given.
+        #[arg(long)]
+        pty: bool,
+    },
+    /// Record the firmware's binary stream from a serial port (a board, or the
+    /// pseudo-terminal of `sim --pty`) to an MCAP file.
+    Record {
+        /// Serial port, e.g. /dev/ttyACM0 or /dev/pts/3.
+        #[arg(long)]
+        port: String,
+        /// Baud rate.
+        #[arg(long, default_value_t = 115_200)]
+        baud: u32,
+        /// Output MCAP file.
+        #[arg(long)]
+        out: PathBuf,
+        /// Stop after this many seconds (default: at Ctrl-C).
+        #[arg(long)]
+        duration: Option<f64>,
     },
     /// Print the thesis's error table (Table 4.1) for a stationary fixture, and
     /// the inclination RMSE of every mode when it has ground truth.
@@ -175,6 +197,7 @@ fn run(command: Command) -> Result<(), String> {
             vanish,
             ones,
             who_am_i,
+            pty,
         } => {
             let recording = read_fixture(&fixture)?;
             let faults = sim::Faults {
@@ -186,12 +209,17 @@ fn run(command: Command) -> Result<(), String> {
             let elf = elf.unwrap_or_else(sim::default_elf);
             let mut simulation = sim::Simulation::new(&elf, recording, faults)?;
             let started = std::time::Instant::now();
-            let mut stdout = std::io::stdout();
-            simulation.run_for(seconds, |bytes| {
-                use std::io::Write;
-                let _ = stdout.write_all(bytes);
-                let _ = stdout.flush();
-            });
+            if pty {
+                let limit = seconds_given(&std::env::args().collect::<Vec<_>>()).then_some(seconds);
+                sim_over_pty(&mut simulation, limit)?;
+            } else {
+                let mut stdout = std::io::stdout();
+                simulation.run_for(seconds, |bytes| {
+                    use std::io::Write;
+                    let _ = stdout.write_all(bytes);
+                    let _ = stdout.flush();
+                });
+            }
             let activity = simulation.sensor().activity().clone();
             eprintln!(
                 "host-tool sim: {:.1} s simulated in {:.1} s; sensor made {} samples, the firmware read {} ({} overwritten unread); {} resets",
@@ -204,6 +232,12 @@ fn run(command: Command) -> Result<(), String> {
             );
             Ok(())
         }
+        Command::Record {
+            port,
+            baud,
+            out,
+            duration,
+        } => record(&port, baud, &out, duration),
         Command::Report {
             input,
             calib,
@@ -252,6 +286,158 @@ fn run(command: Command) -> Result<(), String> {
             Ok(())
         }
     }
+}
+
+/// Whether `--seconds` was on the command line (in pty mode it otherwise runs
+/// until Ctrl-C).
+fn seconds_given(args: &[String]) -> bool {
+    args.iter()
+        .any(|a| a == "--seconds" || a.starts_with("--seconds="))
+}
+
+/// Set by Ctrl-C.
+static STOP: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+fn stop_on_ctrl_c() -> Result<(), String> {
+    ctrlc::set_handler(|| STOP.store(true, std::sync::atomic::Ordering::SeqCst))
+        .map_err(|e| format!("cannot catch Ctrl-C: {e}"))
+}
+
+fn stopped() -> bool {
+    STOP.load(std::sync::atomic::Ordering::SeqCst)
+}
+
+/// Runs `simulation` paced to real time with its UART on a pseudo-terminal.
+fn sim_over_pty(simulation: &mut sim::Simulation, limit_s: Option<f64>) -> Result<(), String> {
+    use serialport::SerialPort;
+    use std::io::{Read, Write};
+    let (mut master, slave) =
+        serialport::TTYPort::pair().map_err(|e| format!("cannot open a pseudo-terminal: {e}"))?;
+    let path = slave.name().ok_or("the pseudo-terminal has no name")?;
+    println!("pty: {path}");
+    let _ = std::io::stdout().flush();
+    stop_on_ctrl_c()?;
+    let started = std::time::Instant::now();
+    const SLICE_S: f64 = 0.002;
+    while !stopped() && limit_s.is_none_or(|limit| simulation.now_s() < limit) {
+        let mut output = Vec::new();
+        simulation.run_for(SLICE_S, |bytes| output.extend_from_slice(bytes));
+        if !output.is_empty() {
+            master
+                .write_all(&output)
+                .map_err(|e| format!("pty write: {e}"))?;
+        }
+        if master.bytes_to_read().unwrap_or(0) > 0 {
+            let mut typed = [0u8; 64];
+            if let Ok(n) = master.read(&mut typed) {
+                simulation.send(&typed[..n]);
+            }
+        }
+        // Real time: never run ahead of the wall clock.
+        let ahead = simulation.now_s() - started.elapsed().as_secs_f64();
+        if ahead > 0.0 {
+            std::thread::sleep(std::time::Duration::from_secs_f64(ahead));
+        }
+    }
+    drop(slave);
+    Ok(())
+}
+
+/// `host-tool record`.
+fn record(
+    port: &str,
+    baud: u32,
+    out: &std::path::Path,
+    duration: Option<f64>,
+) -> Result<(), String> {
+    use host_tool::record::Recorder;
+    use std::io::{Read, Write};
+    let mut serial = serialport::new(port, baud)
+        .timeout(std::time::Duration::from_millis(100))
+        .open()
+        .map_err(|e| format!("cannot open {port}: {e}"))?;
+    let file =
+        std::fs::File::create(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    let mut recorder = Recorder::new(std::io::BufWriter::new(file)).map_err(|e| e.to_string())?;
+    stop_on_ctrl_c()?;
+    serial
+        .write_all(b"X")
+        .map_err(|e| format!("cannot write to {port}: {e}"))?;
+    let mut decoder = protocol::Decoder::new();
+    let started = std::time::Instant::now();
+    let mut last_status = started;
+    let mut last_raw = (0u64, started);
+    let mut rate_hz = 0.0;
+    let spinner = ['|', '/', '-', '\\'];
+    let mut buffer = [0u8; 1024];
+    let mut ending = None;
+    while !stopped() && duration.is_none_or(|d| started.elapsed().as_secs_f64() < d) {
+        let n = match serial.read(&mut buffer) {
+            Ok(0) => continue,
+            Ok(n) => n,
+            Err(e) if e.kind() == std::io::ErrorKind::TimedOut => 0,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(e) => {
+                ending = Some(format!("{port} went away ({e}); the recording ends here"));
+                break;
+            }
+        };
+        let mut failure = None;
+        decoder.feed(&buffer[..n], |frame| {
+            if let Ok(frame) = frame {
+                if let Err(e) = recorder.record(&frame) {
+                    failure = Some(e.to_string());
+                }
+            }
+        });
+        if let Some(e) = failure {
+            ending = Some(format!("cannot write {}: {e}", out.display()));
+            break;
+        }
+        recorder.flush_if_due().map_err(|e| e.to_string())?;
+        if last_status.elapsed().as_millis() >= 500 {
+            let counts = recorder.counts();
+            let window = last_raw.1.elapsed().as_secs_f64();
+            rate_hz = (counts.raw - last_raw.0) as f64 / window.max(1e-9);
+            last_raw = (counts.raw, std::time::Instant::now());
+            last_status = std::time::Instant::now();
+            let stats = decoder.stats();
+            let turn = spinner[(started.elapsed().as_millis() / 500) as usize % 4];
+            eprint!(
+                "\r{turn} recording {}: {rate_hz:.0} Hz, {} frames, {} dropped, {} CRC errors, {:.1} s   ",
+                out.display(),
+                stats.frames,
+                stats.dropped,
+                stats.crc_errors,
+                started.elapsed().as_secs_f64()
+            );
+        }
+    }
+    let _ = serial.write_all(b"T"); // back to text for the next terminal
+    if let Some(message) = &ending {
+        let _ = recorder.log(4, message);
+    }
+    let counts = recorder.finish().map_err(|e| e.to_string())?;
+    let stats = decoder.stats();
+    eprintln!();
+    if let Some(message) = ending {
+        eprintln!("host-tool: {message}");
+    }
+    println!(
+        "recorded {:.1} s to {}: {} raw samples ({rate_hz:.0} Hz), {} fused, {} events, {} device info; \
+         {} frames dropped, {} CRC errors, {} malformed, {} bytes skipped while synchronising",
+        started.elapsed().as_secs_f64(),
+        out.display(),
+        counts.raw,
+        counts.fused,
+        counts.events,
+        counts.device_info,
+        stats.dropped,
+        stats.crc_errors,
+        stats.malformed,
+        stats.discarded_bytes
+    );
+    Ok(())
 }
 
 /// `FROM,TO` in seconds.

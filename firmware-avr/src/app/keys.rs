@@ -8,8 +8,10 @@ pub enum Command {
     Status,
     /// `E`: end: stop streaming lines; pressed again, resume.
     End,
-    /// `X`: switch between text lines and binary frames (docs/protocol.md).
+    /// `X`: binary frames (docs/protocol.md) instead of text.
     Binary,
+    /// `T`: text lines (the start-up mode).
+    Text,
     /// `?`: list the keys.
     Help,
 }
@@ -21,6 +23,7 @@ impl Command {
             b'B' => Command::Status,
             b'E' => Command::End,
             b'X' => Command::Binary,
+            b'T' => Command::Text,
             b'?' | b'H' => Command::Help,
             _ => return None,
         })
@@ -28,4 +31,4 @@ impl Command {
 }
 
 /// The help text for `?`.
-pub const HELP: &str = "keys: B status, E end/resume lines, X text/binary, ? help\r\n";
+pub const HELP: &str = "keys: B status, E end/resume lines, X binary frames, T text, ? help\r\n";

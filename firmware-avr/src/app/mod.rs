@@ -408,8 +408,13 @@ impl App {
         match Command::from_key(byte) {
             Some(Command::Status) => self.print_banner(),
             Some(Command::End) => self.streaming = !self.streaming,
-            Some(Command::Binary) => {
-                self.binary = !self.binary;
+            Some(mode @ (Command::Binary | Command::Text)) => {
+                let was_binary = self.binary;
+                self.binary = mode == Command::Binary;
+                if self.binary && !was_binary {
+                    // Ends the text before it, so the first frame stands alone.
+                    self.serial.write_blocking(&[0]);
+                }
                 self.print_banner();
             }
             Some(Command::Help) => {
