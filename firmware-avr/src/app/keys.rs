@@ -30,5 +30,9 @@ impl Command {
     }
 }
 
-/// The help text for `?`.
-pub const HELP: &str = "keys: B status, E end/resume lines, X binary frames, T text, ? help\r\n";
+/// The help text for `?` (kept in flash).
+pub fn help() -> &'static impl ufmt::uDisplay {
+    avr_progmem::progmem_display!(
+        "keys: B status, E end/resume lines, X binary frames, T text, ? help\r\n"
+    )
+}

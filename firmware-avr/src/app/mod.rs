@@ -9,6 +9,7 @@ mod keys;
 use crate::board::Board;
 use crate::drivers::clock::Clock;
 use crate::drivers::exint::DataReadyPin;
+use crate::drivers::flash_text::FlashText;
 use crate::drivers::stack;
 use crate::drivers::twi::{Twi, TwiError};
 use crate::drivers::usart::Serial;
@@ -18,7 +19,7 @@ use keys::Command;
 use mpu6050::register::ADDRESS_AD0_LOW;
 use mpu6050::{Config, Error as SensorError, Identity, Mpu6050};
 use protocol::{DeviceInfo, EventFrame, EventKind, Message, RawFrame, MAX_FRAME};
-use ufmt::{uWrite, uwrite};
+use ufmt::{uDisplay, uWrite, uwrite};
 
 /// Lines per second on the terminal; the sensor is read at its full rate.
 const DISPLAY_HZ: u32 = 20;
@@ -194,31 +195,53 @@ impl App {
         }
         let c = self.sensor_config;
         let s = &mut self.serial;
+        let [major, minor, patch] = VERSION;
         let _ = uwrite!(
             s,
-            "imu-fusion firmware-avr {}\r\n",
-            env!("CARGO_PKG_VERSION")
+            "{}{}.{}.{}{}",
+            crate::flash!("imu-fusion firmware-avr "),
+            major,
+            minor,
+            patch,
+            crate::flash!("\r\n")
         );
         let _ = uwrite!(
             s,
-            "config: rate {} Hz, dlpf {}, gyro +-{} dps, accel +-{} g, display {} Hz\r\n",
+            "{}{}{}{}{}{}{}{}{}{}{}",
+            crate::flash!("config: rate "),
             c.sample_rate_hz(),
+            crate::flash!(" Hz, dlpf "),
             c.dlpf as u8,
+            crate::flash!(", gyro +-"),
             c.gyro_range.full_scale_dps() as u16,
+            crate::flash!(" dps, accel +-"),
             c.accel_range.full_scale_g() as u8,
-            DISPLAY_HZ
+            crate::flash!(" g, display "),
+            DISPLAY_HZ,
+            crate::flash!(" Hz\r\n")
         );
         let _ = uwrite!(
             s,
-            "ram: static {} B, stack peak {} B, of 2048\r\n",
+            "{}{}{}{}{}",
+            crate::flash!("ram: static "),
             stack::static_bytes() as u16,
-            stack::peak_stack_bytes() as u16
+            crate::flash!(" B, stack peak "),
+            stack::peak_stack_bytes() as u16,
+            crate::flash!(" B, of 2048\r\n")
         );
         if self.reset_cause == ResetCause::Watchdog {
-            let _ = s.write_str("error: watchdog reset (the firmware hung)\r\n");
+            let _ = uwrite!(
+                s,
+                "{}",
+                crate::flash!("error: watchdog reset (the firmware hung)\r\n")
+            );
         }
-        let _ = s.write_str("calibration: none (on-chip fusion comes next)\r\n");
-        let _ = s.write_str(keys::HELP);
+        let _ = uwrite!(
+            s,
+            "{}",
+            crate::flash!("calibration: none (on-chip fusion comes next)\r\n")
+        );
+        let _ = uwrite!(s, "{}", keys::help());
     }
 
     /// Resets, wakes, identifies and configures the sensor; on success starts
@@ -230,10 +253,16 @@ impl App {
                 match (identity, self.text()) {
                     (_, None) => {}
                     (Identity::Genuine, Some(s)) => {
-                        let _ = s.write_str("sensor: MPU-6050 ready\r\n");
+                        let _ = uwrite!(s, "{}", crate::flash!("sensor: MPU-6050 ready\r\n"));
                     }
                     (Identity::Clone(id), Some(s)) => {
-                        let _ = uwrite!(s, "warning: WHO_AM_I 0x{} is a clone\r\n", Hex(id));
+                        let _ = uwrite!(
+                            s,
+                            "{}{}{}",
+                            crate::flash!("warning: WHO_AM_I 0x"),
+                            Hex(id),
+                            crate::flash!(" is a clone\r\n")
+                        );
                     }
                 }
                 self.event(EventKind::SensorReady, u16::from(self.who_am_i));
@@ -256,7 +285,11 @@ impl App {
         }
         self.polling = self.sample_pending.is_none();
         if let (true, Some(s)) = (self.polling, self.text()) {
-            let _ = s.write_str("sensor: no pulse on INT (D2); polling\r\n");
+            let _ = uwrite!(
+                s,
+                "{}",
+                crate::flash!("sensor: no pulse on INT (D2); polling\r\n")
+            );
         }
         self.last_sample_us = self.clock.micros();
         self.state = SensorState::Running;
@@ -264,9 +297,9 @@ impl App {
 
     /// Reports `error` and schedules a retry of the bring-up.
     /// Tells the user: `text` in text mode, an event frame in binary mode.
-    fn report(&mut self, text: &str, kind: EventKind, value: u16) {
+    fn report(&mut self, text: FlashText, kind: EventKind, value: u16) {
         if let Some(s) = self.text() {
-            let _ = s.write_str(text);
+            let _ = uwrite!(s, "{}", text);
         }
         self.event(kind, value);
     }
@@ -282,20 +315,34 @@ impl App {
         if let Some(s) = self.text() {
             let _ = match error {
                 SensorError::Bus(TwiError::AddressNack) => {
-                    s.write_str("error: no sensor at 0x68; retrying every 1 s\r\n")
+                    uwrite!(
+                        s,
+                        "{}",
+                        crate::flash!("error: no sensor at 0x68; retrying every 1 s\r\n")
+                    )
                 }
                 SensorError::Bus(bus) => {
-                    uwrite!(s, "error: i2c {}; retrying\r\n", bus_error_name(*bus))
+                    uwrite!(
+                        s,
+                        "{}{}{}",
+                        crate::flash!("error: i2c "),
+                        BusErrorName(*bus),
+                        crate::flash!("; retrying\r\n")
+                    )
                 }
                 SensorError::UnknownDevice(id) => uwrite!(
                     s,
-                    "error: WHO_AM_I 0x{} is no MPU-6050; retrying\r\n",
-                    Hex(*id)
+                    "{}{}{}",
+                    crate::flash!("error: WHO_AM_I 0x"),
+                    Hex(*id),
+                    crate::flash!(" is no MPU-6050; retrying\r\n")
                 ),
                 SensorError::ConfigMismatch { register, .. } => uwrite!(
                     s,
-                    "error: register 0x{} lost its value; retrying\r\n",
-                    Hex(*register)
+                    "{}{}{}",
+                    crate::flash!("error: register 0x"),
+                    Hex(*register),
+                    crate::flash!(" lost its value; retrying\r\n")
                 ),
             };
         }
@@ -336,7 +383,7 @@ impl App {
             let now = self.clock.micros();
             if now.wrapping_sub(self.last_sample_us) > SILENCE_US {
                 self.report(
-                    "error: sensor sends no samples; restarting it\r\n",
+                    crate::flash!("error: sensor sends no samples; restarting it\r\n"),
                     EventKind::SensorLost,
                     error_code::SILENT,
                 );
@@ -350,7 +397,7 @@ impl App {
         };
         if raw.to_burst() == [0xFF; RawSample::BURST_LEN] {
             self.report(
-                "error: sensor returns only 0xFF; paused\r\n",
+                crate::flash!("error: sensor returns only 0xFF; paused\r\n"),
                 EventKind::Error,
                 error_code::ALL_ONES,
             );
@@ -377,7 +424,11 @@ impl App {
     }
 
     fn lost(&mut self, error: &SensorError<TwiError>) {
-        self.report("error: sensor lost; paused\r\n", EventKind::SensorLost, 0);
+        self.report(
+            crate::flash!("error: sensor lost; paused\r\n"),
+            EventKind::SensorLost,
+            0,
+        );
         self.fault(error);
     }
 
@@ -388,19 +439,39 @@ impl App {
         }
         let [ax, ay, az] = raw.accel_lsb;
         let [gx, gy, gz] = raw.gyro_lsb;
+        let s = &mut self.serial;
         let _ = uwrite!(
-            self.serial,
-            "t_ms:{},n:{},ax:{},ay:{},az:{},gx:{},gy:{},gz:{},temp:{},missed:{}\r\n",
+            s,
+            "{}{}{}{}",
+            crate::flash!("t_ms:"),
             now_us / 1000,
-            self.samples,
+            crate::flash!(",n:"),
+            self.samples
+        );
+        let _ = uwrite!(
+            s,
+            "{}{}{}{}{}{}{}{}{}{}{}{}{}{}",
+            crate::flash!(",ax:"),
             ax,
+            crate::flash!(",ay:"),
             ay,
+            crate::flash!(",az:"),
             az,
+            crate::flash!(",gx:"),
             gx,
+            crate::flash!(",gy:"),
             gy,
+            crate::flash!(",gz:"),
             gz,
-            raw.temperature_lsb,
-            self.missed
+            crate::flash!(",temp:"),
+            raw.temperature_lsb
+        );
+        let _ = uwrite!(
+            s,
+            "{}{}{}",
+            crate::flash!(",missed:"),
+            self.missed,
+            crate::flash!("\r\n")
         );
     }
 
@@ -419,7 +490,7 @@ impl App {
             }
             Some(Command::Help) => {
                 if let Some(s) = self.text() {
-                    let _ = s.write_str(keys::HELP);
+                    let _ = uwrite!(s, "{}", keys::help());
                 }
             }
             None => {}
@@ -438,12 +509,17 @@ impl ufmt::uDisplay for Hex {
     }
 }
 
-fn bus_error_name(error: TwiError) -> &'static str {
-    match error {
-        TwiError::AddressNack => "address nack",
-        TwiError::DataNack => "data nack",
-        TwiError::ArbitrationLost => "arbitration lost",
-        TwiError::BusError => "bus error",
-        TwiError::Timeout => "timeout (bus recovered)",
+/// A bus error's name, printed from flash.
+struct BusErrorName(TwiError);
+
+impl uDisplay for BusErrorName {
+    fn fmt<W: uWrite + ?Sized>(&self, f: &mut ufmt::Formatter<'_, W>) -> Result<(), W::Error> {
+        match self.0 {
+            TwiError::AddressNack => uwrite!(f, "{}", crate::flash!("address nack")),
+            TwiError::DataNack => uwrite!(f, "{}", crate::flash!("data nack")),
+            TwiError::ArbitrationLost => uwrite!(f, "{}", crate::flash!("arbitration lost")),
+            TwiError::BusError => uwrite!(f, "{}", crate::flash!("bus error")),
+            TwiError::Timeout => uwrite!(f, "{}", crate::flash!("timeout (bus recovered)")),
+        }
     }
 }

@@ -3,6 +3,7 @@
 
 pub mod clock;
 pub mod exint;
+pub mod flash_text;
 pub mod stack;
 pub mod twi;
 pub mod usart;
