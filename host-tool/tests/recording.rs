@@ -305,3 +305,30 @@ fn a_port_that_cannot_be_opened_says_why() {
         "{stderr}"
     );
 }
+
+#[test]
+fn a_port_that_disappears_ends_the_recording_cleanly() {
+    let (mut board, port) = simulated_board(30.0);
+    std::thread::sleep(Duration::from_millis(300));
+    let out = scratch("vanished.mcap");
+    let recorder = Command::new(env!("CARGO_BIN_EXE_host-tool"))
+        .args(["record", "--port", &port, "--out"])
+        .arg(&out)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(2000));
+    board.kill().unwrap(); // the board is unplugged
+    board.wait().unwrap();
+    let output = recorder.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{stderr}");
+    assert!(stderr.contains("went away"), "{stderr}");
+    let bytes = std::fs::read(&out).unwrap();
+    let (topics, errors) = read_back(&bytes, enumset::EnumSet::empty());
+    assert_eq!(errors, 0, "the file was finished");
+    assert!(topics["/imu/raw"].len() > 250);
+    let log = &topics["/log"];
+    assert!(json(&log[0])["message"].as_str().unwrap().contains("went away"));
+}
