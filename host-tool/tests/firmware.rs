@@ -337,7 +337,16 @@ fn binary_mode_sends_every_sample_as_a_checked_frame() {
     // Every sample, in order, exactly as the sensor served it.
     let sensor = simulation.sensor();
     let served = sensor.served();
-    let first = served.len() - raws.len();
+    // Align on the first frame's sample (the newest ones may still be queued).
+    let as_raw = |s: &host_tool::sim::ServedSample| {
+        let r = fusion::RawSample::from_burst(&s.bytes);
+        (r.accel_lsb, r.temperature_lsb, r.gyro_lsb)
+    };
+    let first = served
+        .iter()
+        .position(|s| as_raw(s) == (raws[0].accel_lsb, raws[0].temperature_lsb, raws[0].gyro_lsb))
+        .expect("the first frame is a served sample");
+    assert!(served.len() - first >= raws.len() && served.len() - first - raws.len() <= 8);
     for (raw, sample) in raws.iter().zip(&served[first..]) {
         let expected = fusion::RawSample::from_burst(&sample.bytes);
         assert_eq!(
@@ -355,4 +364,67 @@ fn binary_mode_sends_every_sample_as_a_checked_frame() {
         .filter(|d| (*d as i64 - 5000).abs() >= 200)
         .collect();
     assert!(bad.is_empty(), "5 ms apart: {bad:?}");
+}
+
+/// At 500 Hz the firmware keeps up, but not with margin: the blocking
+/// 14-byte burst takes 462 µs of simulated time and formatting a text line
+/// about 1.5 ms, so a line now and then delays a read past the next sample
+/// (2 of 30 000 when measured). Binary frames lose none (next test). Reading
+/// the burst under interrupts, as 1 kHz will need, removes this.
+#[test]
+fn at_500_hz_text_mode_reads_all_but_a_few_samples() {
+    let mut simulation = simulate(Faults::default(), 0.5);
+    simulation.send(b"+"); // 200 → 500 Hz
+    simulation.run_for(0.5, |_| {});
+    assert_eq!(simulation.sensor().sample_rate_hz(), 500.0);
+    let before = simulation.sensor().activity().clone();
+    simulation.run_for(60.0, |_| {});
+    let after = simulation.sensor().activity().clone();
+    let made = after.samples_made - before.samples_made;
+    let read = after.samples_read - before.samples_read;
+    let overwritten = after.samples_overwritten - before.samples_overwritten;
+    println!("60 s at 500 Hz: {made} samples made, {read} read, {overwritten} overwritten");
+    assert!(made >= 29_950, "{made}");
+    assert!(
+        overwritten <= 30,
+        "{overwritten} of {made} samples missed (0.1 % allowed)"
+    );
+    assert!(made.abs_diff(read) <= overwritten + 1);
+    let text = simulation.output_text();
+    assert!(text.contains("config: rate 500 Hz"), "{text}");
+    let lines = data_lines(&text);
+    // Still 20 lines a second: one per 25 samples.
+    let recent: Vec<i64> = lines
+        .iter()
+        .rev()
+        .take(10)
+        .map(|l| number(l, "n"))
+        .collect();
+    assert!(recent.windows(2).all(|w| w[0] - w[1] == 25), "{recent:?}");
+}
+
+#[test]
+fn at_1_mbaud_every_sample_of_500_hz_streams_in_binary() {
+    use protocol::{Decoder, Message};
+    let mut simulation = simulate(Faults::default(), 0.5);
+    simulation.send(b"+1");
+    simulation.run_for(0.2, |_| {});
+    assert!(simulation
+        .output_text()
+        .contains("serial: now 1000000 baud"));
+    simulation.send(b"X");
+    simulation.run_for(0.1, |_| {});
+    let start = simulation.output().len();
+    simulation.run_for(3.0, |_| {});
+    let mut decoder = Decoder::new();
+    let mut raw = 0;
+    decoder.feed(&simulation.output()[start..], |frame| {
+        if let Ok(frame) = frame {
+            raw += usize::from(matches!(frame.message, Message::Raw(_)));
+        }
+    });
+    let stats = decoder.stats();
+    println!("3 s at 500 Hz, 1 Mbaud: {raw} raw frames, {stats:?}");
+    assert!(raw >= 1_495, "{raw}");
+    assert_eq!((stats.dropped, stats.crc_errors), (0, 0), "{stats:?}");
 }

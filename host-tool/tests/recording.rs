@@ -330,5 +330,8 @@ fn a_port_that_disappears_ends_the_recording_cleanly() {
     assert_eq!(errors, 0, "the file was finished");
     assert!(topics["/imu/raw"].len() > 250);
     let log = &topics["/log"];
-    assert!(json(&log[0])["message"].as_str().unwrap().contains("went away"));
+    assert!(json(&log[0])["message"]
+        .as_str()
+        .unwrap()
+        .contains("went away"));
 }

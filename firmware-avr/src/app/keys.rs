@@ -1,6 +1,8 @@
 //! Key commands. The thesis's mode keys (Table 3.1) arrive with the on-chip
 //! fusion; these are the ones the raw readout has.
 
+use crate::drivers::usart::Baud;
+
 /// What a key asks for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Command {
@@ -12,6 +14,13 @@ pub enum Command {
     Binary,
     /// `T`: text lines (the start-up mode).
     Text,
+    /// `+`: the next higher sample rate (100, 200, 500, 1000 Hz).
+    FasterSampling,
+    /// `-`: the next lower sample rate.
+    SlowerSampling,
+    /// `0`, `5`, `1`: serial at 115200, 500000 or 1000000 baud (the terminal
+    /// must follow).
+    Baud(Baud),
     /// `?`: list the keys.
     Help,
 }
@@ -24,6 +33,11 @@ impl Command {
             b'E' => Command::End,
             b'X' => Command::Binary,
             b'T' => Command::Text,
+            b'+' => Command::FasterSampling,
+            b'-' => Command::SlowerSampling,
+            b'0' => Command::Baud(Baud::B115200),
+            b'5' => Command::Baud(Baud::B500000),
+            b'1' => Command::Baud(Baud::B1000000),
             b'?' | b'H' => Command::Help,
             _ => return None,
         })
@@ -33,6 +47,6 @@ impl Command {
 /// The help text for `?` (kept in flash).
 pub fn help() -> &'static impl ufmt::uDisplay {
     avr_progmem::progmem_display!(
-        "keys: B status, E end/resume lines, X binary frames, T text, ? help\r\n"
+        "keys: B status, E end/resume lines, X binary frames, T text, +/- sample rate, 0/5/1 baud 115200/500000/1000000, ? help\r\n"
     )
 }

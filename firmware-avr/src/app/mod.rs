@@ -5,6 +5,7 @@
 //! (docs/protocol.md). On-chip fusion plugs into [`App::sample`].
 
 mod keys;
+mod text;
 
 use crate::board::Board;
 use crate::drivers::clock::Clock;
@@ -19,16 +20,17 @@ use keys::Command;
 use mpu6050::register::ADDRESS_AD0_LOW;
 use mpu6050::{Config, Error as SensorError, Identity, Mpu6050};
 use protocol::{DeviceInfo, EventFrame, EventKind, Message, RawFrame, MAX_FRAME};
+use text::{Decimal, Line};
 use ufmt::{uDisplay, uWrite, uwrite};
 
 /// Lines per second on the terminal; the sensor is read at its full rate.
 const DISPLAY_HZ: u32 = 20;
+/// The sample rates `+` and `-` step through, Hz (1 kHz / 10, 5, 2, 1).
+const SAMPLE_RATES_HZ: [u32; 4] = [100, 200, 500, 1000];
 /// Retry period for an absent sensor, µs.
 const RETRY_US: u32 = 1_000_000;
 /// A sensor silent for this long has stopped, µs.
 const SILENCE_US: u32 = 100_000;
-/// Room a streamed line needs in the transmit buffer, bytes.
-const LINE_CAPACITY: usize = 96;
 
 /// Where the sensor is.
 #[derive(Clone, Copy)]
@@ -104,7 +106,7 @@ impl App {
     /// The application on `board`, before anything is sent.
     pub fn new(board: Board) -> Self {
         let sensor_config = Config::default();
-        let samples_per_line = (sensor_config.sample_rate_hz() / DISPLAY_HZ).max(1) as u16;
+        let samples_per_line = samples_per_line(&sensor_config);
         Self {
             serial: board.serial,
             clock: board.clock,
@@ -434,45 +436,71 @@ impl App {
 
     /// One Serial Plotter line of raw LSB: `t_ms:…,n:…,ax:…,…,gz:…,temp:…`.
     fn print_raw(&mut self, now_us: u32, raw: &RawSample) {
-        if self.serial.free_space() < LINE_CAPACITY {
+        if self.serial.free_space() < Line::CAPACITY {
             return; // a slow link loses lines, never samples
         }
         let [ax, ay, az] = raw.accel_lsb;
         let [gx, gy, gz] = raw.gyro_lsb;
-        let s = &mut self.serial;
+        let mut line = Line::new();
+        let s = &mut line;
         let _ = uwrite!(
             s,
             "{}{}{}{}",
             crate::flash!("t_ms:"),
-            now_us / 1000,
+            Decimal((now_us / 1000) as i32),
             crate::flash!(",n:"),
-            self.samples
+            Decimal(self.samples as i32)
         );
         let _ = uwrite!(
             s,
             "{}{}{}{}{}{}{}{}{}{}{}{}{}{}",
             crate::flash!(",ax:"),
-            ax,
+            Decimal(i32::from(ax)),
             crate::flash!(",ay:"),
-            ay,
+            Decimal(i32::from(ay)),
             crate::flash!(",az:"),
-            az,
+            Decimal(i32::from(az)),
             crate::flash!(",gx:"),
-            gx,
+            Decimal(i32::from(gx)),
             crate::flash!(",gy:"),
-            gy,
+            Decimal(i32::from(gy)),
             crate::flash!(",gz:"),
-            gz,
+            Decimal(i32::from(gz)),
             crate::flash!(",temp:"),
-            raw.temperature_lsb
+            Decimal(i32::from(raw.temperature_lsb))
         );
         let _ = uwrite!(
             s,
             "{}{}{}",
             crate::flash!(",missed:"),
-            self.missed,
+            Decimal(self.missed as i32),
             crate::flash!("\r\n")
         );
+        self.serial.try_write(line.as_bytes());
+    }
+
+    /// Moves the sample rate one step along [`SAMPLE_RATES_HZ`] and
+    /// reconfigures the sensor.
+    fn step_sample_rate(&mut self, step: i8) {
+        let current = self.sensor_config.sample_rate_hz();
+        let index = SAMPLE_RATES_HZ
+            .iter()
+            .position(|&r| r == current)
+            .unwrap_or(1);
+        let next = (index as i8 + step).clamp(0, SAMPLE_RATES_HZ.len() as i8 - 1) as usize;
+        let Some(config) = Config::at_rate(SAMPLE_RATES_HZ[next]) else {
+            return;
+        };
+        self.sensor_config = config;
+        self.samples_per_line = samples_per_line(&config);
+        if let SensorState::Running = self.state {
+            if let Err(error) = self.sensor.configure(&config) {
+                return self.fault(&error);
+            }
+            let _ = self.data_ready.take();
+            self.last_sample_us = self.clock.micros();
+        }
+        self.print_banner();
     }
 
     fn on_key(&mut self, byte: u8) {
@@ -488,6 +516,20 @@ impl App {
                 }
                 self.print_banner();
             }
+            Some(Command::FasterSampling) => self.step_sample_rate(1),
+            Some(Command::SlowerSampling) => self.step_sample_rate(-1),
+            Some(Command::Baud(baud)) => {
+                if let Some(s) = self.text() {
+                    let _ = uwrite!(
+                        s,
+                        "{}{}{}",
+                        crate::flash!("serial: now "),
+                        baud.bits_per_second(),
+                        crate::flash!(" baud\r\n")
+                    );
+                }
+                self.serial.set_baud(baud);
+            }
             Some(Command::Help) => {
                 if let Some(s) = self.text() {
                     let _ = uwrite!(s, "{}", keys::help());
@@ -496,6 +538,11 @@ impl App {
             None => {}
         }
     }
+}
+
+/// Samples between two displayed lines at `config`'s rate.
+fn samples_per_line(config: &Config) -> u16 {
+    (config.sample_rate_hz() / DISPLAY_HZ).max(1) as u16
 }
 
 /// A byte in hexadecimal (two digits).

@@ -4,6 +4,7 @@
 pub mod clock;
 pub mod exint;
 pub mod flash_text;
+pub mod ring;
 pub mod stack;
 pub mod twi;
 pub mod usart;

@@ -4,24 +4,25 @@
 //! loop never polls the status register (which also keeps simavr from
 //! throttling to wall-clock time).
 
+use crate::drivers::ring::Ring;
 use avr_device::atmega328p::USART0;
-use avr_device::interrupt::{self, Mutex};
-use core::cell::RefCell;
-use heapless::Deque;
+use avr_device::interrupt;
 
-/// Transmit buffer size, bytes: several output lines.
-pub const TX_CAPACITY: usize = 160;
-/// Receive buffer size, bytes: a burst of typed keys.
-pub const RX_CAPACITY: usize = 16;
-
-static TX: Mutex<RefCell<Deque<u8, TX_CAPACITY>>> = Mutex::new(RefCell::new(Deque::new()));
-static RX: Mutex<RefCell<Deque<u8, RX_CAPACITY>>> = Mutex::new(RefCell::new(Deque::new()));
+/// Transmit ring: main loop → data-register-empty interrupt (255 bytes:
+/// three output lines, or nine binary frames).
+static TX: Ring<256> = Ring::new();
+/// Receive ring: receive interrupt → main loop (a burst of typed keys).
+static RX: Ring<16> = Ring::new();
 
 /// Baud rates of the port (U2X mode on a 16 MHz Uno).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Baud {
     /// 115200 (117647 actual, +2.1 %, as on every 16 MHz Arduino).
     B115200,
+    /// 500000, exact.
+    B500000,
+    /// 1000000, exact: enough for every raw sample at 1 kHz in binary.
+    B1000000,
 }
 
 impl Baud {
@@ -29,6 +30,17 @@ impl Baud {
     const fn ubrr(self) -> u16 {
         match self {
             Baud::B115200 => 16,
+            Baud::B500000 => 3,
+            Baud::B1000000 => 1,
+        }
+    }
+
+    /// The nominal rate, bits per second.
+    pub const fn bits_per_second(self) -> u32 {
+        match self {
+            Baud::B115200 => 115_200,
+            Baud::B500000 => 500_000,
+            Baud::B1000000 => 1_000_000,
         }
     }
 }
@@ -51,15 +63,25 @@ impl Serial {
         Serial { _usart: usart }
     }
 
+    /// Changes the baud rate once everything queued has left the wire.
+    pub fn set_baud(&mut self, baud: Baud) {
+        self.flush();
+        // SAFETY: reading and clearing TXC0 and writing UBRR0 of the port this
+        // driver owns; the transmit interrupt is idle (the buffer is empty).
+        let usart = unsafe { &*USART0::ptr() };
+        while usart.ucsr0a().read().udre0().bit_is_clear() {}
+        // Writing 1 clears TXC0; the error flags must be written as 0.
+        usart
+            .ucsr0a()
+            .write(|w| w.u2x0().set_bit().txc0().set_bit());
+        usart.udr0().write(|w| w.set(0)); // a zero byte: also a frame delimiter
+        while usart.ucsr0a().read().txc0().bit_is_clear() {}
+        usart.ubrr0().write(|w| w.set(baud.ubrr()));
+    }
+
     /// Queues as much of `bytes` as fits; returns how many were queued.
     pub fn try_write(&mut self, bytes: &[u8]) -> usize {
-        let queued = interrupt::free(|cs| {
-            let mut tx = TX.borrow(cs).borrow_mut();
-            bytes
-                .iter()
-                .take_while(|&&b| tx.push_back(b).is_ok())
-                .count()
-        });
+        let queued = bytes.iter().take_while(|&&b| TX.push(b)).count();
         if queued > 0 {
             start_transmitting();
         }
@@ -68,7 +90,7 @@ impl Serial {
 
     /// Free space in the transmit buffer, bytes.
     pub fn free_space(&self) -> usize {
-        interrupt::free(|cs| TX_CAPACITY - TX.borrow(cs).borrow().len())
+        TX.free()
     }
 
     /// Queues all of `bytes`, waiting for room when the buffer is full. For
@@ -82,12 +104,12 @@ impl Serial {
 
     /// Waits until everything queued has been handed to the hardware.
     pub fn flush(&mut self) {
-        while interrupt::free(|cs| !TX.borrow(cs).borrow().is_empty()) {}
+        while !TX.is_empty() {}
     }
 
     /// The next received byte, if any.
     pub fn read_byte(&mut self) -> Option<u8> {
-        interrupt::free(|cs| RX.borrow(cs).borrow_mut().pop_front())
+        RX.pop()
     }
 }
 
@@ -137,13 +159,10 @@ impl embedded_io::Read for Serial {
             return Ok(0);
         }
         loop {
-            let count = interrupt::free(|cs| {
-                let mut rx = RX.borrow(cs).borrow_mut();
-                buffer
-                    .iter_mut()
-                    .map_while(|slot| rx.pop_front().map(|b| *slot = b))
-                    .count()
-            });
+            let count = buffer
+                .iter_mut()
+                .map_while(|slot| RX.pop().map(|b| *slot = b))
+                .count();
             if count > 0 {
                 return Ok(count);
             }
@@ -155,10 +174,14 @@ impl embedded_io::Read for Serial {
 fn USART_UDRE() {
     // SAFETY: the ISR owns UDR0 and UDRIE0 while it runs.
     let usart = unsafe { &*USART0::ptr() };
-    interrupt::free(|cs| match TX.borrow(cs).borrow_mut().pop_front() {
-        Some(byte) => usart.udr0().write(|w| w.set(byte)),
-        None => usart.ucsr0b().modify(|_, w| w.udrie0().clear_bit()),
-    });
+    match TX.pop() {
+        Some(byte) => {
+            usart.udr0().write(|w| w.set(byte));
+        }
+        None => {
+            usart.ucsr0b().modify(|_, w| w.udrie0().clear_bit());
+        }
+    }
 }
 
 #[avr_device::interrupt(atmega328p)]
@@ -166,8 +189,6 @@ fn USART_RX() {
     // SAFETY: reading UDR0 is the ISR's job; it clears the interrupt.
     let usart = unsafe { &*USART0::ptr() };
     let byte = usart.udr0().read().bits();
-    interrupt::free(|cs| {
-        // A full buffer drops the key: the user can press it again.
-        let _ = RX.borrow(cs).borrow_mut().push_back(byte);
-    });
+    // A full ring drops the key: the user can press it again.
+    let _ = RX.push(byte);
 }

@@ -69,10 +69,13 @@ pub struct SimulatedMpu6050 {
     transfer: Transfer,
     fixture: Fixture,
     now_s: f64,
-    /// Time of wake-up (SLEEP cleared), when the sample clock starts.
-    awake_since_s: Option<f64>,
+    /// When the sample clock last (re)started: wake-up, or a change of the
+    /// rate registers; and how many samples it has made since.
+    clock_start: Option<(f64, u64)>,
     /// Index of the next sample to make.
     next_sample: u64,
+    /// Fixture time of the next sample, s.
+    next_fixture_s: f64,
     /// The sample in the data registers, and whether a burst has read it.
     current: Option<(ServedSample, bool)>,
     /// A sample that arrived during a transaction, latched after its STOP.
@@ -95,8 +98,9 @@ impl SimulatedMpu6050 {
             transfer: Transfer::Idle,
             fixture,
             now_s: 0.0,
-            awake_since_s: None,
+            clock_start: None,
             next_sample: 0,
+            next_fixture_s: 0.0,
             current: None,
             pending: None,
             was_gone: false,
@@ -113,7 +117,7 @@ impl SimulatedMpu6050 {
         self.registers[reg::PWR_MGMT_1 as usize] = reg::PWR_MGMT_1_RESET_VALUE;
         self.registers[reg::WHO_AM_I as usize] =
             self.faults.who_am_i.unwrap_or(reg::WHO_AM_I_GENUINE);
-        self.awake_since_s = None;
+        self.clock_start = None;
         self.current = None;
         self.pending = None;
         self.transfer = Transfer::Idle;
@@ -177,16 +181,18 @@ impl SimulatedMpu6050 {
         if gone || self.is_asleep() {
             return false;
         }
-        let Some(awake_since) = self.awake_since_s else {
+        let Some((started_s, made)) = self.clock_start else {
             return false;
         };
         let period = 1.0 / self.sample_rate_hz();
-        let due = awake_since + (self.next_sample + 1) as f64 * period;
+        let due = started_s + (made + 1) as f64 * period;
         if now_s < due {
             return false;
         }
-        let sample = self.make_sample(self.next_sample, self.next_sample as f64 * period);
+        let sample = self.make_sample(self.next_sample, self.next_fixture_s);
+        self.clock_start = Some((started_s, made + 1));
         self.next_sample += 1;
+        self.next_fixture_s += period;
         self.activity.samples_made += 1;
         if self.transfer == Transfer::Idle {
             self.latch(sample);
@@ -325,8 +331,16 @@ impl SimulatedMpu6050 {
                 let was_asleep = self.is_asleep();
                 self.registers[register as usize] = value;
                 if was_asleep && !self.is_asleep() {
-                    self.awake_since_s = Some(self.now_s);
+                    self.clock_start = Some((self.now_s, 0));
                     self.next_sample = 0;
+                    self.next_fixture_s = 0.0;
+                }
+            }
+            reg::SMPLRT_DIV | reg::CONFIG => {
+                self.registers[register as usize] = value;
+                // A new rate: the sample clock starts over from now.
+                if self.clock_start.is_some() {
+                    self.clock_start = Some((self.now_s, 0));
                 }
             }
             reg::WHO_AM_I | reg::INT_STATUS => {}
