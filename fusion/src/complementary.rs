@@ -202,12 +202,18 @@ mod tests {
     }
 
     #[test]
-    fn first_order_converges_to_the_accelerometer_and_cancels_bias_drift() {
+    fn first_order_converges_to_the_accelerometer_and_bounds_bias_drift() {
         let mut cf = FirstOrderComplementary::new(&settings(0.5, 0.0), Quaternion::IDENTITY);
         for _ in 0..2000 {
             cf.update(Vec3::new(0.0f32, 0.0, 0.0), rolled(30.0), 0.005);
         }
         assert!((cf.orientation().to_euler().roll_deg - 30.0).abs() < 1e-3);
+        // A 0.2 °/s bias leaves a steady error of bias × τ = 0.1°, not a drift.
+        for _ in 0..4000 {
+            cf.update(Vec3::new(0.2f32, 0.0, 0.0), rolled(30.0), 0.005);
+        }
+        let error = cf.orientation().to_euler().roll_deg - 30.0;
+        assert!((error - 0.1).abs() < 0.01, "{error}");
     }
 
     #[test]

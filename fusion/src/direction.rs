@@ -14,23 +14,24 @@
 use crate::scalar::Scalar;
 use crate::vector::Vec3;
 
-/// A direction of travel along one body axis, or rest.
+/// A direction of travel along one axis of the frame the velocity is given
+/// in (the pipeline's: world axes), or rest.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Direction {
     /// Not moving (the listing's direction = 0).
     #[default]
     Rest,
-    /// Towards body +x.
+    /// Towards +x.
     PositiveX,
-    /// Towards body −x.
+    /// Towards −x.
     NegativeX,
-    /// Towards body +y.
+    /// Towards +y.
     PositiveY,
-    /// Towards body −y.
+    /// Towards −y.
     NegativeY,
-    /// Towards body +z.
+    /// Towards +z.
     PositiveZ,
-    /// Towards body −z.
+    /// Towards −z.
     NegativeZ,
 }
 

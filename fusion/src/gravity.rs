@@ -68,12 +68,6 @@ impl<S: Scalar> GravityLowPass<S> {
         self.readings = self.readings.saturating_add(1);
         linear
     }
-
-    /// Forgets the gravity estimate; the next reading initialises it again.
-    pub fn reset(&mut self) {
-        self.state = None;
-        self.readings = 0;
-    }
 }
 
 #[cfg(test)]

@@ -31,9 +31,6 @@ impl<S: Scalar, const N: usize> MedianFilter<S, N> {
 
     /// Adds `reading` and returns the per-axis median of the window.
     pub fn filter(&mut self, reading: Vec3<S>) -> Vec3<S> {
-        if N == 0 {
-            return reading;
-        }
         self.window.write(reading);
         let values = self.window.as_slice();
         Vec3::new(

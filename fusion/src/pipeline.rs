@@ -51,6 +51,11 @@ pub struct PipelineConfig {
     pub calibrate_accel: bool,
     /// Length of the calibration window, s. Default 5.
     pub calibration_s: f32,
+    /// A window whose gyroscope standard deviation exceeds this on any axis,
+    /// °/s, was not taken at rest: it is thrown away and recorded again.
+    /// Default 1 (the MPU-6050's noise is about 0.05; a hand holding it
+    /// still, a few). Zero or less accepts any window.
+    pub calibration_max_noise_dps: f32,
     /// Median filter over the last `MEDIAN_N` samples (thesis mode 5). Default off.
     pub median: bool,
     /// Average smoothing (thesis mode 4). Default off.
@@ -86,6 +91,7 @@ impl Default for PipelineConfig {
             subtract_average: true,
             calibrate_accel: true,
             calibration_s: 5.0,
+            calibration_max_noise_dps: 1.0,
             median: false,
             average: false,
             noise_gate: false,
@@ -151,6 +157,9 @@ pub struct Pipeline<S, const MEDIAN_N: usize = DEFAULT_MEDIAN_WINDOW> {
     config: PipelineConfig,
     calibration_window_us: u32,
     max_dt_s: S,
+    max_dt_us: u32,
+    calibration_max_noise_dps: S,
+    calibration_restarts: u32,
     gyro_gate: NoiseGate<S>,
     phase: Phase<S>,
     calibration: Option<Calibration<S>>,
@@ -182,6 +191,13 @@ impl<S: Scalar, const MEDIAN_N: usize> Pipeline<S, MEDIAN_N> {
             config,
             calibration_window_us: (calibration_s * 1e6) as u32,
             max_dt_s: S::from_f32(config.max_dt_s).clamp_to(S::ZERO, S::ONE),
+            max_dt_us: if config.max_dt_s.is_finite() {
+                (config.max_dt_s.clamp(0.0, 1.0) * 1e6) as u32
+            } else {
+                0
+            },
+            calibration_max_noise_dps: S::from_f32(config.calibration_max_noise_dps),
+            calibration_restarts: 0,
             gyro_gate: NoiseGate::new(S::from_f32(config.gyro_gate_dps)),
             phase: Phase::Starting { rest_accel_g: None },
             calibration: None,
@@ -230,6 +246,11 @@ impl<S: Scalar, const MEDIAN_N: usize> Pipeline<S, MEDIAN_N> {
             }
             _ => None,
         }
+    }
+
+    /// How many calibration windows were thrown away because the device moved.
+    pub fn calibration_restarts(&self) -> u32 {
+        self.calibration_restarts
     }
 
     /// Number of gaps between samples that were longer than `max_dt_s` (or
@@ -312,9 +333,22 @@ impl<S: Scalar, const MEDIAN_N: usize> Pipeline<S, MEDIAN_N> {
         } = &mut self.phase
         {
             accumulator.add(&sample);
-            *elapsed_us = elapsed_us.saturating_add(dt_us);
+            // Clamped like every step, so a jump in the clock cannot end the
+            // window early.
+            *elapsed_us = elapsed_us.saturating_add(dt_us.min(self.max_dt_us));
             if *elapsed_us >= self.calibration_window_us {
-                self.calibration = accumulator.finish();
+                let calibration = accumulator.finish();
+                let moved = calibration.is_some_and(|c| {
+                    self.calibration_max_noise_dps > S::ZERO
+                        && c.gyro_noise_dps > self.calibration_max_noise_dps
+                });
+                if moved {
+                    self.calibration_restarts = self.calibration_restarts.saturating_add(1);
+                    self.recalibrate();
+                    let tilt = Quaternion::from_accelerometer(sample.accel_g).unwrap_or_default();
+                    return self.output(sample.t_us, tilt, Vec3::ZERO, true);
+                }
+                self.calibration = calibration;
                 let include_accel = self.config.calibrate_accel;
                 let rest_accel_g = self.calibration.map(|c| {
                     let mean = ImuSample::new(0, Vec3::ZERO, c.mean_accel_g);
@@ -455,6 +489,33 @@ mod tests {
         let e = out.euler();
         assert!(e.roll_deg.abs() < 1e-3 && e.pitch_deg.abs() < 1e-3 && e.yaw_deg.abs() < 1e-3);
         assert!(!out.calibrating);
+    }
+
+    #[test]
+    fn a_window_taken_while_moving_is_recorded_again() {
+        let mut p: Pipeline<f32> = Pipeline::new(PipelineConfig {
+            calibration_s: 1.0,
+            ..PipelineConfig::default()
+        });
+        let mut t = 0;
+        // One second of shaking (±5 °/s), then one second at rest.
+        for i in 0..101 {
+            let shake = if i % 2 == 0 { 5.0 } else { -5.0 };
+            p.update(level(t, [shake, 0.0, 0.0]));
+            t += 10_000;
+        }
+        assert!(p.is_calibrating());
+        assert_eq!(p.calibration_restarts(), 1);
+        while p.is_calibrating() {
+            p.update(level(t, [0.5, 0.0, 0.0]));
+            t += 10_000;
+        }
+        assert!((p.calibration().unwrap().gyro_bias_dps.x - 0.5).abs() < 1e-4);
+        // A clock that jumps does not end a window early.
+        let mut q: Pipeline<f32> = Pipeline::new(PipelineConfig::default());
+        q.update(level(0, [0.0; 3]));
+        q.update(level(60_000_000, [0.0; 3]));
+        assert!(q.is_calibrating());
     }
 
     #[test]

@@ -9,7 +9,8 @@
 //! - Euler angles are the aerospace Z-Y-X sequence: `yaw` about world z, then
 //!   `pitch` about the new y, then `roll` about the body x; all in degrees,
 //!   positive counter-clockwise (right-hand rule), roll and yaw in (-180, 180],
-//!   pitch in [-90, 90]. Equations 2.19–2.21 are this conversion with the
+//!   pitch in [-90, 90]. With z up this makes a positive pitch nose (+x)
+//!   down and a positive roll right side (+y) up. Equations 2.19–2.21 are this conversion with the
 //!   thesis's own axis names, in which "roll" is the rotation about y and
 //!   "pitch" the rotation about x; here roll is about x, as in most IMU tools.
 

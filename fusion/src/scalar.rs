@@ -1,9 +1,10 @@
 //! The numeric type every algorithm is written against.
 //!
-//! Each stage of this crate is generic over [`Scalar`], so one copy of each
-//! algorithm serves both the `f32` path (host, FPU-equipped MCUs) and a
-//! fixed-point path (the ATmega328P, which has no FPU). The trait asks only for
-//! what the algorithms need: field arithmetic, comparisons, `sqrt` and `atan2`.
+//! Each stage of this crate is generic over [`Scalar`], so that one copy of
+//! each algorithm can serve both `f32` (implemented here: the host and
+//! FPU-equipped MCUs) and a fixed-point type for the ATmega328P, which has no
+//! FPU (not written yet). The trait asks only for what the algorithms need:
+//! field arithmetic, comparisons, `sqrt` and `atan2`.
 //!
 //! Constants and configuration values enter through [`Scalar::from_f32`], which
 //! implementations keep trivially inlinable so that a literal argument folds to a

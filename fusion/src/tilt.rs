@@ -6,9 +6,9 @@
 //! full circle (the device upside down has roll 180°, not 0°).
 //!
 //! The signs follow the right-hand rule used across this crate (see
-//! [`crate::quaternion`]): pitch is positive when the nose (body +x) goes up,
-//! which makes the accelerometer read a negative x; the thesis's equation 2.1
-//! reports the opposite sign.
+//! [`crate::quaternion`]): with z up, a positive pitch (about +y) turns the
+//! nose (body +x) down, and the accelerometer then reads a negative x. The
+//! thesis's equation 2.1 gives the opposite sign (nose up positive).
 //!
 //! Equation 2.3, `atan(az / √(ax² + ay²))`, is not a yaw: it is the elevation of
 //! the body z axis above the horizon (90° when flat, whatever the heading).
@@ -24,8 +24,8 @@ use crate::vector::Vec3;
 pub struct Tilt<S> {
     /// Rotation about body x (equation 2.2 with atan2): atan2(ay, az), (-180, 180].
     pub roll_deg: S,
-    /// Rotation about body y (equation 2.1, right-hand sign):
-    /// atan2(−ax, √(ay² + az²)), [-90, 90].
+    /// Rotation about body y (equation 2.1, right-hand sign: positive is nose
+    /// down): atan2(−ax, √(ay² + az²)), [-90, 90].
     pub pitch_deg: S,
 }
 
@@ -135,7 +135,7 @@ mod tests {
         // Rolled 30° about x: up in body = (0, sin 30°, cos 30°).
         let t = accelerometer_tilt(Vec3::new(0.0f32, 0.5, 0.866_025_4));
         assert!(close(t.roll_deg, 30.0) && close(t.pitch_deg, 0.0));
-        // Nose up 45° about y: up in body = (−sin 45°, 0, cos 45°).
+        // Pitched +45° about y (nose down): up in body = (−sin 45°, 0, cos 45°).
         let half = core::f32::consts::FRAC_1_SQRT_2;
         let t = accelerometer_tilt(Vec3::new(-half, 0.0, half));
         assert!(close(t.pitch_deg, 45.0) && close(t.roll_deg, 0.0));
@@ -155,7 +155,7 @@ mod tests {
             close(e.x, 10.0) && close(e.y, 0.0) && close(e.z, 0.0),
             "{e:?}"
         );
-        // Nose up 20°: the accelerometer reads −x.
+        // Pitched +20° (nose down): the accelerometer reads −x.
         let pitch = 20.0f32.to_radians();
         let accel = Vec3::new(-pitch.sin(), 0.0, pitch.cos());
         let e = tilt_error_deg(Quaternion::IDENTITY, accel).unwrap();
@@ -182,6 +182,22 @@ mod tests {
         };
         let innovation = unlimited.innovation(Quaternion::IDENTITY, accel).unwrap();
         assert!(close(innovation.error_deg.x, 30.0));
+    }
+
+    #[test]
+    fn tilt_and_the_tilt_quaternion_agree() {
+        for accel in [
+            Vec3::new(0.3f32, -0.5, 0.8),
+            Vec3::new(-0.9, 0.1, -0.4),
+            Vec3::new(0.0, 0.7, -0.7),
+        ] {
+            let t = accelerometer_tilt(accel);
+            let e = Quaternion::from_accelerometer(accel).unwrap().to_euler();
+            assert!(
+                close(t.roll_deg, e.roll_deg) && close(t.pitch_deg, e.pitch_deg),
+                "{t:?} {e:?}"
+            );
+        }
     }
 
     #[test]

@@ -69,6 +69,7 @@ fn any_config() -> impl Strategy<Value = PipelineConfig> {
             average: flags[3],
             noise_gate: flags[4],
             calibration_s: a[0].abs().min(0.5),
+            calibration_max_noise_dps: b[0],
             gyro_gate_dps: a[1],
             gravity_time_constant_s: a[2],
             gravity_hold_s: a[3],

@@ -1,5 +1,6 @@
 //! `host-tool`: replay fixtures through `fusion`, generate fixtures, report the
-//! thesis's error tables.
+//! thesis's error tables, run the firmware in the simulator (`sim`), and
+//! record a board's binary stream to MCAP (`record`).
 
 use clap::{Parser, Subcommand};
 use host_tool::replay::{self, Mode, ReplayOptions};
@@ -360,10 +361,13 @@ fn record(
         std::fs::File::create(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
     let mut recorder = Recorder::new(std::io::BufWriter::new(file)).map_err(|e| e.to_string())?;
     stop_on_ctrl_c()?;
-    serial
-        .write_all(b"X")
-        .map_err(|e| format!("cannot write to {port}: {e}"))?;
     let mut decoder = protocol::Decoder::new();
+    // Ask for frames, and ask again while none come: opening the port resets
+    // an Uno (DTR), whose bootloader then swallows the first key for a second
+    // or two, and a board that reset is back in text mode.
+    let mut asked_at: Option<std::time::Instant> = None;
+    let mut last_frame_at: Option<std::time::Instant> = None;
+    const ASK_AGAIN: std::time::Duration = std::time::Duration::from_secs(1);
     let started = std::time::Instant::now();
     let mut last_status = started;
     let mut last_raw = (0u64, started);
@@ -372,6 +376,13 @@ fn record(
     let mut buffer = [0u8; 1024];
     let mut ending = None;
     while !stopped() && duration.is_none_or(|d| started.elapsed().as_secs_f64() < d) {
+        let silent = last_frame_at.is_none_or(|at| at.elapsed() > ASK_AGAIN);
+        if silent && asked_at.is_none_or(|at| at.elapsed() > ASK_AGAIN) {
+            serial
+                .write_all(b"X")
+                .map_err(|e| format!("cannot write to {port}: {e}"))?;
+            asked_at = Some(std::time::Instant::now());
+        }
         let n = match serial.read(&mut buffer) {
             Ok(0) => continue,
             Ok(n) => n,
@@ -385,6 +396,7 @@ fn record(
         let mut failure = None;
         decoder.feed(&buffer[..n], |frame| {
             if let Ok(frame) = frame {
+                last_frame_at = Some(std::time::Instant::now());
                 if let Err(e) = recorder.record(&frame) {
                     failure = Some(e.to_string());
                 }

@@ -279,11 +279,13 @@ impl<W: Write + Seek> Recorder<W> {
         Ok(())
     }
 
-    fn transform(log_time: u64, q: Quaternion<f32>) -> Value {
+    /// A transform from `world` to `child_frame` (each source has its own
+    /// child frame: Foxglove keeps one transform per frame pair).
+    fn transform(log_time: u64, child_frame: &str, q: Quaternion<f32>) -> Value {
         json!({
             "timestamp": timestamp(log_time),
             "parent_frame_id": "world",
-            "child_frame_id": "imu",
+            "child_frame_id": child_frame,
             "translation": {"x": 0.0, "y": 0.0, "z": 0.0},
             "rotation": {"x": q.x, "y": q.y, "z": q.z, "w": q.w},
         })
@@ -292,6 +294,11 @@ impl<W: Write + Seek> Recorder<W> {
     /// Records one decoded frame.
     pub fn record(&mut self, frame: &Decoded) -> Result<(), RecordError> {
         let host_now = now_ns();
+        if frame.restarted {
+            // The device clock started over: anchor it afresh.
+            self.clock = ClockAnchor::default();
+            self.log(3, "the device restarted")?;
+        }
         match frame.message {
             Message::Raw(raw) => self.record_raw(raw, host_now)?,
             Message::Fused(fused) => {
@@ -314,7 +321,7 @@ impl<W: Write + Seek> Recorder<W> {
                 self.write(
                     self.channels.device_orientation,
                     log_time,
-                    &Self::transform(log_time, orientation),
+                    &Self::transform(log_time, "imu_device", orientation),
                 )?;
                 self.counts.fused += 1;
             }
@@ -367,23 +374,25 @@ impl<W: Write + Seek> Recorder<W> {
             if out.calibrating {
                 continue;
             }
+            let child = format!("imu_{}", HOST_ESTIMATORS[index].1);
             self.write(
                 channel,
                 log_time,
-                &Self::transform(log_time, out.orientation),
+                &Self::transform(log_time, &child, out.orientation),
             )?;
             if index == 0 {
                 let e = out.euler();
                 let message = json!({
                     "timestamp": timestamp(log_time),
                     "t_us": raw.t_us,
-                    "estimator": HOST_ESTIMATORS[index].1,
+                    "estimator": protocol::Estimator::from(HOST_ESTIMATORS[index].0) as u8,
                     "roll_deg": e.roll_deg,
                     "pitch_deg": e.pitch_deg,
                     "yaw_deg": e.yaw_deg,
                     "velocity_mps": out.velocity_mps.to_array(),
                     "displacement_m": out.displacement_m.to_array(),
-                    "direction": out.direction.label(),
+                    "direction": protocol::direction_code(out.direction),
+                    "flags": protocol::flags::SUBTRACT_AVERAGE | protocol::flags::NOISE_GATE,
                 });
                 self.write(self.channels.host_fused, log_time, &message)?;
             }

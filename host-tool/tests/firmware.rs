@@ -297,8 +297,12 @@ fn binary_mode_sends_every_sample_as_a_checked_frame() {
     simulation.send(b"X");
     simulation.run_for(3.0, |_| {});
     let output = simulation.output().to_vec();
-    // Text ends with the last line before the switch; frames follow.
-    let start = output.windows(2).rposition(|w| w == b"\r\n").unwrap() + 2;
+    // Text has no zero byte; the firmware ends it with one, then frames follow.
+    let start = output
+        .iter()
+        .position(|&b| b == 0)
+        .expect("the switch to binary")
+        + 1;
     let mut decoder = Decoder::new();
     let mut frames = Vec::new();
     decoder.feed(&output[start..], |result| {

@@ -103,7 +103,7 @@ fn pitch_through_ninety_degrees_has_no_jump_and_no_nan() {
     // written the other way round). The accelerometer-only estimate is the
     // exception below: at the vertical its roll is undefined.
     let fixture = common::load("pitch_past_90");
-    let peak = index_at(&fixture, 9.0).unwrap(); // 120° nose up
+    let peak = index_at(&fixture, 9.0).unwrap(); // pitched 120°
     for mode in ESTIMATORS {
         let out = run(&fixture, mode);
         assert!(all_finite(&out), "{}", mode.name());
@@ -111,7 +111,7 @@ fn pitch_through_ninety_degrees_has_no_jump_and_no_nan() {
         let error = largest_error(&fixture, &out);
         let e = out[peak].euler();
         println!(
-            "{:<7} largest step {step:.3}°, largest error {error:.3}°, at 120° nose up: roll {:.1} pitch {:.1} yaw {:.1}",
+            "{:<7} largest step {step:.3}°, largest error {error:.3}°, pitched 120°: roll {:.1} pitch {:.1} yaw {:.1}",
             mode.name(),
             e.roll_deg,
             e.pitch_deg,
@@ -126,7 +126,7 @@ fn pitch_through_ninety_degrees_has_no_jump_and_no_nan() {
             .fold(f32::MIN, f32::max);
         assert!(max_pitch > 85.0);
     }
-    // The accelerometer alone cannot tell 60° from 120° nose up (both read
+    // The accelerometer alone cannot tell 60° from 120° of pitch (both read
     // the same x), so it only tracks the inclination; it still never fails.
     let accel = run(&fixture, Mode::Accelerometer);
     assert!(all_finite(&accel));

@@ -124,7 +124,11 @@ fn corrupted_bytes_are_never_recorded_and_losses_are_counted_exactly() {
     let stream = binary_stream(1.0);
     // Split into frames; damage every 7th one (a flipped bit or a lost byte)
     // and drop every 11th entirely.
-    let frames: Vec<&[u8]> = stream.split_inclusive(|&b| b == 0).collect();
+    // Whole frames only: the last may still have been on the wire.
+    let frames: Vec<&[u8]> = stream
+        .split_inclusive(|&b| b == 0)
+        .filter(|f| f.ends_with(&[0]))
+        .collect();
     let mut damaged = Vec::new();
     let mut intact = 0u64;
     let mut lost = 0u64;

@@ -19,6 +19,8 @@ pub struct Stats {
     pub unsupported: u64,
     /// Bytes thrown away while resynchronising.
     pub discarded_bytes: u64,
+    /// Times the device started its sequence over (it reset).
+    pub restarts: u64,
 }
 
 /// A frame the decoder accepted.
@@ -28,6 +30,9 @@ pub struct Decoded {
     pub sequence: u16,
     /// Frames lost just before it, by the sequence numbers.
     pub dropped_before: u16,
+    /// The device started over with this frame (it reset): its clock and
+    /// sequence numbers begin anew, and nothing before it counts as lost.
+    pub restarted: bool,
     /// Its content.
     pub message: Message,
 }
@@ -94,16 +99,23 @@ impl Decoder {
         };
         match parsed {
             Ok((sequence, message)) => {
-                let dropped_before = match self.last_sequence {
-                    Some(last) => sequence.wrapping_sub(last).wrapping_sub(1),
-                    None => 0,
-                };
+                let gap = self
+                    .last_sequence
+                    .map(|last| sequence.wrapping_sub(last).wrapping_sub(1));
+                // A device that resets numbers from 0 again, starting with its
+                // device info; a step back further than forward is one too.
+                let restarted = gap.is_some()
+                    && (gap >= Some(0x8000)
+                        || (sequence == 0 && matches!(message, Message::DeviceInfo(_))));
+                let dropped_before = if restarted { 0 } else { gap.unwrap_or(0) };
                 self.last_sequence = Some(sequence);
                 self.stats.frames += 1;
                 self.stats.dropped += u64::from(dropped_before);
+                self.stats.restarts += u64::from(restarted);
                 Ok(Decoded {
                     sequence,
                     dropped_before,
+                    restarted,
                     message,
                 })
             }

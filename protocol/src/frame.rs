@@ -49,6 +49,32 @@ pub enum Estimator {
     Kalman = 4,
 }
 
+impl From<fusion::EstimatorKind> for Estimator {
+    fn from(kind: fusion::EstimatorKind) -> Self {
+        match kind {
+            fusion::EstimatorKind::GyroIntegration => Self::GyroIntegration,
+            fusion::EstimatorKind::Accelerometer => Self::Accelerometer,
+            fusion::EstimatorKind::Complementary1 => Self::Complementary1,
+            fusion::EstimatorKind::Complementary2 => Self::Complementary2,
+            fusion::EstimatorKind::Kalman => Self::Kalman,
+        }
+    }
+}
+
+/// The wire code of a direction (see [`FusedFrame::direction`]).
+pub fn direction_code(direction: fusion::direction::Direction) -> u8 {
+    use fusion::direction::Direction;
+    match direction {
+        Direction::Rest => 0,
+        Direction::PositiveX => 1,
+        Direction::NegativeX => 2,
+        Direction::PositiveY => 3,
+        Direction::NegativeY => 4,
+        Direction::PositiveZ => 5,
+        Direction::NegativeZ => 6,
+    }
+}
+
 impl Estimator {
     fn from_byte(byte: u8) -> Option<Self> {
         Some(match byte {
@@ -93,7 +119,8 @@ pub struct FusedFrame {
     pub velocity_um_s: [i32; 3],
     /// Displacement, µm.
     pub displacement_um: [i32; 3],
-    /// Direction of travel: 0 rest, 1 +x, 2 −x, 3 +y, 4 −y, 5 +z, 6 −z.
+    /// Direction of travel along the world axes: 0 rest, 1 +x, 2 −x, 3 +y,
+    /// 4 −y, 5 +z, 6 −z ([`direction_code`]).
     pub direction: u8,
 }
 

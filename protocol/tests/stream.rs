@@ -150,9 +150,10 @@ proptest! {
     }
 
     #[test]
-    fn garbage_never_panics_and_is_accounted_for(garbage in prop::collection::vec(any::<u8>(), 0..2000)) {
+    fn garbage_never_panics_and_yields_no_frame(garbage in prop::collection::vec(any::<u8>(), 0..2000)) {
         let (accepted, stats) = decode_all(&garbage);
-        prop_assert_eq!(stats.frames, accepted.len() as u64);
+        // A random frame passes CRC-32 with odds of 1 in 4 billion.
+        prop_assert!(accepted.is_empty(), "{accepted:?}");
         prop_assert!(stats.discarded_bytes <= garbage.len() as u64);
     }
 
@@ -268,6 +269,26 @@ fn the_documented_example_is_byte_exact() {
         hex.join(" "),
         "07 01 01 02 01 e8 03 01 01 01 01 01 01 05 40 50 fb 83 03 ff ff 01 05 bb b1 e8 25 00"
     );
+}
+
+#[test]
+fn a_device_that_resets_is_a_restart_not_a_loss() {
+    let sample = Message::Raw(RawFrame::default());
+    let info = Message::DeviceInfo(DeviceInfo::default());
+    let mut stream = encode(&info, 0);
+    stream.extend(encode(&sample, 1));
+    stream.extend(encode(&sample, 20_000)); // 19 998 lost
+    stream.extend(encode(&info, 0)); // reset: numbering starts over
+    stream.extend(encode(&sample, 1));
+    stream.extend(encode(&sample, 3)); // one lost
+    stream.extend(encode(&sample, 2)); // a step back: another restart
+    let (accepted, stats) = decode_all(&stream);
+    assert_eq!(
+        accepted.iter().map(|d| d.restarted).collect::<Vec<_>>(),
+        [false, false, false, true, false, false, true]
+    );
+    assert_eq!(stats.restarts, 2);
+    assert_eq!(stats.dropped, 19_998 + 1);
 }
 
 #[test]

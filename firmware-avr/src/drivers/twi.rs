@@ -53,7 +53,6 @@ mod status {
     pub const SLA_R_NACK: u8 = 0x48;
     pub const DATA_R_ACK: u8 = 0x50;
     pub const DATA_R_NACK: u8 = 0x58;
-    pub const BUS_ERROR: u8 = 0x00;
 }
 
 /// PORTC bits of the bus lines.
@@ -205,15 +204,25 @@ impl Twi {
     fn run(&mut self, address: u8, operations: &mut [Operation<'_>]) -> Result<(), TwiError> {
         let mut previous_was_read: Option<bool> = None;
         let count = operations.len();
+        // Bytes read so far in the current run of reads.
+        let mut run_bytes = 0usize;
         for index in 0..count {
             let is_read = matches!(operations[index], Operation::Read(_));
             if previous_was_read != Some(is_read) {
                 self.start()?;
                 self.address(address, is_read)?;
+                run_bytes = 0;
             }
-            let next_is_read = operations
-                .get(index + 1)
-                .map(|op| matches!(op, Operation::Read(_)));
+            // Whether a later read of this run still has bytes to read: then
+            // this one ACKs its last byte, else it NACKs it (the master must
+            // NACK the last byte before a repeated START or STOP).
+            let more_to_read = operations[index + 1..]
+                .iter()
+                .map_while(|op| match op {
+                    Operation::Read(buffer) => Some(buffer.len()),
+                    Operation::Write(_) => None,
+                })
+                .any(|len| len > 0);
             match &mut operations[index] {
                 Operation::Write(bytes) => {
                     for &byte in bytes.iter() {
@@ -221,11 +230,15 @@ impl Twi {
                     }
                 }
                 Operation::Read(buffer) => {
-                    // NACK the last byte before a direction change or the end.
-                    let continues = next_is_read == Some(true);
                     let len = buffer.len();
                     for (i, slot) in buffer.iter_mut().enumerate() {
-                        *slot = self.read_byte(i + 1 < len || continues)?;
+                        *slot = self.read_byte(i + 1 < len || more_to_read)?;
+                    }
+                    run_bytes += len;
+                    if run_bytes == 0 && !more_to_read {
+                        // A run of empty reads: after SLA+R the slave drives
+                        // the bus, so read one byte, NACK it and drop it.
+                        self.read_byte(false)?;
                     }
                 }
             }
@@ -244,7 +257,7 @@ impl Twi {
 fn classify(status: u8) -> TwiError {
     match status {
         status::ARBITRATION_LOST => TwiError::ArbitrationLost,
-        status::BUS_ERROR => TwiError::BusError,
+        // 0x00 (an illegal START or STOP), and any status out of sequence.
         _ => TwiError::BusError,
     }
 }

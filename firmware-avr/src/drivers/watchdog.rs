@@ -26,7 +26,8 @@ const WDTCSR_RESET_1S: u8 = 0x0E;
 impl Watchdog {
     /// Reads and clears the reset cause, then enables a 1 s watchdog. Called
     /// first thing at boot: after a watchdog reset the watchdog stays on with
-    /// its shortest timeout until WDRF is cleared.
+    /// its shortest timeout until WDRF is cleared. (On an Uno, Optiboot clears
+    /// MCUSR before the firmware starts, so there every reset reads as power-on.)
     pub fn start(wdt: WDT, cpu: &CPU) -> (Self, ResetCause) {
         let flags = cpu.mcusr().read().bits();
         // SAFETY: clearing MCUSR's flags is always valid.

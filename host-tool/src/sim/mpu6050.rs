@@ -258,9 +258,11 @@ impl SimulatedMpu6050 {
     /// START with the 8-bit SLA+R/W byte; returns whether it is acknowledged.
     pub fn start(&mut self, sla_rw: u8) -> bool {
         if sla_rw >> 1 != self.address {
+            self.transfer = Transfer::Idle;
             return false;
         }
         if self.is_gone() {
+            self.transfer = Transfer::Idle;
             self.activity.refused += 1;
             return false;
         }
