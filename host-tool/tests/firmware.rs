@@ -86,8 +86,8 @@ fn every_sample_is_read_at_200_hz_for_a_minute() {
     assert!(activity.samples_made >= 11_900, "{activity:?}");
     assert_eq!(activity.samples_overwritten, 0, "a sample was missed");
     assert!(
-        activity.samples_made - activity.samples_read <= 1,
-        "{activity:?}"
+        activity.samples_made - activity.samples_read <= 2,
+        "one may be in flight: {activity:?}"
     );
     let text = simulation.output_text();
     let lines = data_lines(&text);
@@ -370,13 +370,8 @@ fn binary_mode_sends_every_sample_as_a_checked_frame() {
     assert!(bad.is_empty(), "5 ms apart: {bad:?}");
 }
 
-/// At 500 Hz the firmware keeps up, but not with margin: the blocking
-/// 14-byte burst takes 462 µs of simulated time and formatting a text line
-/// about 1.5 ms, so a line now and then delays a read past the next sample
-/// (2 of 30 000 when measured). Binary frames lose none (next test). Reading
-/// the burst under interrupts, as 1 kHz will need, removes this.
 #[test]
-fn at_500_hz_text_mode_reads_all_but_a_few_samples() {
+fn every_sample_is_read_at_500_hz_for_a_minute() {
     let mut simulation = simulate(Faults::default(), 0.5);
     simulation.send(b"+"); // 200 → 500 Hz
     simulation.run_for(0.5, |_| {});
@@ -389,11 +384,8 @@ fn at_500_hz_text_mode_reads_all_but_a_few_samples() {
     let overwritten = after.samples_overwritten - before.samples_overwritten;
     println!("60 s at 500 Hz: {made} samples made, {read} read, {overwritten} overwritten");
     assert!(made >= 29_950, "{made}");
-    assert!(
-        overwritten <= 30,
-        "{overwritten} of {made} samples missed (0.1 % allowed)"
-    );
-    assert!(made.abs_diff(read) <= overwritten + 1);
+    assert_eq!(overwritten, 0, "a sample was missed");
+    assert!(made.abs_diff(read) <= 2);
     let text = simulation.output_text();
     assert!(text.contains("config: rate 500 Hz"), "{text}");
     let lines = data_lines(&text);
@@ -418,11 +410,14 @@ fn at_1_mbaud_every_sample_of_500_hz_streams_in_binary() {
         .contains("serial: now 1000000 baud"));
     simulation.send(b"X");
     simulation.run_for(0.1, |_| {});
-    let start = simulation.output().len();
+    let offset = simulation.output().len();
     simulation.run_for(3.0, |_| {});
+    // From the first frame boundary on (the offset may fall inside a frame).
+    let output = &simulation.output()[offset..];
+    let start = output.iter().position(|&b| b == 0).unwrap() + 1;
     let mut decoder = Decoder::new();
     let mut raw = 0;
-    decoder.feed(&simulation.output()[start..], |frame| {
+    decoder.feed(&output[start..], |frame| {
         if let Ok(frame) = frame {
             raw += usize::from(matches!(frame.message, Message::Raw(_)));
         }
@@ -431,4 +426,34 @@ fn at_1_mbaud_every_sample_of_500_hz_streams_in_binary() {
     println!("3 s at 500 Hz, 1 Mbaud: {raw} raw frames, {stats:?}");
     assert!(raw >= 1_495, "{raw}");
     assert_eq!((stats.dropped, stats.crc_errors), (0, 0), "{stats:?}");
+}
+
+#[test]
+fn every_sample_is_read_at_1_khz_for_a_minute() {
+    let mut simulation = simulate(Faults::default(), 0.5);
+    simulation.send(b"++"); // 200 → 500 → 1000 Hz
+    simulation.run_for(0.5, |_| {});
+    assert_eq!(simulation.sensor().sample_rate_hz(), 1000.0);
+    let before = simulation.sensor().activity().clone();
+    simulation.run_for(60.0, |_| {});
+    let after = simulation.sensor().activity().clone();
+    let made = after.samples_made - before.samples_made;
+    let read = after.samples_read - before.samples_read;
+    let overwritten = after.samples_overwritten - before.samples_overwritten;
+    println!("60 s at 1 kHz: {made} samples made, {read} read, {overwritten} overwritten");
+    assert!(made >= 59_950, "{made}");
+    assert_eq!(overwritten, 0, "a sample was missed");
+    assert!(made.abs_diff(read) <= 2);
+    let text = simulation.output_text();
+    let lines = data_lines(&text);
+    let recent: Vec<i64> = lines
+        .iter()
+        .rev()
+        .take(10)
+        .map(|l| number(l, "n"))
+        .collect();
+    assert!(
+        recent.windows(2).all(|w| w[0] - w[1] == 50),
+        "20 lines a second: {recent:?}"
+    );
 }

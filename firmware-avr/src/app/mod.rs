@@ -8,6 +8,7 @@ mod keys;
 mod text;
 
 use crate::board::Board;
+use crate::drivers::burst;
 use crate::drivers::clock::Clock;
 use crate::drivers::exint::DataReadyPin;
 use crate::drivers::flash_text::FlashText;
@@ -286,6 +287,8 @@ impl App {
             self.sample_pending = (pulses > 0).then_some(at_us);
         }
         self.polling = self.sample_pending.is_none();
+        // Pulses start bursts under interrupts from now on (see `next_sample`).
+        burst::enable(ADDRESS_AD0_LOW, !self.polling);
         if let (true, Some(s)) = (self.polling, self.text()) {
             let _ = uwrite!(
                 s,
@@ -353,35 +356,46 @@ impl App {
     }
 
     fn retry_later(&mut self) {
+        burst::enable(ADDRESS_AD0_LOW, false);
         self.state = SensorState::Absent {
             retry_at_us: self.clock.micros().wrapping_add(RETRY_US),
         };
     }
 
-    /// The time of a sample that is ready to read, if one is: its data-ready
-    /// pulse's, or, when polling, now.
-    fn sample_due(&mut self) -> Result<Option<u32>, SensorError<TwiError>> {
+    /// The next sample and its time, if one is ready: read under interrupts
+    /// when its data-ready pulse came (the normal case), or here and now when
+    /// the first pulse was taken while starting, or when polling.
+    fn next_sample(&mut self) -> Result<Option<(u32, RawSample)>, SensorError<TwiError>> {
         if let Some(at_us) = self.sample_pending.take() {
-            Ok(Some(at_us))
-        } else if self.polling {
-            Ok(self.sensor.data_ready()?.then(|| self.clock.micros()))
-        } else {
-            let (pulses, at_us) = self.data_ready.take();
-            self.missed = self
-                .missed
-                .saturating_add(u32::from(pulses.saturating_sub(1)));
-            Ok((pulses > 0).then_some(at_us))
+            return Ok(Some((at_us, self.sensor.read_sample()?)));
         }
+        if self.polling {
+            if !self.sensor.data_ready()? {
+                return Ok(None);
+            }
+            let at_us = self.clock.micros();
+            return Ok(Some((at_us, self.sensor.read_sample()?)));
+        }
+        if let Some(error) = burst::take_error() {
+            if error == TwiError::Timeout {
+                self.sensor.bus_mut().recover();
+            }
+            return Err(SensorError::Bus(error));
+        }
+        self.missed = self
+            .missed
+            .saturating_add(u32::from(burst::take_overruns()));
+        Ok(burst::take_sample().map(|(at_us, bytes)| (at_us, RawSample::from_burst(&bytes))))
     }
 
     /// Reads the sample if one is due, and watches for a sensor that went
     /// quiet or returns garbage.
     fn sample(&mut self) {
-        let due = match self.sample_due() {
-            Ok(due) => due,
+        let next = match self.next_sample() {
+            Ok(next) => next,
             Err(error) => return self.lost(&error),
         };
-        let Some(now) = due else {
+        let Some((now, raw)) = next else {
             let now = self.clock.micros();
             if now.wrapping_sub(self.last_sample_us) > SILENCE_US {
                 self.report(
@@ -390,12 +404,9 @@ impl App {
                     error_code::SILENT,
                 );
                 self.state = SensorState::Absent { retry_at_us: now };
+                burst::enable(ADDRESS_AD0_LOW, false);
             }
             return;
-        };
-        let raw = match self.sensor.read_sample() {
-            Ok(raw) => raw,
-            Err(error) => return self.lost(&error),
         };
         if raw.to_burst() == [0xFF; RawSample::BURST_LEN] {
             self.report(

@@ -40,6 +40,7 @@ impl DataReadyPin {
 #[avr_device::interrupt(atmega328p)]
 fn INT0() {
     let now = micros();
+    crate::drivers::burst::on_data_ready(now);
     interrupt::free(|cs| {
         let edges = EDGES.borrow(cs);
         let (count, _) = edges.get();

@@ -1,6 +1,7 @@
 //! Drivers for the ATmega328P peripherals the firmware uses, on the
 //! avr-device PAC. All `unsafe` of the firmware lives in this module.
 
+pub mod burst;
 pub mod clock;
 pub mod exint;
 pub mod flash_text;

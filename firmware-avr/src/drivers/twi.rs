@@ -8,6 +8,7 @@ use embedded_hal::i2c::{ErrorKind, ErrorType, I2c, NoAcknowledgeSource, Operatio
 
 /// Why a transfer failed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
 pub enum TwiError {
     /// Nothing acknowledged the address: no device, or it is disconnected.
     AddressNack,
@@ -34,14 +35,15 @@ impl embedded_hal::i2c::Error for TwiError {
 }
 
 /// TWCR bits.
-const TWINT: u8 = 1 << 7;
-const TWEA: u8 = 1 << 6;
-const TWSTA: u8 = 1 << 5;
-const TWSTO: u8 = 1 << 4;
-const TWEN: u8 = 1 << 2;
+pub(crate) const TWINT: u8 = 1 << 7;
+pub(crate) const TWEA: u8 = 1 << 6;
+pub(crate) const TWSTA: u8 = 1 << 5;
+pub(crate) const TWSTO: u8 = 1 << 4;
+pub(crate) const TWEN: u8 = 1 << 2;
+pub(crate) const TWIE: u8 = 1 << 0;
 
 /// TWSR status codes (prescaler bits masked off).
-mod status {
+pub(crate) mod status {
     pub const START: u8 = 0x08;
     pub const REPEATED_START: u8 = 0x10;
     pub const SLA_W_ACK: u8 = 0x18;
@@ -60,7 +62,7 @@ const SDA: u8 = 1 << 4;
 const SCL: u8 = 1 << 5;
 
 /// Longest wait for one bus step, µs: a byte takes 22.5 µs at 400 kHz.
-const STEP_TIMEOUT_US: u32 = 2_000;
+pub(crate) const STEP_TIMEOUT_US: u32 = 2_000;
 
 /// The TWI master. It owns port C, whose A4/A5 it drives during recovery.
 pub struct Twi {
@@ -267,11 +269,14 @@ impl ErrorType for Twi {
 }
 
 impl I2c for Twi {
+    /// Runs the operations while the interrupt-driven burst reader
+    /// ([`crate::drivers::burst`]) is held off.
     fn transaction(
         &mut self,
         address: u8,
         operations: &mut [Operation<'_>],
     ) -> Result<(), Self::Error> {
+        let _held = crate::drivers::burst::hold();
         let result = self.run(address, operations);
         match result {
             Ok(()) => Ok(()),
