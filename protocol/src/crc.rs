@@ -27,15 +27,44 @@ const fn nibble_table() -> [u32; 16] {
 
 const TABLE: [u32; 16] = nibble_table();
 
+/// A CRC-32 computed a byte at a time.
+#[derive(Clone, Copy, Debug)]
+pub struct Crc32(u32);
+
+impl Default for Crc32 {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Crc32 {
+    /// Nothing fed yet.
+    pub const fn new() -> Self {
+        Self(!0)
+    }
+
+    /// Feeds one byte.
+    #[inline]
+    pub fn update(&mut self, byte: u8) {
+        let mut crc = self.0 ^ u32::from(byte);
+        crc = (crc >> 4) ^ TABLE[(crc & 0xF) as usize];
+        crc = (crc >> 4) ^ TABLE[(crc & 0xF) as usize];
+        self.0 = crc;
+    }
+
+    /// The CRC of everything fed.
+    pub fn finish(self) -> u32 {
+        !self.0
+    }
+}
+
 /// CRC-32 of `bytes` (`crc32(b"123456789") == 0xCBF43926`).
 pub fn crc32(bytes: &[u8]) -> u32 {
-    let mut crc = !0u32;
+    let mut crc = Crc32::new();
     for &byte in bytes {
-        crc ^= u32::from(byte);
-        crc = (crc >> 4) ^ TABLE[(crc & 0xF) as usize];
-        crc = (crc >> 4) ^ TABLE[(crc & 0xF) as usize];
+        crc.update(byte);
     }
-    !crc
+    crc.finish()
 }
 
 #[cfg(test)]

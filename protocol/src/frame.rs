@@ -5,7 +5,7 @@
 //! COBS-encoded and followed by a zero byte. See `docs/protocol.md`.
 
 use crate::cobs;
-use crate::crc::crc32;
+use crate::crc::{crc32, Crc32};
 
 /// The protocol version this crate speaks.
 pub const VERSION: u8 = 1;
@@ -219,16 +219,55 @@ pub enum FrameError {
     BadPayload,
 }
 
-/// Little-endian field writer.
+/// Writes a frame in one pass: each byte of the packet updates the CRC and is
+/// COBS-encoded straight into the output (the AVR has no time for three).
 struct Writer<'a> {
-    bytes: &'a mut [u8],
+    out: &'a mut [u8; MAX_FRAME],
+    /// Where the code byte of the current COBS block goes.
+    code_at: usize,
     at: usize,
+    crc: Crc32,
 }
 
-impl Writer<'_> {
+impl<'a> Writer<'a> {
+    fn new(out: &'a mut [u8; MAX_FRAME]) -> Self {
+        Self {
+            out,
+            code_at: 0,
+            at: 1,
+            crc: Crc32::new(),
+        }
+    }
+
+    /// One byte into the COBS stream (frames are far below `MAX_FRAME`, so
+    /// the bounds never bite; out-of-range writes are dropped, not panics).
+    fn stuff(&mut self, byte: u8) {
+        if byte == 0 {
+            self.close_block();
+        } else {
+            if let Some(slot) = self.out.get_mut(self.at) {
+                *slot = byte;
+            }
+            self.at += 1;
+            if self.at - self.code_at == 0xFF {
+                self.close_block();
+            }
+        }
+    }
+
+    fn close_block(&mut self) {
+        if let Some(slot) = self.out.get_mut(self.code_at) {
+            *slot = (self.at - self.code_at) as u8;
+        }
+        self.code_at = self.at;
+        self.at += 1;
+    }
+
     fn put(&mut self, field: &[u8]) {
-        self.bytes[self.at..self.at + field.len()].copy_from_slice(field);
-        self.at += field.len();
+        for &byte in field {
+            self.crc.update(byte);
+            self.stuff(byte);
+        }
     }
     fn u8(&mut self, v: u8) {
         self.put(&[v]);
@@ -248,6 +287,20 @@ impl Writer<'_> {
         for v in vs {
             self.put(&v.to_le_bytes());
         }
+    }
+
+    /// Appends the CRC, closes the last block and the frame; the length.
+    fn finish(mut self) -> usize {
+        for byte in self.crc.finish().to_le_bytes() {
+            self.stuff(byte);
+        }
+        if let Some(slot) = self.out.get_mut(self.code_at) {
+            *slot = (self.at - self.code_at) as u8;
+        }
+        if let Some(slot) = self.out.get_mut(self.at) {
+            *slot = 0;
+        }
+        (self.at + 1).min(MAX_FRAME)
     }
 }
 
@@ -383,23 +436,12 @@ impl Message {
     /// The whole frame for the wire (COBS packet and the zero delimiter) into
     /// `out`; returns its length.
     pub fn encode(&self, sequence: u16, out: &mut [u8; MAX_FRAME]) -> usize {
-        let mut packet = [0u8; MAX_PACKET];
-        let mut w = Writer {
-            bytes: &mut packet,
-            at: 0,
-        };
+        let mut w = Writer::new(out);
         w.u8(VERSION);
         w.u8(self.type_byte());
         w.u16(sequence);
         self.write_payload(&mut w);
-        let body = w.at;
-        let crc = crc32(&packet[..body]);
-        packet[body..body + CRC_LEN].copy_from_slice(&crc.to_le_bytes());
-        let packet_len = body + CRC_LEN;
-        // A MAX_FRAME buffer always holds the encoding of a MAX_PACKET.
-        let encoded = cobs::encode(&packet[..packet_len], &mut out[..MAX_FRAME - 1]).unwrap_or(0);
-        out[encoded] = 0;
-        encoded + 1
+        w.finish()
     }
 
     /// Parses one decoded packet (COBS already undone): its sequence number
