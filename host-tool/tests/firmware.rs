@@ -28,6 +28,14 @@ fn data_lines(text: &str) -> Vec<HashMap<&str, &str>> {
         .collect()
 }
 
+/// How many data lines `text` has from byte `from` on.
+fn lines_from(text: &str, from: usize) -> usize {
+    text[from..]
+        .lines()
+        .filter(|l| l.starts_with("t_ms:"))
+        .count()
+}
+
 fn number(fields: &HashMap<&str, &str>, key: &str) -> i64 {
     fields[key]
         .parse()
@@ -153,14 +161,7 @@ fn a_sensor_that_vanishes_is_reported_and_picked_up_again() {
         .find("sensor: MPU-6050 ready")
         .expect("it comes back")
         + lost;
-    assert!(
-        text[back..]
-            .lines()
-            .filter(|l| l.starts_with("t_ms:"))
-            .count()
-            > 20,
-        "lines resume:\n{text}"
-    );
+    assert!(lines_from(&text, back) > 20, "lines resume:\n{text}");
     let lines = data_lines(&text);
     let resumed = lines
         .iter()
@@ -186,14 +187,7 @@ fn all_ones_data_is_refused_and_sampling_resumes() {
         "{text}"
     );
     let after = text.rfind("error").unwrap();
-    assert!(
-        text[after..]
-            .lines()
-            .filter(|l| l.starts_with("t_ms:"))
-            .count()
-            > 20,
-        "{text}"
-    );
+    assert!(lines_from(&text, after) > 20, "{text}");
     assert!(data_lines(&text)
         .iter()
         .all(|l| number(l, "ax") != -1 || number(l, "gz") != -1));
