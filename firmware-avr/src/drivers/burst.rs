@@ -76,13 +76,12 @@ fn control(bits: u8) {
 }
 
 /// Lets data-ready pulses start bursts from the device at `address`, or
-/// stops them (the app falls back to blocking reads).
+/// stops them (the app falls back to blocking reads). Either way, samples
+/// still queued from before are dropped: their times belong to another run.
 pub fn enable(address: u8, on: bool) {
     ADDRESS.store(address, Ordering::Relaxed);
     ENABLED.store(on, Ordering::Release);
-    if !on {
-        while DONE.pop().is_some() {}
-    }
+    while DONE.pop().is_some() {}
 }
 
 /// Called by the INT0 handler at each data-ready pulse, time `now_us`.
