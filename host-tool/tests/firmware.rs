@@ -364,33 +364,45 @@ fn binary_mode_sends_every_sample_as_a_checked_frame() {
     assert!(bad.is_empty(), "5 ms apart: {bad:?}");
 }
 
-#[test]
-fn every_sample_is_read_at_500_hz_for_a_minute() {
+/// After `keys` select `rate_hz`, a minute in which no sample is missed and
+/// lines still come 20 times a second.
+fn every_sample_is_read_for_a_minute_at(keys: &[u8], rate_hz: u32) {
     let mut simulation = simulate(Faults::default(), 0.5);
-    simulation.send(b"+"); // 200 → 500 Hz
+    simulation.send(keys);
     simulation.run_for(0.5, |_| {});
-    assert_eq!(simulation.sensor().sample_rate_hz(), 500.0);
+    assert_eq!(simulation.sensor().sample_rate_hz(), f64::from(rate_hz));
     let before = simulation.sensor().activity().clone();
     simulation.run_for(60.0, |_| {});
     let after = simulation.sensor().activity().clone();
     let made = after.samples_made - before.samples_made;
     let read = after.samples_read - before.samples_read;
     let overwritten = after.samples_overwritten - before.samples_overwritten;
-    println!("60 s at 500 Hz: {made} samples made, {read} read, {overwritten} overwritten");
-    assert!(made >= 29_950, "{made}");
+    println!("60 s at {rate_hz} Hz: {made} samples made, {read} read, {overwritten} overwritten");
+    assert!(made >= u64::from(rate_hz) * 60 - 50, "{made}");
     assert_eq!(overwritten, 0, "a sample was missed");
     assert!(made.abs_diff(read) <= 2);
     let text = simulation.output_text();
-    assert!(text.contains("config: rate 500 Hz"), "{text}");
+    assert!(
+        text.contains(&format!("config: rate {rate_hz} Hz")),
+        "{text}"
+    );
     let lines = data_lines(&text);
-    // Still 20 lines a second: one per 25 samples.
+    let per_line = i64::from(rate_hz / 20);
     let recent: Vec<i64> = lines
         .iter()
         .rev()
         .take(10)
         .map(|l| number(l, "n"))
         .collect();
-    assert!(recent.windows(2).all(|w| w[0] - w[1] == 25), "{recent:?}");
+    assert!(
+        recent.windows(2).all(|w| w[0] - w[1] == per_line),
+        "{recent:?}"
+    );
+}
+
+#[test]
+fn every_sample_is_read_at_500_hz_for_a_minute() {
+    every_sample_is_read_for_a_minute_at(b"+", 500); // 200 → 500 Hz
 }
 
 #[test]
@@ -424,30 +436,5 @@ fn at_1_mbaud_every_sample_of_500_hz_streams_in_binary() {
 
 #[test]
 fn every_sample_is_read_at_1_khz_for_a_minute() {
-    let mut simulation = simulate(Faults::default(), 0.5);
-    simulation.send(b"++"); // 200 → 500 → 1000 Hz
-    simulation.run_for(0.5, |_| {});
-    assert_eq!(simulation.sensor().sample_rate_hz(), 1000.0);
-    let before = simulation.sensor().activity().clone();
-    simulation.run_for(60.0, |_| {});
-    let after = simulation.sensor().activity().clone();
-    let made = after.samples_made - before.samples_made;
-    let read = after.samples_read - before.samples_read;
-    let overwritten = after.samples_overwritten - before.samples_overwritten;
-    println!("60 s at 1 kHz: {made} samples made, {read} read, {overwritten} overwritten");
-    assert!(made >= 59_950, "{made}");
-    assert_eq!(overwritten, 0, "a sample was missed");
-    assert!(made.abs_diff(read) <= 2);
-    let text = simulation.output_text();
-    let lines = data_lines(&text);
-    let recent: Vec<i64> = lines
-        .iter()
-        .rev()
-        .take(10)
-        .map(|l| number(l, "n"))
-        .collect();
-    assert!(
-        recent.windows(2).all(|w| w[0] - w[1] == 50),
-        "20 lines a second: {recent:?}"
-    );
+    every_sample_is_read_for_a_minute_at(b"++", 1000); // 200 → 500 → 1000 Hz
 }
