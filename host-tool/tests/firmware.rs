@@ -94,8 +94,8 @@ fn every_sample_is_read_at_200_hz_for_a_minute() {
     assert!(activity.samples_made >= 11_900, "{activity:?}");
     assert_eq!(activity.samples_overwritten, 0, "a sample was missed");
     assert!(
-        activity.samples_made - activity.samples_read <= 2,
-        "one may be in flight: {activity:?}"
+        activity.samples_made - activity.samples_read <= 3,
+        "all but the first (its pulse shows INT is wired) and one or two in flight: {activity:?}"
     );
     let text = simulation.output_text();
     let lines = data_lines(&text);

@@ -43,6 +43,8 @@ pub struct Decoder {
     buffer: Vec<u8, MAX_FRAME>,
     overflowed: bool,
     last_sequence: Option<u16>,
+    /// Device time of the last frame that carried one, µs.
+    last_t_us: Option<u32>,
     stats: Stats,
 }
 
@@ -102,11 +104,21 @@ impl Decoder {
                 let gap = self
                     .last_sequence
                     .map(|last| sequence.wrapping_sub(last).wrapping_sub(1));
+                let t_us = message.t_us();
+                // The device clock went back: it restarted (a long outage
+                // still moves it forward).
+                let clock_went_back = matches!(
+                    (self.last_t_us, t_us),
+                    (Some(last), Some(now)) if now.wrapping_sub(last) > u32::MAX / 2
+                );
                 // A device that resets numbers from 0 again, starting with its
-                // device info; a step back further than forward is one too.
+                // device info, and its clock starts over.
                 let restarted = gap.is_some()
-                    && (gap >= Some(0x8000)
-                        || (sequence == 0 && matches!(message, Message::DeviceInfo(_))));
+                    && ((sequence == 0 && matches!(message, Message::DeviceInfo(_)))
+                        || (gap >= Some(0x8000) && clock_went_back));
+                if t_us.is_some() {
+                    self.last_t_us = t_us;
+                }
                 let dropped_before = if restarted { 0 } else { gap.unwrap_or(0) };
                 self.last_sequence = Some(sequence);
                 self.stats.frames += 1;

@@ -345,6 +345,16 @@ impl Reader<'_> {
 }
 
 impl Message {
+    /// The device time the frame carries, µs (device info carries none).
+    pub fn t_us(&self) -> Option<u32> {
+        match self {
+            Message::Raw(f) => Some(f.t_us),
+            Message::Fused(f) => Some(f.t_us),
+            Message::Event(f) => Some(f.t_us),
+            Message::DeviceInfo(_) => None,
+        }
+    }
+
     /// The frame type byte.
     pub fn type_byte(&self) -> u8 {
         match self {

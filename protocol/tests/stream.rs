@@ -273,22 +273,29 @@ fn the_documented_example_is_byte_exact() {
 
 #[test]
 fn a_device_that_resets_is_a_restart_not_a_loss() {
-    let sample = Message::Raw(RawFrame::default());
+    let sample = |t_us| {
+        Message::Raw(RawFrame {
+            t_us,
+            ..RawFrame::default()
+        })
+    };
     let info = Message::DeviceInfo(DeviceInfo::default());
     let mut stream = encode(&info, 0);
-    stream.extend(encode(&sample, 1));
-    stream.extend(encode(&sample, 20_000)); // 19 998 lost
+    stream.extend(encode(&sample(1_000), 1));
+    stream.extend(encode(&sample(2_000), 20_000)); // 19 998 lost
+    stream.extend(encode(&sample(90_000_000), 60_000)); // a long outage: 39 999 lost
     stream.extend(encode(&info, 0)); // reset: numbering starts over
-    stream.extend(encode(&sample, 1));
-    stream.extend(encode(&sample, 3)); // one lost
-    stream.extend(encode(&sample, 2)); // a step back: another restart
+    stream.extend(encode(&sample(5_000), 1));
+    stream.extend(encode(&sample(7_000), 3)); // one lost
+    stream.extend(encode(&sample(1_000), 1)); // a step back, clock back: a restart
+    stream.extend(encode(&sample(8_000), 1)); // a repeated number, clock on: not one
     let (accepted, stats) = decode_all(&stream);
     assert_eq!(
         accepted.iter().map(|d| d.restarted).collect::<Vec<_>>(),
-        [false, false, false, true, false, false, true]
+        [false, false, false, false, true, false, false, true, false]
     );
     assert_eq!(stats.restarts, 2);
-    assert_eq!(stats.dropped, 19_998 + 1);
+    assert_eq!(stats.dropped, 19_998 + 39_999 + 1 + 65_535);
 }
 
 #[test]

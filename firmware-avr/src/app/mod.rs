@@ -287,7 +287,12 @@ impl App {
             self.sample_pending = (pulses > 0).then_some(at_us);
         }
         self.polling = self.sample_pending.is_none();
-        // Pulses start bursts under interrupts from now on (see `next_sample`).
+        if !self.polling {
+            // Pulses start bursts under interrupts from now on (see
+            // `next_sample`); the pulse seen here is left to them, as a late
+            // blocking read could return a newer sample under its time.
+            self.sample_pending = None;
+        }
         burst::enable(ADDRESS_AD0_LOW, !self.polling);
         if let (true, Some(s)) = (self.polling, self.text()) {
             let _ = uwrite!(

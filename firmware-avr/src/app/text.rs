@@ -13,8 +13,8 @@ pub struct Line {
 }
 
 impl Line {
-    /// Longest line, bytes.
-    pub const CAPACITY: usize = 96;
+    /// Longest line, bytes (the longest raw line is 119).
+    pub const CAPACITY: usize = 128;
 
     /// An empty line.
     pub fn new() -> Self {

@@ -43,7 +43,7 @@ static ADDRESS: AtomicU8 = AtomicU8::new(0x68);
 static ERROR: AtomicU8 = AtomicU8::new(0);
 /// Pulses that came while a burst was still running, or with a full queue.
 static OVERRUNS: AtomicU8 = AtomicU8::new(0);
-/// Finished samples: four entries of [`ENTRY_LEN`] bytes.
+/// Finished samples: seven entries of [`ENTRY_LEN`] bytes (127 bytes).
 static DONE: Ring<128> = Ring::new();
 
 /// The burst being read, and when it started; touched only by the INT0 and
@@ -79,21 +79,38 @@ fn control(bits: u8) {
 /// stops them (the app falls back to blocking reads). Either way, samples
 /// still queued from before are dropped: their times belong to another run.
 pub fn enable(address: u8, on: bool) {
-    ADDRESS.store(address, Ordering::Relaxed);
-    ENABLED.store(on, Ordering::Release);
+    avr_device::interrupt::free(|_| {
+        ADDRESS.store(address, Ordering::Relaxed);
+        ENABLED.store(on, Ordering::Release);
+        if STEP.load(Ordering::Relaxed) != step::IDLE {
+            control(TWINT | TWSTO | TWEN);
+            STEP.store(step::IDLE, Ordering::Relaxed);
+        }
+        ERROR.store(0, Ordering::Relaxed);
+        OVERRUNS.store(0, Ordering::Relaxed);
+    });
     while DONE.pop().is_some() {}
+}
+
+fn count_overrun() {
+    OVERRUNS.store(
+        OVERRUNS.load(Ordering::Relaxed).saturating_add(1),
+        Ordering::Relaxed,
+    );
 }
 
 /// Called by the INT0 handler at each data-ready pulse, time `now_us`.
 pub fn on_data_ready(now_us: u32) {
-    if !ENABLED.load(Ordering::Acquire) || HELD.load(Ordering::Acquire) {
+    if !ENABLED.load(Ordering::Acquire) {
         return;
     }
-    if STEP.load(Ordering::Acquire) != step::IDLE || DONE.free() < ENTRY_LEN {
-        OVERRUNS.store(
-            OVERRUNS.load(Ordering::Relaxed).saturating_add(1),
-            Ordering::Relaxed,
-        );
+    // Held by a blocking transaction, still busy, or no room: this sample
+    // is lost, and counted.
+    if HELD.load(Ordering::Acquire)
+        || STEP.load(Ordering::Acquire) != step::IDLE
+        || DONE.free() < ENTRY_LEN
+    {
+        count_overrun();
         return;
     }
     // SAFETY: see `Shared`.
@@ -170,7 +187,12 @@ fn TWI() {
         }
         (_, status::SLA_W_NACK | status::SLA_R_NACK) => finish(Some(TwiError::AddressNack)),
         (_, status::DATA_W_NACK) => finish(Some(TwiError::DataNack)),
-        (_, status::ARBITRATION_LOST) => finish(Some(TwiError::ArbitrationLost)),
+        (_, status::ARBITRATION_LOST) => {
+            // The bus is another master's: release it, no STOP.
+            control(TWINT | TWEN);
+            ERROR.store(TwiError::ArbitrationLost as u8 + 1, Ordering::Release);
+            STEP.store(step::IDLE, Ordering::Release);
+        }
         _ => finish(Some(TwiError::BusError)),
     }
 }
@@ -205,22 +227,22 @@ pub fn take_overruns() -> u8 {
 /// The error that ended a burst, if one did since the last call; a burst
 /// stuck longer than the bus timeout is ended with [`TwiError::Timeout`].
 pub fn take_error() -> Option<TwiError> {
-    let running = STEP.load(Ordering::Acquire) != step::IDLE;
-    // SAFETY: a read of a u32 the handlers write with interrupts off; the
-    // value is only compared, and a torn read just delays the timeout.
-    let started = avr_device::interrupt::free(|_| unsafe { (*CURRENT.0.get()).started_us });
-    if running && micros().wrapping_sub(started) > STEP_TIMEOUT_US {
-        avr_device::interrupt::free(|_| {
+    let (timed_out, code) = avr_device::interrupt::free(|_| {
+        // SAFETY: the handlers cannot run inside this critical section.
+        let started = unsafe { (*CURRENT.0.get()).started_us };
+        let running = STEP.load(Ordering::Relaxed) != step::IDLE;
+        if running && micros().wrapping_sub(started) > STEP_TIMEOUT_US {
             control(0); // stop the hardware; the caller recovers the bus
-            STEP.store(step::IDLE, Ordering::Release);
-        });
-        return Some(TwiError::Timeout);
-    }
-    let code = avr_device::interrupt::free(|_| {
+            STEP.store(step::IDLE, Ordering::Relaxed);
+            return (true, 0);
+        }
         let code = ERROR.load(Ordering::Relaxed);
         ERROR.store(0, Ordering::Relaxed);
-        code
+        (false, code)
     });
+    if timed_out {
+        return Some(TwiError::Timeout);
+    }
     match code {
         0 => None,
         code => Some(match code - 1 {
