@@ -48,6 +48,17 @@ fn replay_writes_one_row_per_input_row() {
     assert!(rows[0].starts_with("0.000000,"));
 }
 
+/// `host-tool replay INPUT --out OUT`, with the default mode.
+fn replay(input: &Path, out: &Path) -> std::process::Output {
+    host_tool()
+        .arg("replay")
+        .arg(input)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap()
+}
+
 fn write(path: &Path, text: &str) {
     std::fs::write(path, text).unwrap();
 }
@@ -61,13 +72,7 @@ fn a_malformed_fixture_is_refused_with_its_line_and_nothing_is_written() {
         &input,
         "t,gx,gy,gz,ax,ay,az\n0,0,0,0,0,0,1\n0.01,0,zero,0,0,0,1\n",
     );
-    let output = host_tool()
-        .arg("replay")
-        .arg(&input)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
+    let output = replay(&input, &out);
     assert!(!output.status.success());
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(
@@ -78,13 +83,7 @@ fn a_malformed_fixture_is_refused_with_its_line_and_nothing_is_written() {
 
     // An existing output survives a failed run untouched.
     write(&out, "previous results\n");
-    let output = host_tool()
-        .arg("replay")
-        .arg(&input)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
+    let output = replay(&input, &out);
     assert!(!output.status.success());
     assert_eq!(std::fs::read_to_string(&out).unwrap(), "previous results\n");
     assert_eq!(
