@@ -64,12 +64,13 @@ impl<S: Scalar> CalibrationAccumulator<S> {
     /// Adds one stationary sample (Welford's running mean and variance).
     pub fn add(&mut self, sample: &ImuSample<S>) {
         self.count = self.count.saturating_add(1);
-        let n = S::from_i32(self.count.min(i32::MAX as u32) as i32);
+        let n = self.count.min(i32::MAX as u32) as i32;
         let delta_gyro = sample.gyro_dps - self.mean_gyro_dps;
-        self.mean_gyro_dps = self.mean_gyro_dps + delta_gyro.map(|d| d / n);
+        self.mean_gyro_dps = self.mean_gyro_dps + delta_gyro.map(|d| d.div_int(n));
         let delta_after = sample.gyro_dps - self.mean_gyro_dps;
         self.gyro_sum_sq_dev = self.gyro_sum_sq_dev + delta_gyro.zip(delta_after, |a, b| a * b);
-        self.mean_accel_g = self.mean_accel_g + (sample.accel_g - self.mean_accel_g).map(|d| d / n);
+        self.mean_accel_g =
+            self.mean_accel_g + (sample.accel_g - self.mean_accel_g).map(|d| d.div_int(n));
     }
 
     /// The calibration, or `None` if no sample was added.
@@ -79,8 +80,8 @@ impl<S: Scalar> CalibrationAccumulator<S> {
         }
         let mean = self.mean_accel_g;
         let expected = ideal_rest_reading(mean);
-        let n = S::from_i32(self.count.min(i32::MAX as u32) as i32);
-        let variance = self.gyro_sum_sq_dev.map(|s| s / n);
+        let n = self.count.min(i32::MAX as u32) as i32;
+        let variance = self.gyro_sum_sq_dev.map(|s| s.div_int(n));
         let largest_variance = variance.x.max(variance.y).max(variance.z);
         Some(Calibration {
             gyro_bias_dps: self.mean_gyro_dps,

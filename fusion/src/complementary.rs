@@ -9,16 +9,16 @@
 //! singularity at ±90° pitch and no jump at the ±180° roll wrap.
 
 use crate::estimator::{EstimatorSettings, OrientationEstimator};
-use crate::integration::integrate_rate;
+use crate::integration::{degrees_to_rotation, integrate_rate};
 use crate::quaternion::Quaternion;
-use crate::scalar::{deg_to_rad, Scalar};
+use crate::scalar::Scalar;
 use crate::tilt::GravityReference;
 use crate::vector::Vec3;
 
 /// First-order complementary filter, θ_{t+1} = k(θ_t + ωΔt) + (1 − k)φ (2.13),
 /// with k = τ / (τ + Δt) so that its behaviour does not depend on the rate.
 #[derive(Clone, Copy, Debug)]
-pub struct FirstOrderComplementary<S> {
+pub struct FirstOrderComplementary<S: Scalar> {
     time_constant_s: S,
     reference: GravityReference<S>,
     orientation: Quaternion<S>,
@@ -38,15 +38,17 @@ impl<S: Scalar> FirstOrderComplementary<S> {
 }
 
 impl<S: Scalar> OrientationEstimator<S> for FirstOrderComplementary<S> {
-    fn update(&mut self, gyro_dps: Vec3<S>, accel_g: Vec3<S>, dt_s: S) {
+    fn update(&mut self, gyro_dps: Vec3<S>, accel_g: Vec3<S>, dt_s: S::Fine) {
         // θ_t + ωΔt: the gyroscope's prediction.
         let predicted = integrate_rate(self.orientation, gyro_dps, dt_s);
         // + (1 − k)(φ − prediction), with 1 − k = Δt / (τ + Δt).
         self.orientation = match self.reference.innovation(predicted, accel_g) {
             Some(innovation) => {
-                let accel_weight = dt_s / (self.time_constant_s + dt_s);
-                predicted
-                    .rotated_in_body(innovation.error_deg.scale(accel_weight * deg_to_rad::<S>()))
+                let dt = S::from_fine(dt_s);
+                let accel_weight = dt / (self.time_constant_s + dt);
+                predicted.rotated_in_body(degrees_to_rotation(
+                    innovation.error_deg.scale(accel_weight),
+                ))
             }
             None => predicted,
         };
@@ -71,7 +73,7 @@ impl<S: Scalar> OrientationEstimator<S> for FirstOrderComplementary<S> {
 /// the limit would be integrated only on one side of an offset, and that
 /// feedback walks the estimate away.
 #[derive(Clone, Copy, Debug)]
-pub struct SecondOrderComplementary<S> {
+pub struct SecondOrderComplementary<S: Scalar> {
     gain: S,
     reference: GravityReference<S>,
     integral_dps: Vec3<S>,
@@ -103,20 +105,21 @@ impl<S: Scalar> SecondOrderComplementary<S> {
 }
 
 impl<S: Scalar> OrientationEstimator<S> for SecondOrderComplementary<S> {
-    fn update(&mut self, gyro_dps: Vec3<S>, accel_g: Vec3<S>, dt_s: S) {
+    fn update(&mut self, gyro_dps: Vec3<S>, accel_g: Vec3<S>, dt_s: S::Fine) {
         let (error_deg, raw_error_deg) = self
             .reference
             .innovation(self.orientation, accel_g)
             .map_or((Vec3::ZERO, Vec3::ZERO), |i| (i.error_deg, i.raw_error_deg));
         let tau = S::from_f32(DISAGREEMENT_TIME_CONSTANT_S);
-        self.disagreement_deg = self.disagreement_deg
-            + (raw_error_deg - self.disagreement_deg).scale(dt_s / (tau + dt_s));
+        let dt = S::from_fine(dt_s);
+        self.disagreement_deg =
+            self.disagreement_deg + (raw_error_deg - self.disagreement_deg).scale(dt / (tau + dt));
         let limit = self.reference.innovation_limit_deg;
         let agrees = limit <= S::ZERO || self.disagreement_deg.norm_squared() <= limit * limit;
         let k = self.gain;
         // 2.14–2.15, paused by the anti-windup.
         if agrees {
-            self.integral_dps = self.integral_dps + error_deg.scale(k * k * dt_s);
+            self.integral_dps = self.integral_dps + error_deg.map(|e| (e * k * k).mul_fine(dt_s));
         }
         // 2.16
         let rate_dps = self.integral_dps + error_deg.scale(S::from_f32(2.0) * k) + gyro_dps;

@@ -129,7 +129,8 @@ impl<S: Scalar> DirectionDetector<S> {
 
     /// One step with the current velocity and whether the device is at rest
     /// (see [`crate::translation::Translation::is_at_rest`]).
-    pub fn update(&mut self, velocity_mps: Vec3<S>, at_rest: bool, dt_s: S) -> Direction {
+    pub fn update(&mut self, velocity_mps: Vec3<S>, at_rest: bool, dt_s: S::Fine) -> Direction {
+        let dt_s = S::from_fine(dt_s);
         if at_rest || velocity_mps == Vec3::ZERO {
             self.direction = Direction::Rest;
             self.changing_s = S::ZERO;

@@ -14,8 +14,8 @@ use crate::vector::Vec3;
 pub trait OrientationEstimator<S: Scalar> {
     /// Advances the estimate by one sample: angular rate (°/s, bias already
     /// subtracted if calibrated), specific force (g) and the time since the
-    /// previous sample (s, > 0).
-    fn update(&mut self, gyro_dps: Vec3<S>, accel_g: Vec3<S>, dt_s: S);
+    /// previous sample (s, > 0, in the fine format: see [`crate::fixed`]).
+    fn update(&mut self, gyro_dps: Vec3<S>, accel_g: Vec3<S>, dt_s: S::Fine);
     /// The current orientation, body → world.
     fn orientation(&self) -> Quaternion<S>;
     /// Restarts from `orientation`, forgetting any internal state (bias
@@ -98,7 +98,7 @@ impl Default for EstimatorSettings {
 
 /// One estimator of any kind, dispatched statically (no heap, no `dyn`).
 #[derive(Clone, Debug)]
-pub enum Estimator<S> {
+pub enum Estimator<S: Scalar> {
     /// See [`EstimatorKind::GyroIntegration`].
     GyroIntegration(GyroIntegrator<S>),
     /// See [`EstimatorKind::Accelerometer`].
@@ -168,7 +168,7 @@ impl<S: Scalar> Estimator<S> {
 }
 
 impl<S: Scalar> OrientationEstimator<S> for Estimator<S> {
-    fn update(&mut self, gyro_dps: Vec3<S>, accel_g: Vec3<S>, dt_s: S) {
+    fn update(&mut self, gyro_dps: Vec3<S>, accel_g: Vec3<S>, dt_s: S::Fine) {
         self.as_dyn_mut().update(gyro_dps, accel_g, dt_s)
     }
     fn orientation(&self) -> Quaternion<S> {

@@ -50,16 +50,16 @@ impl<S: Scalar> GravityLowPass<S> {
     /// With `hold`, the gravity estimate is kept as it is (α = 1): while the
     /// device is known to be moving, the low-pass would otherwise absorb part
     /// of the motion.
-    pub fn update(&mut self, accel_g: Vec3<S>, dt_s: S, hold: bool) -> Vec3<S> {
+    pub fn update(&mut self, accel_g: Vec3<S>, dt_s: S::Fine, hold: bool) -> Vec3<S> {
         let linear = match self.state {
             None => Vec3::ZERO,
             Some((previous_accel, previous_linear)) => {
-                let n = S::from_i32(i32::from(self.readings));
-                let warm_up = n / (n + S::ONE);
+                let warm_up = S::ONE - S::ONE.div_int(i32::from(self.readings) + 1);
                 let alpha = if hold {
                     S::ONE
                 } else {
-                    (self.time_constant_s / (self.time_constant_s + dt_s)).min(warm_up)
+                    let dt = S::from_fine(dt_s);
+                    (self.time_constant_s / (self.time_constant_s + dt)).min(warm_up)
                 };
                 (previous_linear + (accel_g - previous_accel)).scale(alpha)
             }

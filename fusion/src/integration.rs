@@ -2,7 +2,7 @@
 //! accelerometer tilt (2.1–2.2).
 
 use crate::estimator::OrientationEstimator;
-use crate::quaternion::Quaternion;
+use crate::quaternion::{Quaternion, RotationVector};
 use crate::scalar::{deg_to_rad, Scalar};
 use crate::vector::Vec3;
 
@@ -11,7 +11,7 @@ use crate::vector::Vec3;
 /// rotation about a single axis it is exactly the thesis's per-axis sum. Drifts
 /// with any uncorrected bias (the thesis's "raw data" mode).
 #[derive(Clone, Copy, Debug)]
-pub struct GyroIntegrator<S> {
+pub struct GyroIntegrator<S: Scalar> {
     orientation: Quaternion<S>,
 }
 
@@ -23,12 +23,25 @@ impl<S: Scalar> GyroIntegrator<S> {
 }
 
 /// The orientation `q` advanced by the body rate `gyro_dps` over `dt_s`.
-pub fn integrate_rate<S: Scalar>(q: Quaternion<S>, gyro_dps: Vec3<S>, dt_s: S) -> Quaternion<S> {
-    q.rotated_in_body(gyro_dps.scale(deg_to_rad::<S>() * dt_s))
+pub fn integrate_rate<S: Scalar>(
+    q: Quaternion<S>,
+    gyro_dps: Vec3<S>,
+    dt_s: S::Fine,
+) -> Quaternion<S> {
+    q.rotated_in_body(degrees_to_rotation(gyro_dps.map(|r| r.mul_fine(dt_s))))
+}
+
+/// The rotation vector (radians, fine format) of the body-axis angles
+/// `angle_deg`, such as a rate times Δt. The radians are taken straight
+/// into the fine format so that a slow rotation's per-sample increment keeps
+/// its resolution.
+pub fn degrees_to_rotation<S: Scalar>(angle_deg: Vec3<S>) -> RotationVector<S> {
+    let to_rad = deg_to_rad::<S::Fine>();
+    angle_deg.convert(|c| c.mul_into_fine(to_rad))
 }
 
 impl<S: Scalar> OrientationEstimator<S> for GyroIntegrator<S> {
-    fn update(&mut self, gyro_dps: Vec3<S>, _accel_g: Vec3<S>, dt_s: S) {
+    fn update(&mut self, gyro_dps: Vec3<S>, _accel_g: Vec3<S>, dt_s: S::Fine) {
         self.orientation = integrate_rate(self.orientation, gyro_dps, dt_s);
     }
     fn orientation(&self) -> Quaternion<S> {
@@ -43,7 +56,7 @@ impl<S: Scalar> OrientationEstimator<S> for GyroIntegrator<S> {
 /// 2.1–2.2, yaw zero. Immune to drift, exposed to every vibration and linear
 /// acceleration (the thesis's "accelerometer angle").
 #[derive(Clone, Copy, Debug)]
-pub struct AccelerometerOrientation<S> {
+pub struct AccelerometerOrientation<S: Scalar> {
     orientation: Quaternion<S>,
 }
 
@@ -55,7 +68,7 @@ impl<S: Scalar> AccelerometerOrientation<S> {
 }
 
 impl<S: Scalar> OrientationEstimator<S> for AccelerometerOrientation<S> {
-    fn update(&mut self, _gyro_dps: Vec3<S>, accel_g: Vec3<S>, _dt_s: S) {
+    fn update(&mut self, _gyro_dps: Vec3<S>, accel_g: Vec3<S>, _dt_s: S::Fine) {
         if let Some(tilt) = Quaternion::from_accelerometer(accel_g) {
             self.orientation = tilt;
         }

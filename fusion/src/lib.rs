@@ -27,6 +27,15 @@
 //! [`quaternion`]). Units are in the names: `_dps` °/s, `_g` g, `_mps2` m/s²,
 //! `_mps` m/s, `_m` m, `_deg` degrees, `_s` seconds, `_us` microseconds.
 //!
+//! Numbers: every stage is generic over [`scalar::Scalar`], implemented by
+//! `f32` and by the fixed-point [`I12F20`] (a 32-bit integer counting
+//! 2⁻²⁰), whose companion [`I3F29`] holds quaternions and radians;
+//! [`fixed`] lists the formats, their ranges and where they saturate. The
+//! fixed-point path uses integer operations only, so it gives bit-identical
+//! results on any machine and links no soft-float routine on the AVR; it
+//! follows the `f32` path within 0.05° (tested on every fixture, on random
+//! motion and on the BROAD trials).
+//!
 //! Non-finite input never reaches the algorithms: [`sample::ImuSample::sanitized`]
 //! replaces NaN by zero and clamps infinities, so no output is ever NaN.
 #![no_std]
@@ -37,6 +46,7 @@ pub mod calibration;
 pub mod complementary;
 pub mod direction;
 pub mod estimator;
+pub mod fixed;
 pub mod gravity;
 pub mod integration;
 pub mod kalman;
@@ -52,6 +62,7 @@ pub mod units;
 pub mod vector;
 
 pub use estimator::{EstimatorKind, EstimatorSettings};
+pub use fixed::{Fixed, I12F20, I3F29};
 pub use pipeline::{Pipeline, PipelineConfig, PipelineOutput};
 pub use quaternion::{EulerAngles, Quaternion};
 pub use sample::{ImuSample, RawSample, SensorScale};

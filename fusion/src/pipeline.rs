@@ -24,6 +24,7 @@ use crate::average::AverageSmoother;
 use crate::calibration::{Calibration, CalibrationAccumulator};
 use crate::direction::{Direction, DirectionDetector, DirectionSettings};
 use crate::estimator::{Estimator, EstimatorKind, EstimatorSettings, OrientationEstimator};
+use crate::fixed::micros_from_seconds;
 use crate::gravity::GravityLowPass;
 use crate::integration::integrate_rate;
 use crate::median::{MedianFilter, DEFAULT_MEDIAN_WINDOW};
@@ -108,7 +109,7 @@ impl Default for PipelineConfig {
 
 /// What the pipeline knows after a sample.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PipelineOutput<S> {
+pub struct PipelineOutput<S: Scalar> {
     /// Timestamp of the sample, µs.
     pub t_us: u32,
     /// Orientation, body → world (ENU, heading relative to the start).
@@ -132,6 +133,21 @@ impl<S: Scalar> PipelineOutput<S> {
     pub fn euler(&self) -> EulerAngles<S> {
         self.orientation.to_euler()
     }
+
+    /// The same output in `f32` (for display and comparison on a host).
+    pub fn to_f32(&self) -> PipelineOutput<f32> {
+        let q = self.orientation;
+        let vector = |v: Vec3<S>| v.convert(S::to_f32);
+        PipelineOutput {
+            t_us: self.t_us,
+            orientation: Quaternion::new(q.w.to_f32(), q.x.to_f32(), q.y.to_f32(), q.z.to_f32()),
+            linear_accel_mps2: vector(self.linear_accel_mps2),
+            velocity_mps: vector(self.velocity_mps),
+            displacement_m: vector(self.displacement_m),
+            direction: self.direction,
+            calibrating: self.calibrating,
+        }
+    }
 }
 
 /// Where the pipeline is in its life.
@@ -153,10 +169,10 @@ enum Phase<S> {
 /// The composed fusion pipeline, generic over the numeric type `S` and the
 /// median window `MEDIAN_N` (3 by default, as in the thesis).
 #[derive(Clone, Debug)]
-pub struct Pipeline<S, const MEDIAN_N: usize = DEFAULT_MEDIAN_WINDOW> {
+pub struct Pipeline<S: Scalar, const MEDIAN_N: usize = DEFAULT_MEDIAN_WINDOW> {
     config: PipelineConfig,
     calibration_window_us: u32,
-    max_dt_s: S,
+    max_dt_s: S::Fine,
     max_dt_us: u32,
     calibration_max_noise_dps: S,
     calibration_restarts: u32,
@@ -182,20 +198,13 @@ pub struct Pipeline<S, const MEDIAN_N: usize = DEFAULT_MEDIAN_WINDOW> {
 impl<S: Scalar, const MEDIAN_N: usize> Pipeline<S, MEDIAN_N> {
     /// A pipeline that has seen no sample yet.
     pub fn new(config: PipelineConfig) -> Self {
-        let calibration_s = if config.calibration_s.is_finite() {
-            config.calibration_s.clamp(0.0, 3600.0)
-        } else {
-            0.0
-        };
+        // Integer conversions: no floating-point arithmetic in a fixed-point
+        // build (see `fusion::fixed`).
         let mut pipeline = Self {
             config,
-            calibration_window_us: (calibration_s * 1e6) as u32,
-            max_dt_s: S::from_f32(config.max_dt_s).clamp_to(S::ZERO, S::ONE),
-            max_dt_us: if config.max_dt_s.is_finite() {
-                (config.max_dt_s.clamp(0.0, 1.0) * 1e6) as u32
-            } else {
-                0
-            },
+            calibration_window_us: micros_from_seconds(config.calibration_s).min(3_600_000_000),
+            max_dt_s: S::Fine::from_f32(config.max_dt_s).clamp_to(S::Fine::ZERO, S::Fine::ONE),
+            max_dt_us: micros_from_seconds(config.max_dt_s).min(1_000_000),
             calibration_max_noise_dps: S::from_f32(config.calibration_max_noise_dps),
             calibration_restarts: 0,
             gyro_gate: NoiseGate::new(S::from_f32(config.gyro_gate_dps)),
@@ -321,7 +330,7 @@ impl<S: Scalar, const MEDIAN_N: usize> Pipeline<S, MEDIAN_N> {
     pub fn update(&mut self, sample: ImuSample<S>) -> PipelineOutput<S> {
         let sample = sample.sanitized();
         let dt_us = self.advance_clock(sample.t_us);
-        let mut dt_s = S::from_micros(dt_us);
+        let mut dt_s = S::Fine::from_micros(dt_us);
         if dt_s > self.max_dt_s {
             dt_s = self.max_dt_s;
             self.rejected_gaps = self.rejected_gaps.saturating_add(1);
@@ -381,7 +390,7 @@ impl<S: Scalar, const MEDIAN_N: usize> Pipeline<S, MEDIAN_N> {
         let accel_world_g = self.translation_frame.rotate(sample.accel_g);
         let moving = !self.translation.is_at_rest();
         self.moving_s = if moving {
-            self.moving_s + dt_s
+            self.moving_s + S::from_fine(dt_s)
         } else {
             S::ZERO
         };

@@ -18,17 +18,18 @@ use crate::scalar::{rad_to_deg, Scalar};
 use crate::vector::Vec3;
 use core::ops::Mul;
 
-/// A rotation, body → world.
+/// A rotation, body → world. The components are in the fine companion
+/// format of `S` (see [`crate::scalar`]); for `f32` they are `f32`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Quaternion<S> {
+pub struct Quaternion<S: Scalar> {
     /// Scalar part.
-    pub w: S,
+    pub w: S::Fine,
     /// i component.
-    pub x: S,
+    pub x: S::Fine,
     /// j component.
-    pub y: S,
+    pub y: S::Fine,
     /// k component.
-    pub z: S,
+    pub z: S::Fine,
 }
 
 /// Roll, pitch and yaw in degrees (Z-Y-X, see the module docs).
@@ -48,17 +49,21 @@ impl<S: Scalar> Default for Quaternion<S> {
     }
 }
 
+/// A rotation vector in radians in the fine format: what
+/// [`Quaternion::rotated_in_body`] takes.
+pub type RotationVector<S> = Vec3<<S as Scalar>::Fine>;
+
 impl<S: Scalar> Quaternion<S> {
     /// No rotation.
     pub const IDENTITY: Self = Self {
-        w: S::ONE,
-        x: S::ZERO,
-        y: S::ZERO,
-        z: S::ZERO,
+        w: <S::Fine as Scalar>::ONE,
+        x: <S::Fine as Scalar>::ZERO,
+        y: <S::Fine as Scalar>::ZERO,
+        z: <S::Fine as Scalar>::ZERO,
     };
 
     /// Builds a quaternion from its components (not normalized).
-    pub const fn new(w: S, x: S, y: S, z: S) -> Self {
+    pub const fn new(w: S::Fine, x: S::Fine, y: S::Fine, z: S::Fine) -> Self {
         Self { w, x, y, z }
     }
 
@@ -68,14 +73,14 @@ impl<S: Scalar> Quaternion<S> {
     }
 
     /// Squared norm.
-    pub fn norm_squared(self) -> S {
+    pub fn norm_squared(self) -> S::Fine {
         self.w * self.w + self.x * self.x + self.y * self.y + self.z * self.z
     }
 
     /// The quaternion scaled to unit norm; the identity if its norm is zero.
     pub fn normalized(self) -> Self {
         let norm = self.norm_squared().sqrt();
-        if norm > S::ZERO {
+        if norm > S::Fine::ZERO {
             Self::new(self.w / norm, self.x / norm, self.y / norm, self.z / norm)
         } else {
             Self::IDENTITY
@@ -83,7 +88,7 @@ impl<S: Scalar> Quaternion<S> {
     }
 
     /// The vector part `(x, y, z)`.
-    pub fn vector(self) -> Vec3<S> {
+    pub fn vector(self) -> Vec3<S::Fine> {
         Vec3::new(self.x, self.y, self.z)
     }
 
@@ -91,21 +96,23 @@ impl<S: Scalar> Quaternion<S> {
     /// `[cos(θ/2), sin(θ/2)·axis]`. Computed by a Taylor series, halving
     /// large angles first and squaring the result back, so it needs no
     /// trigonometry and stays accurate for any angle.
-    pub fn from_rotation_vector(angle_rad: Vec3<S>) -> Self {
+    pub fn from_rotation_vector(angle_rad: RotationVector<S>) -> Self {
+        type F<S> = <S as Scalar>::Fine;
         let mut half = angle_rad.map(Scalar::half);
-        let limit = S::from_f32(1.0 / 16.0); // |θ/2| ≤ 0.25 rad: series error < 1e-7
+        let limit = F::<S>::from_f32(1.0 / 16.0); // |θ/2| ≤ 0.25 rad: series error < 1e-7
         let mut squarings = 0;
         while half.norm_squared() > limit && squarings < 16 {
             half = half.map(Scalar::half);
             squarings += 1;
         }
         let h2 = half.norm_squared();
-        let sixth = S::from_f32(1.0 / 6.0);
-        let twentieth = S::from_f32(1.0 / 20.0);
-        let twelfth = S::from_f32(1.0 / 12.0);
+        let one = F::<S>::ONE;
+        let sixth = F::<S>::from_f32(1.0 / 6.0);
+        let twentieth = F::<S>::from_f32(1.0 / 20.0);
+        let twelfth = F::<S>::from_f32(1.0 / 12.0);
         // cos h = 1 − h²/2 (1 − h²/12), sin h / h = 1 − h²/6 (1 − h²/20)
-        let w = S::ONE - h2.half() * (S::ONE - h2 * twelfth);
-        let sin_ratio = S::ONE - h2 * sixth * (S::ONE - h2 * twentieth);
+        let w = one - h2.half() * (one - h2 * twelfth);
+        let sin_ratio = one - h2 * sixth * (one - h2 * twentieth);
         let mut q = Self::new(
             w,
             half.x * sin_ratio,
@@ -121,25 +128,25 @@ impl<S: Scalar> Quaternion<S> {
     /// This orientation turned by `angle_rad` about body axes (a rotation
     /// vector in the body frame): `q ⊗ exp(angle/2)`. Gyro integration
     /// (thesis 3.2.1) is this with `angle = ω·Δt`.
-    pub fn rotated_in_body(self, angle_rad: Vec3<S>) -> Self {
+    pub fn rotated_in_body(self, angle_rad: RotationVector<S>) -> Self {
         (self * Self::from_rotation_vector(angle_rad)).normalized()
     }
 
     /// Rotates a body-frame vector into the world frame.
     pub fn rotate(self, v: Vec3<S>) -> Vec3<S> {
         let u = self.vector();
-        let t = u.cross(v).scale(S::from_f32(2.0));
-        v + t.scale(self.w) + u.cross(t)
+        let t = cross_fine(u, v).scale(S::from_f32(2.0));
+        v + t.map(|c| c.mul_fine(self.w)) + cross_fine(u, t)
     }
 
     /// The world's up axis (0, 0, 1) seen in the body frame: where an ideal
     /// accelerometer at rest would read +1 g.
-    pub fn up_in_body(self) -> Vec3<S> {
-        let two = S::from_f32(2.0);
+    pub fn up_in_body(self) -> Vec3<S::Fine> {
+        let two = S::Fine::from_f32(2.0);
         Vec3::new(
             two * (self.x * self.z - self.w * self.y),
             two * (self.y * self.z + self.w * self.x),
-            S::ONE - two * (self.x * self.x + self.y * self.y),
+            S::Fine::ONE - two * (self.x * self.x + self.y * self.y),
         )
     }
 
@@ -149,17 +156,18 @@ impl<S: Scalar> Quaternion<S> {
     /// through ±90° pitch shows as pitch turning back while roll and yaw each
     /// step by 180°.
     pub fn to_euler(self) -> EulerAngles<S> {
-        let two = S::from_f32(2.0);
+        let one = S::Fine::ONE;
+        let two = S::Fine::from_f32(2.0);
         let q = self.normalized();
-        let sin_pitch = (two * (q.w * q.y - q.x * q.z)).clamp_to(-S::ONE, S::ONE);
-        let cos_pitch = (S::ONE - sin_pitch * sin_pitch).sqrt();
+        let sin_pitch = (two * (q.w * q.y - q.x * q.z)).clamp_to(-one, one);
+        let cos_pitch = (one - sin_pitch * sin_pitch).sqrt();
         let to_deg = rad_to_deg::<S>();
-        let roll = (two * (q.w * q.x + q.y * q.z)).atan2(S::ONE - two * (q.x * q.x + q.y * q.y));
-        let yaw = (two * (q.w * q.z + q.x * q.y)).atan2(S::ONE - two * (q.y * q.y + q.z * q.z));
+        let roll = (two * (q.w * q.x + q.y * q.z)).atan2(one - two * (q.x * q.x + q.y * q.y));
+        let yaw = (two * (q.w * q.z + q.x * q.y)).atan2(one - two * (q.y * q.y + q.z * q.z));
         EulerAngles {
-            roll_deg: roll * to_deg,
-            pitch_deg: sin_pitch.atan2(cos_pitch) * to_deg,
-            yaw_deg: yaw * to_deg,
+            roll_deg: to_deg.mul_fine(roll),
+            pitch_deg: to_deg.mul_fine(sin_pitch.atan2(cos_pitch)),
+            yaw_deg: to_deg.mul_fine(yaw),
         }
     }
 
@@ -168,14 +176,14 @@ impl<S: Scalar> Quaternion<S> {
     /// half-angle identities so no trigonometry is needed. `None` for a zero
     /// reading.
     pub fn from_accelerometer(accel_g: Vec3<S>) -> Option<Self> {
-        let a = accel_g.normalized()?;
+        let a = accel_g.normalized()?.convert(S::to_fine);
         let yz = (a.y * a.y + a.z * a.z).sqrt();
         // roll: cos = az/|ayz|, sin = ay/|ayz|; a reading straight along x has no
         // defined roll, take zero.
-        let (cos_roll, sin_roll) = if yz > S::ZERO {
+        let (cos_roll, sin_roll) = if yz > S::Fine::ZERO {
             (a.z / yz, a.y / yz)
         } else {
-            (S::ONE, S::ZERO)
+            (S::Fine::ONE, S::Fine::ZERO)
         };
         // pitch: cos = |ayz|, sin = −ax (cos ≥ 0, pitch in [-90°, 90°])
         let (cos_pitch, sin_pitch) = (yz, -a.x);
@@ -185,15 +193,11 @@ impl<S: Scalar> Quaternion<S> {
         Some(Self::new(cp * cr, cp * sr, sp * cr, -sp * sr).normalized())
     }
 
-    /// Angle of the rotation that takes `self` to `other`, degrees in [0, 180].
+    /// Angle of the rotation that takes `self` to `other`, degrees in [0, 180]:
+    /// `2·atan2(|v|, |w|)` of `self⁻¹ ⊗ other`, accurate for small angles too.
     pub fn angle_to_deg(self, other: Self) -> S {
-        let a = self.normalized();
-        let b = other.normalized();
-        let dot = (a.w * b.w + a.x * b.x + a.y * b.y + a.z * b.z)
-            .abs()
-            .min(S::ONE);
-        let sin_half = (S::ONE - dot * dot).sqrt();
-        S::from_f32(2.0) * sin_half.atan2(dot) * rad_to_deg::<S>()
+        let e = self.normalized().conjugate() * other.normalized();
+        double_angle_deg::<S>(e.vector().norm().atan2(e.w.abs()))
     }
 
     /// Inclination error, degrees: the angle between the vertical axes of the
@@ -201,10 +205,24 @@ impl<S: Scalar> Quaternion<S> {
     /// `q_err = self ⊗ other⁻¹`, `e = 2·acos(√(w² + z²))`).
     pub fn inclination_error_deg(self, truth: Self) -> S {
         let e = self.normalized() * truth.normalized().conjugate();
-        let c = (e.w * e.w + e.z * e.z).sqrt().min(S::ONE);
+        let c = (e.w * e.w + e.z * e.z).sqrt().min(S::Fine::ONE);
         let s = (e.x * e.x + e.y * e.y).sqrt();
-        S::from_f32(2.0) * s.atan2(c) * rad_to_deg::<S>()
+        double_angle_deg::<S>(s.atan2(c))
     }
+}
+
+/// Twice a fine angle in radians, in degrees.
+fn double_angle_deg<S: Scalar>(half_rad: S::Fine) -> S {
+    S::from_f32(2.0) * rad_to_deg::<S>().mul_fine(half_rad)
+}
+
+/// `u × v` for a fine vector `u` (a rotation axis) and a physical `v`.
+fn cross_fine<S: Scalar>(u: Vec3<S::Fine>, v: Vec3<S>) -> Vec3<S> {
+    Vec3::new(
+        v.z.mul_fine(u.y) - v.y.mul_fine(u.z),
+        v.x.mul_fine(u.z) - v.z.mul_fine(u.x),
+        v.y.mul_fine(u.x) - v.x.mul_fine(u.y),
+    )
 }
 
 /// cos and sin of half an angle from its cos and sin, stable in all quadrants.
@@ -338,7 +356,7 @@ mod tests {
     #[test]
     fn zero_quaternion_normalizes_to_identity() {
         assert_eq!(
-            Quaternion::new(0.0f32, 0.0, 0.0, 0.0).normalized(),
+            Quaternion::<f32>::new(0.0, 0.0, 0.0, 0.0).normalized(),
             Quaternion::IDENTITY
         );
     }

@@ -116,7 +116,7 @@ impl RawSample {
         let gyro_lsb_per_dps = S::from_f32(scale.gyro.lsb_per_dps());
         let accel_lsb_per_g = S::from_f32(scale.accel.lsb_per_g());
         let convert = |lsb: [i16; 3], per_unit: S| {
-            Vec3::from_array(lsb.map(|v| S::from_i32(v as i32) / per_unit))
+            Vec3::from_array(lsb.map(|v| S::from_ratio(i32::from(v), per_unit)))
         };
         ImuSample::new(
             t_us,

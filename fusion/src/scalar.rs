@@ -1,10 +1,21 @@
 //! The numeric type every algorithm is written against.
 //!
 //! Each stage of this crate is generic over [`Scalar`], so that one copy of
-//! each algorithm can serve both `f32` (implemented here: the host and
-//! FPU-equipped MCUs) and a fixed-point type for the ATmega328P, which has no
-//! FPU (not written yet). The trait asks only for what the algorithms need:
-//! field arithmetic, comparisons, `sqrt` and `atan2`.
+//! each algorithm serves both `f32` (the host and FPU-equipped MCUs) and the
+//! fixed-point [`I12F20`](crate::fixed::I12F20) that the ATmega328P runs (it
+//! has no FPU). The trait asks only for what the algorithms need: field
+//! arithmetic, comparisons, `sqrt` and `atan2`.
+//!
+//! A fixed-point format trades range for resolution, and one format cannot
+//! hold both ±2000 °/s and a per-sample rotation of 10⁻⁷ rad. So every
+//! `Scalar` names a companion [`Scalar::Fine`] type for quantities bounded by
+//! a few units that need fine steps: quaternion components, unit vectors,
+//! radians. The algorithms keep physical quantities in `S` and those in
+//! `S::Fine`, and cross between them only through the conversions and mixed
+//! products of this trait ([`Scalar::to_fine`], [`Scalar::mul_fine`],
+//! [`Scalar::mul_into_fine`], …). For `f32`, `Fine` is `f32` itself and every
+//! one of those operations is the plain one, so the f32 results are those of
+//! the textbook formulas. The formats are listed in [`crate::fixed`].
 //!
 //! Constants and configuration values enter through [`Scalar::from_f32`], which
 //! implementations keep trivially inlinable so that a literal argument folds to a
@@ -32,6 +43,10 @@ pub trait Scalar:
     + AddAssign
     + SubAssign
 {
+    /// The companion type for bounded quantities that need fine resolution
+    /// (quaternion components, unit vectors, radians); see the module docs.
+    type Fine: Scalar;
+
     /// Additive identity.
     const ZERO: Self;
     /// Multiplicative identity.
@@ -42,7 +57,7 @@ pub trait Scalar:
     fn from_f32(value: f32) -> Self;
     /// Converts to `f32` (for display and tests).
     fn to_f32(self) -> f32;
-    /// Converts a whole number, such as a raw sensor reading in LSB.
+    /// Converts a whole number (saturating where it is out of range).
     fn from_i32(value: i32) -> Self;
     /// A duration in microseconds, converted to seconds.
     fn from_micros(us: u32) -> Self;
@@ -53,6 +68,22 @@ pub trait Scalar:
     /// Four-quadrant arctangent of `self / x` in radians, in [-π, π]; zero when
     /// both are zero.
     fn atan2(self, x: Self) -> Self;
+
+    /// This value in the fine format (saturating outside its range).
+    fn to_fine(self) -> Self::Fine;
+    /// A fine value in this format (rounded to this format's resolution).
+    fn from_fine(fine: Self::Fine) -> Self;
+    /// `self · factor`, a physical quantity scaled by a fine one.
+    fn mul_fine(self, factor: Self::Fine) -> Self;
+    /// `self · factor` as a fine value: a rate times a small coefficient
+    /// giving a per-sample increment, kept at the fine resolution.
+    fn mul_into_fine(self, factor: Self::Fine) -> Self::Fine;
+    /// `numerator / denominator` for a whole numerator that may itself be out
+    /// of range, such as a raw reading of ±32768 LSB over its sensitivity.
+    fn from_ratio(numerator: i32, denominator: Self) -> Self;
+    /// `self / divisor` for a whole divisor that may itself be out of range,
+    /// such as a sample count.
+    fn div_int(self, divisor: i32) -> Self;
 
     /// Absolute value.
     #[inline]
@@ -94,6 +125,8 @@ pub trait Scalar:
 }
 
 impl Scalar for f32 {
+    type Fine = f32;
+
     const ZERO: Self = 0.0;
     const ONE: Self = 1.0;
 
@@ -136,6 +169,30 @@ impl Scalar for f32 {
         } else {
             libm::atan2f(self, x)
         }
+    }
+    #[inline(always)]
+    fn to_fine(self) -> f32 {
+        self
+    }
+    #[inline(always)]
+    fn from_fine(fine: f32) -> Self {
+        fine
+    }
+    #[inline(always)]
+    fn mul_fine(self, factor: f32) -> Self {
+        self * factor
+    }
+    #[inline(always)]
+    fn mul_into_fine(self, factor: f32) -> f32 {
+        self * factor
+    }
+    #[inline(always)]
+    fn from_ratio(numerator: i32, denominator: Self) -> Self {
+        numerator as f32 / denominator
+    }
+    #[inline(always)]
+    fn div_int(self, divisor: i32) -> Self {
+        self / divisor as f32
     }
 }
 

@@ -56,15 +56,15 @@ pub fn z_axis_elevation_deg<S: Scalar>(accel_g: Vec3<S>) -> S {
 /// axis. The component along the up axis is always zero: heading is not
 /// observed. `None` for a zero reading.
 pub fn tilt_error_deg<S: Scalar>(predicted: Quaternion<S>, accel_g: Vec3<S>) -> Option<Vec3<S>> {
-    let measured = accel_g.normalized()?;
+    let measured = accel_g.normalized()?.convert(S::to_fine);
     let up = predicted.up_in_body();
     let axis = measured.cross(up);
     let sin_angle = axis.norm();
-    if sin_angle <= S::ZERO {
+    if sin_angle <= S::Fine::ZERO {
         return Some(Vec3::ZERO);
     }
-    let angle_rad = sin_angle.atan2(measured.dot(up));
-    Some(axis.scale(angle_rad / sin_angle * rad_to_deg::<S>()))
+    let angle_deg = rad_to_deg::<S>().mul_fine(sin_angle.atan2(measured.dot(up)));
+    Some(axis.convert(|c| angle_deg.mul_fine(c / sin_angle)))
 }
 
 /// The accelerometer as a gravity reference for an estimator, with a
@@ -161,7 +161,7 @@ mod tests {
         let e = tilt_error_deg(Quaternion::IDENTITY, accel).unwrap();
         assert!(close(e.y, 20.0) && close(e.x, 0.0), "{e:?}");
         // Applying the error to the prediction reproduces the measurement.
-        let corrected = Quaternion::IDENTITY.rotated_in_body(e.scale(pitch / 20.0));
+        let corrected = Quaternion::<f32>::IDENTITY.rotated_in_body(e.scale(pitch / 20.0));
         let up = corrected.up_in_body();
         assert!((up - accel).norm() < 1e-5);
         assert!(tilt_error_deg(Quaternion::<f32>::IDENTITY, Vec3::ZERO).is_none());

@@ -59,19 +59,19 @@ impl<S: Scalar> Translation<S> {
     /// One step: v ← v + a·Δt, d ← d + v·Δt. With `zero_velocity_rule` (the
     /// thesis's optimization mode), the velocity is set to zero instead while
     /// the device is at rest (see [`TranslationSettings`]).
-    pub fn update(&mut self, linear_mps2: Vec3<S>, dt_s: S, zero_velocity_rule: bool) {
+    pub fn update(&mut self, linear_mps2: Vec3<S>, dt_s: S::Fine, zero_velocity_rule: bool) {
         self.below_threshold = !self.rest_gate.passes(linear_mps2);
         if !self.below_threshold {
             self.still_s = S::ZERO;
         } else if self.still_s < self.rest_hold_s {
-            self.still_s += dt_s;
+            self.still_s += S::from_fine(dt_s);
         }
         if zero_velocity_rule && self.is_at_rest() {
             self.velocity_mps = Vec3::ZERO;
         } else {
-            self.velocity_mps = self.velocity_mps + linear_mps2.scale(dt_s);
+            self.velocity_mps = self.velocity_mps + linear_mps2.map(|a| a.mul_fine(dt_s));
         }
-        self.displacement_m = self.displacement_m + self.velocity_mps.scale(dt_s);
+        self.displacement_m = self.displacement_m + self.velocity_mps.map(|v| v.mul_fine(dt_s));
     }
 
     /// Whether the acceleration has stayed under the rest threshold for the

@@ -53,6 +53,12 @@ impl<S: Scalar> Vec3<S> {
         Self::new(f(self.x), f(self.y), f(self.z))
     }
 
+    /// Converts every component, for instance into the fine format.
+    #[inline]
+    pub fn convert<T: Scalar>(self, mut f: impl FnMut(S) -> T) -> Vec3<T> {
+        Vec3::new(f(self.x), f(self.y), f(self.z))
+    }
+
     /// Combines two vectors component by component.
     #[inline]
     pub fn zip(self, other: Self, mut f: impl FnMut(S, S) -> S) -> Self {
@@ -81,10 +87,20 @@ impl<S: Scalar> Vec3<S> {
         self.dot(self)
     }
 
-    /// Euclidean norm.
+    /// Euclidean norm. A vector with a component beyond ±16 is scaled down
+    /// by 2⁶ first and the norm scaled back, so that its squares fit a
+    /// fixed-point format (an error of 180° about each axis has a squared norm
+    /// of 97,200); in floating point, scaling by a power of two is exact and
+    /// changes nothing.
     #[inline]
     pub fn norm(self) -> S {
-        self.norm_squared().sqrt()
+        let large = S::from_f32(16.0);
+        if self.x.abs() > large || self.y.abs() > large || self.z.abs() > large {
+            let down = S::from_f32(1.0 / 64.0);
+            self.scale(down).norm_squared().sqrt() * S::from_f32(64.0)
+        } else {
+            self.norm_squared().sqrt()
+        }
     }
 
     /// Multiplies every component by `factor`.

@@ -7,7 +7,8 @@ use fusion::estimator::EstimatorSettings;
 use fusion::median::MedianFilter;
 use fusion::translation::TranslationSettings;
 use fusion::{
-    EstimatorKind, ImuSample, Pipeline, PipelineConfig, PipelineOutput, Quaternion, Vec3,
+    EstimatorKind, ImuSample, Pipeline, PipelineConfig, PipelineOutput, Quaternion, Scalar, Vec3,
+    I12F20,
 };
 use proptest::prelude::*;
 
@@ -169,12 +170,64 @@ proptest! {
     #[test]
     fn rotation_vectors_give_unit_quaternions_of_the_right_angle(v in (-50.0f32..50.0, -50.0f32..50.0, -50.0f32..50.0)) {
         let angle = Vec3::new(v.0, v.1, v.2);
-        let q = Quaternion::from_rotation_vector(angle);
+        let q = Quaternion::<f32>::from_rotation_vector(angle);
         prop_assert!((q.norm_squared() - 1.0).abs() < 1e-5);
         // The rotation angle is |v| modulo a full turn.
         let turns = angle.norm() / (2.0 * core::f32::consts::PI);
         let expected = (turns - turns.round()).abs() * 360.0;
         let got = Quaternion::IDENTITY.angle_to_deg(q);
         prop_assert!((got - expected).abs() < 0.05 + 1e-3 * angle.norm(), "{got} vs {expected}");
+    }
+
+    #[test]
+    fn fixed_point_never_panics_and_keeps_a_unit_quaternion(samples in any_samples(), config in any_config()) {
+        let mut pipeline: Pipeline<I12F20> = Pipeline::new(config);
+        for sample in samples {
+            let fixed = ImuSample::new(
+                sample.t_us,
+                sample.gyro_dps.convert(I12F20::from_f32),
+                sample.accel_g.convert(I12F20::from_f32),
+            );
+            let out = pipeline.update(fixed);
+            let norm = out.orientation.norm_squared().to_f32();
+            prop_assert!((norm - 1.0).abs() < 1e-3, "{out:?}");
+        }
+    }
+
+    #[test]
+    fn fixed_point_follows_f32_on_random_motion(
+        kind in any_kind(),
+        gate in any::<bool>(),
+        segments in prop::collection::vec(
+            ((-300.0f32..300.0, -300.0f32..300.0, -300.0f32..300.0), 0.0f32..0.5, 1usize..200),
+            1..8,
+        ),
+    ) {
+        // Rest for the calibration, then segments of constant rate with an
+        // accelerometer that reads gravity plus up to 0.5 g of motion.
+        let config = PipelineConfig {
+            estimator: kind,
+            noise_gate: gate,
+            calibration_s: 0.5,
+            ..PipelineConfig::default()
+        };
+        let mut float: Pipeline<f32> = Pipeline::new(config);
+        let mut fixed: Pipeline<I12F20> = Pipeline::new(config);
+        let mut truth = Quaternion::<f32>::IDENTITY;
+        let mut t_us = 0u32;
+                for (rate, shake, count) in core::iter::once(((0.0, 0.0, 0.0), 0.0, 200)).chain(segments) {
+            let gyro = Vec3::new(rate.0, rate.1, rate.2);
+            for i in 0..count {
+                t_us += 5000;
+                truth = truth.rotated_in_body(gyro.scale(0.005f32.to_radians()));
+                let wobble = shake * ((i as f32) * 0.7).sin();
+                let accel = truth.up_in_body() + Vec3::new(wobble, -wobble, 0.5 * wobble);
+                let a = float.update(ImuSample::new(t_us, gyro, accel));
+                let b = fixed.update(ImuSample::new(t_us, gyro.convert(I12F20::from_f32), accel.convert(I12F20::from_f32))).to_f32();
+                let difference = a.orientation.angle_to_deg(b.orientation);
+                let bound = if kind == EstimatorKind::Accelerometer { 0.5 } else { 0.05 };
+                prop_assert!(difference < bound, "{difference}° apart at {t_us} µs");
+            }
+        }
     }
 }

@@ -11,7 +11,7 @@
 //! (East-North-Up, w first; `nan` where unknown), `px py pz` m, `valid` 1 where
 //! the sample is scored.
 
-use fusion::{ImuSample, Quaternion, Vec3};
+use fusion::{ImuSample, Quaternion, Scalar, Vec3};
 use std::fmt::{self, Write as _};
 use std::path::Path;
 
@@ -35,9 +35,9 @@ pub struct FixtureRow {
 impl FixtureRow {
     /// The row as a `fusion` sample, its time in whole microseconds (wrapping
     /// at 2³², as the firmware's clock does).
-    pub fn to_sample(&self) -> ImuSample<f32> {
+    pub fn to_sample<S: Scalar>(&self) -> ImuSample<S> {
         let t_us = (self.t_s * 1e6).round() as u64;
-        let v = |a: [f64; 3]| Vec3::new(a[0] as f32, a[1] as f32, a[2] as f32);
+        let v = |a: [f64; 3]| Vec3::from_f32(a[0] as f32, a[1] as f32, a[2] as f32);
         ImuSample::new(t_us as u32, v(self.gyro_dps), v(self.accel_g))
     }
 
@@ -388,7 +388,7 @@ mod tests {
         assert_eq!(f.rows[0].truth_orientation, Some([1.0, 0.0, 0.0, 0.0]));
         assert_eq!(f.rows[1].truth_orientation, None);
         assert!(!f.rows[0].valid && f.rows[1].valid);
-        assert_eq!(f.rows[1].to_sample().t_us, 10_000);
+        assert_eq!(f.rows[1].to_sample::<f32>().t_us, 10_000);
     }
 
     #[test]

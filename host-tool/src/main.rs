@@ -3,7 +3,7 @@
 //! record a board's binary stream to MCAP (`record`).
 
 use clap::{Parser, Subcommand};
-use host_tool::replay::{self, Mode, ReplayOptions};
+use host_tool::replay::{self, Mode, Numeric, ReplayOptions};
 use host_tool::{fixture, generate, metrics, sim};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -40,6 +40,9 @@ enum Command {
         /// calibrates (the accelerometer offsets assume it lies level).
         #[arg(long)]
         no_accel_calib: bool,
+        /// Arithmetic: fixed (what the firmware runs, bit for bit) or f32.
+        #[arg(long, default_value = "fixed")]
+        numeric: Numeric,
         /// Output CSV (t,roll,pitch,yaw,qw,qx,qy,qz,vx,vy,vz,dx,dy,dz,dir).
         #[arg(long)]
         out: PathBuf,
@@ -136,6 +139,7 @@ fn run(command: Command) -> Result<(), String> {
             gate,
             calib,
             no_accel_calib,
+            numeric,
             out,
         } => {
             let fixture = read_fixture(&input)?;
@@ -146,6 +150,7 @@ fn run(command: Command) -> Result<(), String> {
                 gate,
                 calibration_s: calib,
                 calibrate_accel: !no_accel_calib,
+                numeric,
             };
             let outputs = replay::run(&fixture, &options);
             replay::write_atomically(&out, &replay::to_csv(&fixture, &outputs))
@@ -154,11 +159,12 @@ fn run(command: Command) -> Result<(), String> {
             let e = last.euler();
             let d = last.displacement_m;
             println!(
-                "{}: {} samples, mode {}; final roll {:.2}°, pitch {:.2}°, yaw {:.2}°, \
+                "{}: {} samples, mode {} in {}; final roll {:.2}°, pitch {:.2}°, yaw {:.2}°, \
                  displacement ({:.3}, {:.3}, {:.3}) m; wrote {}",
                 input.display(),
                 outputs.len(),
                 mode.name(),
+                numeric.name(),
                 e.roll_deg,
                 e.pitch_deg,
                 e.yaw_deg,

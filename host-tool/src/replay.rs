@@ -2,7 +2,7 @@
 //! per input row.
 
 use crate::fixture::Fixture;
-use fusion::{EstimatorKind, Pipeline, PipelineConfig, PipelineOutput};
+use fusion::{EstimatorKind, Pipeline, PipelineConfig, PipelineOutput, Scalar, I12F20};
 use std::fmt::Write as _;
 use std::io;
 use std::path::Path;
@@ -78,6 +78,40 @@ impl FromStr for Mode {
     }
 }
 
+/// The arithmetic the pipeline runs in (`replay --numeric`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Numeric {
+    /// Fixed point ([`I12F20`] with its fine companion), what the firmware
+    /// runs: bit for bit the device's results.
+    #[default]
+    Fixed,
+    /// `f32`, the reference the fixed-point path is checked against.
+    F32,
+}
+
+impl Numeric {
+    /// Both, fixed point first.
+    pub const ALL: [Numeric; 2] = [Numeric::Fixed, Numeric::F32];
+
+    /// The command-line name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Numeric::Fixed => "fixed",
+            Numeric::F32 => "f32",
+        }
+    }
+}
+
+impl FromStr for Numeric {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Numeric::ALL
+            .into_iter()
+            .find(|n| n.name() == s)
+            .ok_or_else(|| format!("unknown numeric type {s:?}; expected fixed or f32"))
+    }
+}
+
 /// What `replay` was asked to do.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ReplayOptions {
@@ -94,6 +128,8 @@ pub struct ReplayOptions {
     /// Subtract the accelerometer offsets too (assumes the device rests level
     /// while it calibrates).
     pub calibrate_accel: bool,
+    /// The arithmetic.
+    pub numeric: Numeric,
 }
 
 impl ReplayOptions {
@@ -106,6 +142,7 @@ impl ReplayOptions {
             gate: false,
             calibration_s: PipelineConfig::default().calibration_s,
             calibrate_accel: true,
+            numeric: Numeric::default(),
         }
     }
 
@@ -124,14 +161,30 @@ impl ReplayOptions {
     }
 }
 
-/// Runs the pipeline over every row; one output per row.
+/// Runs the pipeline over every row; one output per row, in `f32` whatever
+/// the arithmetic.
 pub fn run(fixture: &Fixture, options: &ReplayOptions) -> Vec<PipelineOutput<f32>> {
-    run_with_config(fixture, options.config())
+    run_with_config(fixture, options.config(), options.numeric)
 }
 
 /// Runs the pipeline with an explicit configuration.
-pub fn run_with_config(fixture: &Fixture, config: PipelineConfig) -> Vec<PipelineOutput<f32>> {
-    let mut pipeline: Pipeline<f32> = Pipeline::new(config);
+pub fn run_with_config(
+    fixture: &Fixture,
+    config: PipelineConfig,
+    numeric: Numeric,
+) -> Vec<PipelineOutput<f32>> {
+    match numeric {
+        Numeric::Fixed => run_in::<I12F20>(fixture, config)
+            .iter()
+            .map(PipelineOutput::to_f32)
+            .collect(),
+        Numeric::F32 => run_in::<f32>(fixture, config),
+    }
+}
+
+/// Runs the pipeline in the arithmetic `S`, outputs as it computes them.
+pub fn run_in<S: Scalar>(fixture: &Fixture, config: PipelineConfig) -> Vec<PipelineOutput<S>> {
+    let mut pipeline: Pipeline<S> = Pipeline::new(config);
     fixture
         .rows
         .iter()

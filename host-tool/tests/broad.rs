@@ -8,7 +8,7 @@ mod common;
 use fusion::PipelineConfig;
 use host_tool::fixture;
 use host_tool::metrics::inclination_rmse;
-use host_tool::replay::{self, Mode, ReplayOptions};
+use host_tool::replay::{self, Mode, Numeric, ReplayOptions};
 
 /// From `shared/datasets/broad/README.md`: trial, VQF, Madgwick, Fusion,
 /// per-axis Kalman, per-axis complementary (k = 0.98), degrees.
@@ -54,9 +54,17 @@ fn config(mode: Mode) -> PipelineConfig {
 
 #[test]
 fn kalman_and_cf1_beat_the_per_axis_filters_on_every_trial() {
+    let failures: Vec<String> = Numeric::ALL.into_iter().flat_map(score).collect();
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
+/// Prints the table for one arithmetic; returns the trials where kalman or
+/// cf1 failed to beat the per-axis filters.
+fn score(numeric: Numeric) -> Vec<String> {
     let dir = common::broad_dir();
     println!(
-        "inclination RMSE, degrees (public figures from {}/README.md)",
+        "inclination RMSE in {}, degrees (public figures from {}/README.md)",
+        numeric.name(),
         dir.display()
     );
     println!(
@@ -80,7 +88,7 @@ fn kalman_and_cf1_beat_the_per_axis_filters_on_every_trial() {
         let rmse: Vec<f64> = MODES
             .iter()
             .map(|&mode| {
-                let outputs = replay::run_with_config(&recording, config(mode));
+                let outputs = replay::run_with_config(&recording, config(mode), numeric);
                 inclination_rmse(&recording, &outputs).expect("trials have scored rows")
             })
             .collect();
@@ -103,7 +111,8 @@ fn kalman_and_cf1_beat_the_per_axis_filters_on_every_trial() {
         for (name, value) in [("cf1", rmse[1]), ("kalman", rmse[3])] {
             if value >= per_axis_best {
                 failures.push(format!(
-                    "{trial}: {name} {value:.2}° ≥ per-axis {per_axis_best:.2}°"
+                    "{trial} in {}: {name} {value:.2}° ≥ per-axis {per_axis_best:.2}°",
+                    numeric.name()
                 ));
             }
         }
@@ -112,5 +121,5 @@ fn kalman_and_cf1_beat_the_per_axis_filters_on_every_trial() {
         "{:<36} {:>7.2} {:>7.2} {:>7.2} {:>7.2} | {:>5.2} {:>8.2} {:>6.2} {:>9.2} {:>7.2}",
         "mean", sums[0], sums[1], sums[2], sums[3], 0.67, 1.65, 4.08, 20.91, 19.09
     );
-    assert!(failures.is_empty(), "{failures:#?}");
+    failures
 }

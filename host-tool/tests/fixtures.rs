@@ -6,19 +6,9 @@ mod common;
 use host_tool::generate::{generate, parse_script};
 use host_tool::replay::{self, Mode, ReplayOptions};
 
-const FIXTURES: [&str; 7] = [
-    "stationary",
-    "rotations",
-    "random_rotation",
-    "pitch_past_90",
-    "roll_past_180",
-    "translation",
-    "vibration",
-];
-
 #[test]
 fn committed_fixtures_are_reproduced_by_their_scripts() {
-    for name in FIXTURES {
+    for name in common::FIXTURES {
         let script_name = format!("{name}.motion");
         let script_path = common::fixtures_dir().join("scripts").join(&script_name);
         let script = parse_script(&std::fs::read_to_string(&script_path).unwrap()).unwrap();
@@ -45,7 +35,7 @@ fn committed_fixtures_are_reproduced_by_their_scripts() {
 
 #[test]
 fn every_mode_and_smoothing_gives_finite_output_on_every_fixture() {
-    for name in FIXTURES {
+    for name in common::FIXTURES {
         let fixture = common::load(name);
         for mode in Mode::ALL {
             for flags in 0..8 {

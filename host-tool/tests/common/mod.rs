@@ -9,6 +9,17 @@ pub fn fixtures_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../fixtures")
 }
 
+/// Every committed fixture, by name.
+pub const FIXTURES: [&str; 7] = [
+    "stationary",
+    "rotations",
+    "random_rotation",
+    "pitch_past_90",
+    "roll_past_180",
+    "translation",
+    "vibration",
+];
+
 /// A committed fixture by name (without `.csv`).
 pub fn load(name: &str) -> Fixture {
     let path = fixtures_dir().join(format!("{name}.csv"));

@@ -1,0 +1,625 @@
+//! Fixed-point numbers for MCUs without an FPU: the `Scalar` the firmware runs.
+//!
+//! [`Fixed<FRAC>`] is a 32-bit two's-complement integer counting units of
+//! 2^−FRAC. Two formats cover every quantity of the pipeline (see
+//! [`crate::scalar`] for how the algorithms use them):
+//!
+//! | format | range | resolution | holds |
+//! |---|---|---|---|
+//! | [`I12F20`] | ±2048 | 9.5·10⁻⁷ | angles (°), rates (°/s, the sensor's largest range is ±2000), accelerations (g, m/s²), velocity (m/s), displacement (m), time spans (s), filter constants, Kalman covariances (scaled, see [`crate::kalman`]) |
+//! | [`I3F29`] | ±4 | 1.9·10⁻⁹ | quaternion components, unit vectors, angles in radians (±π), per-sample rotation increments |
+//!
+//! The fine format exists because a gyroscope's contribution per sample is
+//! tiny: 0.01 °/s at 1 kHz turns the orientation by 1.7·10⁻⁷ rad per sample,
+//! a fifth of one [`I12F20`] step but 90 steps of [`I3F29`]. Accumulated in
+//! the coarse format such increments would round away; in the fine one the
+//! rounding is 10⁻⁹ rad per sample, 0.004° over an hour at 1 kHz.
+//!
+//! Arithmetic saturates, it never wraps: a result beyond the range becomes the
+//! largest value of its sign. Where that can happen in the pipeline:
+//! - rates beyond ±2048 °/s (the second-order filter's corrected rate during a
+//!   violent spin; the raw sensor tops out at ±2000 °/s);
+//! - displacement beyond ±2048 m and velocity beyond ±2048 m/s (a device moved
+//!   that far from its start without a reset: the reading pins at the limit);
+//! - the Kalman filter's bias covariance on an axis gravity never observes
+//!   (it pins at 4 (°/s)², see [`crate::kalman`]); and the measurement noise
+//!   of gated innovations beyond about 4°, whose correction is then even
+//!   smaller than in `f32` (both are below 10⁻⁴°);
+//! - sums of squared deviations while calibrating a device that moves (the
+//!   calibration is then rejected anyway).
+//!
+//! Multiplication and division round to nearest (half away from zero for
+//! division, half up for multiplication); division by zero saturates, with
+//! 0/0 = 0. All operations are integer-only and platform-independent, so the
+//! same inputs give bit-identical results on x86 and on the AVR. Even
+//! [`Scalar::from_f32`] decodes the IEEE-754 bits with integer operations, so
+//! no soft-float routine is linked into a fixed-point build.
+//!
+//! Plain integers rather than the `fixed` crate: the pipeline needs products
+//! across formats (an `I12F20` rate times an `I3F29` coefficient giving
+//! `I3F29`), a defined rounding, and control over which 64-bit operations
+//! reach the AVR; a newtype over `i32` gives all three in a page of code.
+
+use crate::scalar::Scalar;
+use core::fmt;
+use core::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
+
+/// A signed fixed-point number: `raw · 2^−FRAC`, stored in an `i32`.
+#[derive(Clone, Copy, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct Fixed<const FRAC: u32>(i32);
+
+/// The pipeline's format for physical quantities: ±2048, steps of 2⁻²⁰.
+pub type I12F20 = Fixed<20>;
+/// The fine format for quaternions, unit vectors and radians: ±4, steps of 2⁻²⁹.
+pub type I3F29 = Fixed<29>;
+
+/// Fraction bits of [`I3F29`], the fine format every [`Fixed`] pairs with.
+const FINE_FRAC: u32 = 29;
+
+/// π in units of 2⁻²⁹.
+const PI_Q29: i64 = 1_686_629_713;
+
+/// atan(2⁻ⁱ) in units of 2⁻²⁹ for i = 0‥15; beyond, atan(2⁻ⁱ) = 2⁻ⁱ to well
+/// under one unit.
+const ATAN_TABLE_Q29: [i32; 16] = [
+    421_657_428,
+    248_918_915,
+    131_521_918,
+    66_762_579,
+    33_510_843,
+    16_771_758,
+    8_387_925,
+    4_194_219,
+    2_097_141,
+    1_048_575,
+    524_288,
+    262_144,
+    131_072,
+    65_536,
+    32_768,
+    16_384,
+];
+
+/// Number of CORDIC iterations in [`Fixed::atan2`]: the residual angle after
+/// the last one is below 2⁻²⁸ rad.
+const CORDIC_ITERATIONS: u32 = 30;
+
+/// The largest error of [`Fixed::atan2`] against the exact value, radians, for
+/// any inputs (tested over the whole input range).
+pub const ATAN2_MAX_ERROR_RAD: f64 = 1.5e-7;
+
+impl<const FRAC: u32> Fixed<FRAC> {
+    /// The largest representable value.
+    pub const MAX: Self = Self(i32::MAX);
+    /// The most negative representable value.
+    pub const MIN: Self = Self(i32::MIN);
+    /// One unit in the last place, 2^−FRAC.
+    pub const EPSILON: Self = Self(1);
+
+    /// The number whose representation is `raw` (value `raw · 2^−FRAC`).
+    pub const fn from_raw(raw: i32) -> Self {
+        Self(raw)
+    }
+
+    /// The representation: the value in units of 2^−FRAC.
+    pub const fn raw(self) -> i32 {
+        self.0
+    }
+
+    /// The value as an `f64`, exactly (for tests and error bounds).
+    pub fn to_f64(self) -> f64 {
+        f64::from(self.0) / (1u64 << FRAC) as f64
+    }
+
+    /// `value` (in units of 2^−`from`) in units of 2^−FRAC, rounded to
+    /// nearest, saturated.
+    const fn rescale(value: i64, from: u32) -> Self {
+        if from > FRAC {
+            let shift = from - FRAC;
+            Self::saturate((value + (1 << (shift - 1))) >> shift)
+        } else {
+            Self::saturate(value << (FRAC - from))
+        }
+    }
+
+    /// `value` limited to the `i32` range.
+    const fn saturate(value: i64) -> Self {
+        if value > i32::MAX as i64 {
+            Self::MAX
+        } else if value < i32::MIN as i64 {
+            Self::MIN
+        } else {
+            Self(value as i32)
+        }
+    }
+
+    /// Converts an `f32` with integer operations only, rounding to nearest and
+    /// saturating; NaN and ±∞ map to zero. `const`, so constants fold.
+    pub const fn from_f32_bits(value: f32) -> Self {
+        let Some((negative, mantissa, exponent)) = decode_f32(value) else {
+            return Self(0);
+        };
+        let magnitude = shift_rounded(mantissa as i64, exponent + FRAC as i32);
+        Self::saturate(if negative { -magnitude } else { magnitude })
+    }
+}
+
+impl<const FRAC: u32> fmt::Debug for Fixed<FRAC> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{} ({}/2^{FRAC})", self.to_f64(), self.0)
+    }
+}
+
+impl<const FRAC: u32> Add for Fixed<FRAC> {
+    type Output = Self;
+    #[inline]
+    fn add(self, rhs: Self) -> Self {
+        Self(self.0.saturating_add(rhs.0))
+    }
+}
+
+impl<const FRAC: u32> Sub for Fixed<FRAC> {
+    type Output = Self;
+    #[inline]
+    fn sub(self, rhs: Self) -> Self {
+        Self(self.0.saturating_sub(rhs.0))
+    }
+}
+
+impl<const FRAC: u32> Neg for Fixed<FRAC> {
+    type Output = Self;
+    #[inline]
+    fn neg(self) -> Self {
+        Self(self.0.saturating_neg())
+    }
+}
+
+impl<const FRAC: u32> AddAssign for Fixed<FRAC> {
+    #[inline]
+    fn add_assign(&mut self, rhs: Self) {
+        *self = *self + rhs;
+    }
+}
+
+impl<const FRAC: u32> SubAssign for Fixed<FRAC> {
+    #[inline]
+    fn sub_assign(&mut self, rhs: Self) {
+        *self = *self - rhs;
+    }
+}
+
+impl<const FRAC: u32> Mul for Fixed<FRAC> {
+    type Output = Self;
+    /// The product rounded to nearest (half up), saturated.
+    #[inline]
+    fn mul(self, rhs: Self) -> Self {
+        Self(mul_shift::<FRAC>(self.0, rhs.0))
+    }
+}
+
+impl<const FRAC: u32> Div for Fixed<FRAC> {
+    type Output = Self;
+    /// The quotient rounded to nearest (half away from zero), saturated;
+    /// x/0 is the largest value of x's sign, 0/0 is 0.
+    fn div(self, rhs: Self) -> Self {
+        divide(with_fraction_bits::<FRAC>(self.0), i64::from(rhs.0))
+    }
+}
+
+/// `a · b · 2^−SHIFT`, rounded to nearest (half up) and saturated: every
+/// product of the pipeline, whatever the formats of its factors. Out of line
+/// so that each of the few hundred products in the pipeline is a call, not
+/// a 64-bit multiply and shift expanded in place (which on the AVR would not
+/// fit the flash).
+#[inline(never)]
+fn mul_shift<const SHIFT: u32>(a: i32, b: i32) -> i32 {
+    let product = i64::from(a) * i64::from(b);
+    Fixed::<0>::saturate((product + (1 << (SHIFT - 1))) >> SHIFT).0
+}
+
+/// A finite `f32` as `(negative, mantissa, exponent)` with
+/// value = ±mantissa · 2^exponent; `None` for NaN and ±∞.
+const fn decode_f32(value: f32) -> Option<(bool, u32, i32)> {
+    let bits = value.to_bits();
+    let biased = ((bits >> 23) & 0xff) as i32;
+    if biased == 0xff {
+        return None;
+    }
+    let fraction = bits & 0x7f_ffff;
+    // Subnormals have exponent 1 − 127 and no hidden bit.
+    let (mantissa, biased) = if biased == 0 {
+        (fraction, 1)
+    } else {
+        (fraction | 0x80_0000, biased)
+    };
+    Some((bits >> 31 == 1, mantissa, biased - 150))
+}
+
+/// `value · 2^shift` for a non-negative `value` below 2⁴⁴, rounded to nearest
+/// and saturated to `i64::MAX` (far beyond any format) when it is too large.
+const fn shift_rounded(value: i64, shift: i32) -> i64 {
+    if shift >= 0 {
+        if shift > 19 {
+            i64::MAX
+        } else {
+            value << shift
+        }
+    } else if shift < -45 {
+        0
+    } else {
+        let down = (-shift) as u32;
+        (value + (1 << (down - 1))) >> down
+    }
+}
+
+/// `seconds` in whole microseconds, rounded, with integer operations only
+/// (so no soft-float routine is linked); negative or non-finite input gives
+/// zero, and anything beyond 71 minutes `u32::MAX`.
+pub const fn micros_from_seconds(seconds: f32) -> u32 {
+    match decode_f32(seconds) {
+        Some((false, mantissa, exponent)) => {
+            let micros = shift_rounded(mantissa as i64 * 1_000_000, exponent);
+            if micros > u32::MAX as i64 {
+                u32::MAX
+            } else {
+                micros as u32
+            }
+        }
+        _ => 0,
+    }
+}
+
+/// `raw · 2^FRAC`: a dividend carrying the fraction bits of the quotient.
+fn with_fraction_bits<const FRAC: u32>(raw: i32) -> i64 {
+    i64::from(raw) << FRAC
+}
+
+/// `numerator / denominator` in units of 2^−FRAC, where the numerator already
+/// carries the fraction bits: rounded half away from zero, saturated.
+fn divide<const FRAC: u32>(numerator: i64, denominator: i64) -> Fixed<FRAC> {
+    if denominator == 0 {
+        return match numerator {
+            0 => Fixed(0),
+            n if n > 0 => Fixed::MAX,
+            _ => Fixed::MIN,
+        };
+    }
+    let n = numerator.unsigned_abs();
+    let d = denominator.unsigned_abs();
+    let quotient = (n + d / 2) / d;
+    let magnitude = if quotient > i64::MAX as u64 {
+        i64::MAX
+    } else {
+        quotient as i64
+    };
+    if (numerator < 0) != (denominator < 0) {
+        Fixed::saturate(-magnitude)
+    } else {
+        Fixed::saturate(magnitude)
+    }
+}
+
+/// ⌊√n⌉, the square root rounded to nearest, bit by bit.
+fn rounded_sqrt(n: u64) -> u64 {
+    let mut remainder = n;
+    let mut root = 0u64;
+    let mut bit = 1u64 << 62;
+    while bit > n {
+        bit >>= 2;
+    }
+    while bit != 0 {
+        if remainder >= root + bit {
+            remainder -= root + bit;
+            root = (root >> 1) + bit;
+        } else {
+            root >>= 1;
+        }
+        bit >>= 2;
+    }
+    // n = root² + remainder; round up when n > (root + ½)², i.e. remainder > root.
+    if remainder > root {
+        root + 1
+    } else {
+        root
+    }
+}
+
+/// atan2(y, x) in units of 2⁻²⁹ rad by CORDIC vectoring; zero for (0, 0).
+fn cordic_atan2(y: i32, x: i32) -> i64 {
+    if x == 0 && y == 0 {
+        return 0;
+    }
+    let (mut x, mut y) = (i64::from(x), i64::from(y));
+    // Rotate into the right half-plane: atan2(y, x) = atan2(−y, −x) ± π.
+    let mut angle = 0i64;
+    if x < 0 {
+        angle = if y >= 0 { PI_Q29 } else { -PI_Q29 };
+        x = -x;
+        y = -y;
+    }
+    // Scale so that the larger magnitude has 29 bits: the CORDIC gain (1.65)
+    // then keeps every iterate inside an i32, with 29 bits of precision.
+    let bits = 64 - x.max(y.abs()).leading_zeros();
+    if bits > 29 {
+        x >>= bits - 29;
+        y >>= bits - 29;
+    } else {
+        x <<= 29 - bits;
+        y <<= 29 - bits;
+    }
+    let (mut x, mut y) = (x as i32, y as i32);
+    let mut z = 0i32;
+    for i in 0..CORDIC_ITERATIONS {
+        let step = match ATAN_TABLE_Q29.get(i as usize) {
+            Some(&atan) => atan,
+            None => 1 << (FINE_FRAC - i),
+        };
+        let (dx, dy) = (y >> i, x >> i);
+        if y > 0 {
+            x += dx;
+            y -= dy;
+            z += step;
+        } else {
+            x -= dx;
+            y += dy;
+            z -= step;
+        }
+    }
+    angle + i64::from(z)
+}
+
+impl<const FRAC: u32> Scalar for Fixed<FRAC> {
+    type Fine = I3F29;
+
+    const ZERO: Self = Self(0);
+    const ONE: Self = Self(1 << FRAC);
+
+    #[inline(always)]
+    fn from_f32(value: f32) -> Self {
+        Self::from_f32_bits(value)
+    }
+    fn to_f32(self) -> f32 {
+        self.0 as f32 / (1u64 << FRAC) as f32
+    }
+    #[inline]
+    fn from_i32(value: i32) -> Self {
+        Self::rescale(i64::from(value), 0)
+    }
+    fn from_micros(us: u32) -> Self {
+        divide(i64::from(us) << FRAC, 1_000_000)
+    }
+    #[inline(always)]
+    fn is_nan(self) -> bool {
+        false
+    }
+    /// Square root rounded to nearest (exact to half a unit); zero for
+    /// negative input.
+    fn sqrt(self) -> Self {
+        if self.0 <= 0 {
+            return Self(0);
+        }
+        Self(rounded_sqrt((self.0 as u64) << FRAC) as i32)
+    }
+    /// CORDIC, within [`ATAN2_MAX_ERROR_RAD`] of the exact angle before the
+    /// final rounding to this format.
+    fn atan2(self, x: Self) -> Self {
+        Self::rescale(cordic_atan2(self.0, x.0), FINE_FRAC)
+    }
+    #[inline]
+    fn half(self) -> Self {
+        Self((self.0 >> 1) + (self.0 & 1))
+    }
+
+    #[inline]
+    fn to_fine(self) -> I3F29 {
+        I3F29::rescale(i64::from(self.0), FRAC)
+    }
+    #[inline]
+    fn from_fine(fine: I3F29) -> Self {
+        Self::rescale(i64::from(fine.0), FINE_FRAC)
+    }
+    #[inline]
+    fn mul_fine(self, factor: I3F29) -> Self {
+        Self(mul_shift::<FINE_FRAC>(self.0, factor.0))
+    }
+    #[inline]
+    fn mul_into_fine(self, factor: I3F29) -> I3F29 {
+        Fixed(mul_shift::<FRAC>(self.0, factor.0))
+    }
+    /// Exact (rounded once) while the numerator has at most 62 − 2·FRAC
+    /// bits, ±2²² for [`I12F20`], more than any raw reading; beyond, the
+    /// numerator is first converted with [`Scalar::from_i32`].
+    fn from_ratio(numerator: i32, denominator: Self) -> Self {
+        if numerator.unsigned_abs() < 1 << (62 - 2 * FRAC) {
+            divide(i64::from(numerator) << (2 * FRAC), i64::from(denominator.0))
+        } else {
+            Self::from_i32(numerator) / denominator
+        }
+    }
+    fn div_int(self, divisor: i32) -> Self {
+        divide(i64::from(self.0), i64::from(divisor))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use core::f64::consts::PI;
+
+    fn q20(value: f64) -> I12F20 {
+        I12F20::from_raw((value * f64::from(1 << 20)).round() as i32)
+    }
+
+    #[test]
+    fn from_f32_rounds_to_nearest_and_saturates() {
+        assert_eq!(I12F20::from_f32(1.0).raw(), 1 << 20);
+        assert_eq!(I12F20::from_f32(-2.5).raw(), -5 << 19);
+        assert_eq!(I12F20::from_f32(1e-7).raw(), 0);
+        assert_eq!(I12F20::from_f32(6e-7).raw(), 1);
+        assert_eq!(I12F20::from_f32(-6e-7).raw(), -1);
+        assert_eq!(I12F20::from_f32(1e9), I12F20::MAX);
+        assert_eq!(I12F20::from_f32(-1e9), I12F20::MIN);
+        assert_eq!(I12F20::from_f32(f32::NAN).raw(), 0);
+        assert_eq!(I12F20::from_f32(f32::INFINITY).raw(), 0);
+        assert_eq!(I3F29::from_f32(core::f32::consts::PI).raw(), 1_686_629_760);
+        assert_eq!(I12F20::from_f32(f32::MIN_POSITIVE).raw(), 0);
+    }
+
+    #[test]
+    fn from_f32_agrees_with_float_rounding_everywhere() {
+        let mut value = 1e-8f32;
+        while value < 3000.0 {
+            for v in [value, -value] {
+                let expected = (f64::from(v) * f64::from(1 << 20))
+                    .round()
+                    .clamp(f64::from(i32::MIN), f64::from(i32::MAX));
+                let got = I12F20::from_f32(v).raw();
+                assert!(
+                    (f64::from(got) - expected).abs() <= 1.0,
+                    "{v}: {got} vs {expected}"
+                );
+            }
+            value *= 1.013;
+        }
+    }
+
+    #[test]
+    fn seconds_convert_to_microseconds_without_floats() {
+        assert_eq!(micros_from_seconds(5.0), 5_000_000);
+        assert_eq!(micros_from_seconds(0.1), 100_000);
+        assert_eq!(micros_from_seconds(0.000_000_4), 0);
+        assert_eq!(micros_from_seconds(3600.0), 3_600_000_000);
+        assert_eq!(micros_from_seconds(1e10), u32::MAX);
+        assert_eq!(micros_from_seconds(-1.0), 0);
+        assert_eq!(micros_from_seconds(f32::NAN), 0);
+        let mut seconds = 1e-6f32;
+        while seconds < 4000.0 {
+            let expected = (f64::from(seconds) * 1e6).round();
+            assert!(
+                (f64::from(micros_from_seconds(seconds)) - expected).abs() <= 1.0,
+                "{seconds}"
+            );
+            seconds *= 1.37;
+        }
+    }
+
+    #[test]
+    fn arithmetic_saturates_instead_of_wrapping() {
+        assert_eq!(I12F20::MAX + I12F20::ONE, I12F20::MAX);
+        assert_eq!(I12F20::MIN - I12F20::ONE, I12F20::MIN);
+        assert_eq!(-I12F20::MIN, I12F20::MAX);
+        assert_eq!(q20(1500.0) * q20(2.0), I12F20::MAX);
+        assert_eq!(q20(-1500.0) * q20(2.0), I12F20::MIN);
+        assert_eq!(q20(1.0) / I12F20::ZERO, I12F20::MAX);
+        assert_eq!(q20(-1.0) / I12F20::ZERO, I12F20::MIN);
+        assert_eq!(I12F20::ZERO / I12F20::ZERO, I12F20::ZERO);
+        assert_eq!(q20(1000.0) / q20(0.001), I12F20::MAX);
+        assert_eq!(I12F20::from_i32(40_000), I12F20::MAX);
+    }
+
+    #[test]
+    fn products_and_quotients_round_to_nearest() {
+        let third = I12F20::ONE / I12F20::from_i32(3);
+        assert_eq!(third.raw(), 349_525); // 2^20 / 3 = 349525.33
+        assert_eq!((-I12F20::ONE / I12F20::from_i32(3)).raw(), -349_525);
+        assert_eq!((I12F20::from_i32(2) / I12F20::from_i32(3)).raw(), 699_051); // …050.67
+        let tiny = I12F20::from_raw(3);
+        assert_eq!((tiny * I12F20::from_f32(0.5)).raw(), 2); // 1.5 → 2
+        assert_eq!((-tiny * I12F20::from_f32(0.5)).raw(), -1); // −1.5 → −1 (half up)
+        assert_eq!(tiny.half().raw(), 2);
+        assert_eq!(I12F20::from_micros(5000), q20(0.005));
+        assert_eq!(I12F20::from_micros(u32::MAX), I12F20::MAX); // 4295 s > 2048 s
+    }
+
+    #[test]
+    fn cross_format_products_keep_the_fine_resolution() {
+        // 0.01 °/s for 1 ms in radians: 1.745e-7 rad, 93.7 steps of 2^-29.
+        let rate = I12F20::from_f32(0.01);
+        let coefficient = I3F29::from_f32(0.001 * core::f32::consts::PI / 180.0);
+        let increment = rate.mul_into_fine(coefficient);
+        let exact = rate.to_f64() * coefficient.to_f64();
+        assert!((increment.to_f64() - exact).abs() <= 0.5 / f64::from(1 << 29));
+        assert_eq!(I12F20::from_fine(I12F20::ONE.to_fine()), I12F20::ONE);
+        assert_eq!(q20(100.0).to_fine(), I3F29::MAX);
+        let scaled = q20(57.295_78).mul_fine(I3F29::from_f32(0.5));
+        assert!((scaled.to_f64() - 28.647_89).abs() < 1e-6);
+        let sensitivity = I12F20::from_f32(16.4);
+        let full_scale = I12F20::from_ratio(32_767, sensitivity);
+        assert_eq!(full_scale, q20(32_767.0 / sensitivity.to_f64()));
+        assert_eq!(q20(3.0).div_int(4), q20(0.75));
+        assert_eq!(I12F20::from_ratio(i32::MAX, I12F20::ONE), I12F20::MAX);
+        assert_eq!(I3F29::from_ratio(-100, I3F29::ONE), I3F29::MIN);
+        assert_eq!(
+            I3F29::from_ratio(3, I3F29::from_i32(2)),
+            I3F29::from_f32(1.5)
+        );
+    }
+
+    #[test]
+    fn sqrt_is_exact_to_half_a_unit_over_the_whole_range() {
+        let mut raw: i64 = 1;
+        while raw <= i64::from(i32::MAX) {
+            for r in [raw, raw + 1, raw * 3 / 2] {
+                let r = r.min(i64::from(i32::MAX)) as i32;
+                let value = I12F20::from_raw(r);
+                let exact = value.to_f64().sqrt();
+                let error = (value.sqrt().to_f64() - exact).abs() * f64::from(1 << 20);
+                assert!(error <= 0.5 + 1e-9, "sqrt({value:?}) off by {error} units");
+                let fine = I3F29::from_raw(r);
+                let exact = fine.to_f64().sqrt();
+                let error = (fine.sqrt().to_f64() - exact).abs() * f64::from(1 << 29);
+                assert!(error <= 0.5 + 1e-6, "sqrt({fine:?}) off by {error} units");
+            }
+            raw = raw * 5 / 4 + 1;
+        }
+        assert_eq!(I12F20::from_i32(-4).sqrt(), I12F20::ZERO);
+        assert_eq!(I12F20::from_i32(9).sqrt(), I12F20::from_i32(3));
+    }
+
+    #[test]
+    fn atan2_is_within_its_bound_over_the_whole_input_range() {
+        let mut worst = 0.0f64;
+        // Magnitudes from one unit to the largest value, at 3600 angles each,
+        // and the axes and diagonals exactly.
+        let mut magnitude = 1.0f64;
+        while magnitude < f64::from(i32::MAX) {
+            for step in 0..3600 {
+                let theta = f64::from(step) * PI / 1800.0 - PI + 1e-4;
+                let y = (magnitude * theta.sin()).round() as i32;
+                let x = (magnitude * theta.cos()).round() as i32;
+                if x == 0 && y == 0 {
+                    continue;
+                }
+                let exact = f64::from(y).atan2(f64::from(x));
+                let got = cordic_atan2(y, x) as f64 / f64::from(1 << 29);
+                worst = worst.max((got - exact).abs());
+            }
+            magnitude *= 3.7;
+        }
+        for (y, x) in [
+            (0, 1),
+            (1, 0),
+            (0, -1),
+            (-1, 0),
+            (i32::MAX, i32::MAX),
+            (i32::MIN, i32::MIN),
+            (i32::MIN, i32::MAX),
+            (i32::MAX, i32::MIN),
+            (0, i32::MIN),
+            (i32::MIN, 0),
+            (1, i32::MAX),
+            (-1, i32::MIN),
+        ] {
+            let exact = f64::from(y).atan2(f64::from(x));
+            let got = cordic_atan2(y, x) as f64 / f64::from(1 << 29);
+            worst = worst.max((got - exact).abs());
+        }
+        assert!(
+            worst <= ATAN2_MAX_ERROR_RAD,
+            "worst atan2 error {worst:e} rad"
+        );
+        assert_eq!(I12F20::ZERO.atan2(I12F20::ZERO), I12F20::ZERO);
+        let three_quarter_pi = I3F29::ONE.atan2(-I3F29::ONE).to_f64();
+        assert!((three_quarter_pi - 0.75 * PI).abs() < ATAN2_MAX_ERROR_RAD);
+    }
+}
