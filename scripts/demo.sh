@@ -7,7 +7,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
-(cd firmware-avr && cargo build --quiet --release)
+(cd firmware-avr && cargo build --quiet --release --bin firmware-avr)
 cargo build --quiet --release -p host-tool
 tool=target/release/host-tool
 mkdir -p target/demo

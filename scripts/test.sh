@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Every test of imu-fusion, on a fresh machine too: installs what is missing,
 # checks formatting and lints, builds `fusion` for the AVR and a Cortex-M4F,
-# builds the firmware and prints its size, then runs every cargo test: fusion
+# builds the firmware and prints its size, checks that the fixed-point pipeline
+# links no soft-float routine on the AVR, then runs every cargo test: fusion
 # unit and property tests, the mpu6050 driver against exact bus transactions,
 # host-tool tests on the fixtures and the BROAD trials, and the firmware ELF
 # in simavr against the simulated MPU-6050.
@@ -25,8 +26,22 @@ cargo +nightly build --quiet -p fusion -p protocol --target thumbv7em-none-eabih
   --target-dir target/cross
 
 step "firmware (avr-none, release): lints, build, size"
-(cd firmware-avr && cargo clippy --quiet --release -- -D warnings && cargo build --quiet --release)
+(cd firmware-avr && cargo clippy --quiet --release -- -D warnings && cargo build --quiet --release --bin firmware-avr)
 avr-size firmware-avr/target/avr-none/release/firmware-avr.elf
+
+step "fixed-point pipeline for avr-none: no soft-float routine"
+# Linked even where it overflows the 32 KB flash (--noinhibit-exec), so that
+# its symbols can be checked and its size shown while it does not fit yet.
+(cd firmware-avr && cargo rustc --quiet --release --bin fixed-pipeline-check -- \
+  -C link-arg=-Wl,--noinhibit-exec 2>&1 | grep -v "^\s*$" || true)
+fixed_elf=firmware-avr/target/avr-none/release/fixed-pipeline-check.elf
+avr-size "$fixed_elf"
+soft_float='(__(add|sub|mul|div|neg)[sd]f3|__(fix|fixuns)[sd]f[sd]i|__float(un)?[sd]i[sd]f|__(eq|ne|lt|le|gt|ge|cmp|unord)[sd]f2|__extendsfdf2|__truncdfsf2|(atan2|atan|sqrt|sin|cos|exp|log)f?)$'
+if avr-nm "$fixed_elf" | grep -E " [TtWU] $soft_float"; then
+  echo "error: the fixed-point pipeline links the floating-point routines above" >&2
+  exit 1
+fi
+echo "no soft-float routine in $fixed_elf"
 
 step "cargo test"
 log=$(mktemp)

@@ -22,7 +22,7 @@ const SENSOR_TICK_CYCLES: u64 = 32;
 /// watchdog reset.
 const RESET_STEP_CYCLES: u64 = 1 << 40;
 
-/// The firmware ELF that `firmware-avr` builds (`cargo build --release`).
+/// The firmware ELF that `firmware-avr` builds (`cargo build --release --bin firmware-avr`).
 pub fn default_elf() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("../firmware-avr/target/avr-none/release/firmware-avr.elf")
@@ -44,7 +44,7 @@ impl Simulation {
         // simavr exits the process on a bad path, so check it first.
         if !elf.is_file() {
             return Err(format!(
-                "no firmware at {}: build it with `cd firmware-avr && cargo build --release`",
+                "no firmware at {}: build it with `cd firmware-avr && cargo build --release --bin firmware-avr`",
                 elf.display()
             ));
         }
