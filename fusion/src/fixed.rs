@@ -152,7 +152,9 @@ impl<const FRAC: u32> fmt::Debug for Fixed<FRAC> {
 
 impl<const FRAC: u32> Add for Fixed<FRAC> {
     type Output = Self;
-    #[inline]
+    /// Saturating. Out of line, like [`mul_shift`]: inlined, the hundreds of
+    /// sums of the pipeline would take 13 KB of AVR flash.
+    #[inline(never)]
     fn add(self, rhs: Self) -> Self {
         Self(self.0.saturating_add(rhs.0))
     }
@@ -160,7 +162,9 @@ impl<const FRAC: u32> Add for Fixed<FRAC> {
 
 impl<const FRAC: u32> Sub for Fixed<FRAC> {
     type Output = Self;
-    #[inline]
+    /// Saturating. Out of line, like [`mul_shift`]: inlined, the hundreds of
+    /// sums of the pipeline would take 13 KB of AVR flash.
+    #[inline(never)]
     fn sub(self, rhs: Self) -> Self {
         Self(self.0.saturating_sub(rhs.0))
     }
