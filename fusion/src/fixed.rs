@@ -6,8 +6,8 @@
 //!
 //! | format | range | resolution | holds |
 //! |---|---|---|---|
-//! | [`I12F20`] | ±2048 | 9.5·10⁻⁷ | angles (°), rates (°/s, the sensor's largest range is ±2000), accelerations (g, m/s²), velocity (m/s), displacement (m), time spans (s), filter constants, Kalman covariances (scaled, see [`crate::kalman`]) |
-//! | [`I3F29`] | ±4 | 1.9·10⁻⁹ | quaternion components, unit vectors, angles in radians (±π), per-sample rotation increments |
+//! | [`I12F20`] | ±2048 | 9.5·10⁻⁷ | angles (°), rates (°/s, the sensor's largest range is ±2000), accelerations (g, m/s²), velocity (m/s), displacement (m), timers (s), filter constants, Kalman covariances (scaled, see [`crate::kalman`]) |
+//! | [`I3F29`] | ±4 | 1.9·10⁻⁹ | quaternion components, unit vectors, angles in radians (±π), per-sample rotation increments, the sample interval Δt (s; in the coarse format 1 ms would be 0.04 % off) |
 //!
 //! The fine format exists because a gyroscope's contribution per sample is
 //! tiny: 0.01 °/s at 1 kHz turns the orientation by 1.7·10⁻⁷ rad per sample,
@@ -22,9 +22,10 @@
 //! - displacement beyond ±2048 m and velocity beyond ±2048 m/s (a device moved
 //!   that far from its start without a reset: the reading pins at the limit);
 //! - the Kalman filter's bias covariance on an axis gravity never observes
-//!   (it pins at 4 (°/s)², see [`crate::kalman`]); and the measurement noise
-//!   of gated innovations beyond about 4°, whose correction is then even
-//!   smaller than in `f32` (both are below 10⁻⁴°);
+//!   (it pins at 4 (°/s)², see [`crate::kalman`]);
+//! - squared norms of large vectors that are only compared with a threshold
+//!   (the noise gates, the second-order filter's anti-windup), where a
+//!   saturated square still compares right;
 //! - sums of squared deviations while calibrating a device that moves (the
 //!   calibration is then rejected anyway).
 //!
@@ -152,7 +153,7 @@ impl<const FRAC: u32> fmt::Debug for Fixed<FRAC> {
 
 impl<const FRAC: u32> Add for Fixed<FRAC> {
     type Output = Self;
-    /// Saturating. Out of line, like [`mul_shift`]: inlined, the hundreds of
+    /// Saturating. Out of line, like `mul_shift`: inlined, the hundreds of
     /// sums of the pipeline would take 13 KB of AVR flash.
     #[inline(never)]
     fn add(self, rhs: Self) -> Self {
@@ -162,7 +163,7 @@ impl<const FRAC: u32> Add for Fixed<FRAC> {
 
 impl<const FRAC: u32> Sub for Fixed<FRAC> {
     type Output = Self;
-    /// Saturating. Out of line, like [`mul_shift`]: inlined, the hundreds of
+    /// Saturating. Out of line, like `mul_shift`: inlined, the hundreds of
     /// sums of the pipeline would take 13 KB of AVR flash.
     #[inline(never)]
     fn sub(self, rhs: Self) -> Self {
