@@ -33,8 +33,9 @@
 //! [`fixed`] lists the formats, their ranges and where they saturate. The
 //! fixed-point path uses integer operations only, so it gives bit-identical
 //! results on any machine and links no soft-float routine on the AVR; it
-//! follows the `f32` path within 0.05° (tested on every fixture, on random
-//! motion and on the BROAD trials).
+//! follows the `f32` path within 0.05° (tested on every fixture and on
+//! random motion) and passes the same accuracy tests, the real BROAD trials
+//! included.
 //!
 //! Non-finite input never reaches the algorithms: [`sample::ImuSample::sanitized`]
 //! replaces NaN by zero and clamps infinities, so no output is ever NaN.
