@@ -120,12 +120,13 @@ impl<S: Scalar> AngleBiasKalman<S> {
     /// rounding of another arithmetic, say) never flips the filter onto
     /// another path. A gate of zero turns this off.
     pub fn correct_robust(&mut self, innovation_deg: S, r_measure: S, gate: S) -> S {
-        let s = self.covariance[0][0] + r_measure;
-        // gate·σ in degrees, σ² = S / scale.
-        let limit_deg = gate * (s / S::from_f32(COVARIANCE_SCALE)).sqrt();
-        let magnitude = innovation_deg.abs();
-        if gate > S::ZERO && magnitude > limit_deg {
-            let ratio = limit_deg / magnitude;
+        // σ² = S / scale, in deg². The squares are compared first, so the
+        // square root is only taken for a gated innovation; a square that
+        // saturates (beyond 45° in fixed point) still compares right.
+        let variance = (self.covariance[0][0] + r_measure) / S::from_f32(COVARIANCE_SCALE);
+        let limit_squared = gate * gate * variance;
+        if gate > S::ZERO && innovation_deg * innovation_deg > limit_squared {
+            let ratio = gate * variance.sqrt() / innovation_deg.abs();
             self.correct(innovation_deg, r_measure, ratio * ratio)
         } else {
             self.correct(innovation_deg, r_measure, S::ONE)
@@ -286,7 +287,7 @@ mod tests {
     }
 
     #[test]
-    fn outliers_are_gated_and_do_not_teach_the_bias() {
+    fn outliers_are_gated_and_barely_teach_the_bias() {
         let r = 0.03 * COVARIANCE_SCALE;
         let mut gated = AngleBiasKalman::new(noise(), 0.0);
         let mut plain = gated;
@@ -302,6 +303,8 @@ mod tests {
         plain.predict(0.0, 0.005);
         let small = gated.correct_robust(20.0, r, 3.0);
         let large = plain.correct_innovation(20.0, r);
+        // The gated bias correction falls as 1/ỹ³: at 20° it is below the
+        // resolution of an f32 bias of 0.6 °/s, where the plain one is 0.44.
         assert_eq!(gated.bias_dps, before);
         assert!(small > 0.0 && small < 0.05 * large, "{small} vs {large}");
     }

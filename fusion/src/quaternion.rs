@@ -14,7 +14,7 @@
 //!   thesis's own axis names, in which "roll" is the rotation about y and
 //!   "pitch" the rotation about x; here roll is about x, as in most IMU tools.
 
-use crate::scalar::{rad_to_deg, Scalar};
+use crate::scalar::{degrees_from_fine_radians, Scalar};
 use crate::vector::Vec3;
 use core::ops::Mul;
 
@@ -161,13 +161,12 @@ impl<S: Scalar> Quaternion<S> {
         let q = self.normalized();
         let sin_pitch = (two * (q.w * q.y - q.x * q.z)).clamp_to(-one, one);
         let cos_pitch = (one - sin_pitch * sin_pitch).sqrt();
-        let to_deg = rad_to_deg::<S>();
         let roll = (two * (q.w * q.x + q.y * q.z)).atan2(one - two * (q.x * q.x + q.y * q.y));
         let yaw = (two * (q.w * q.z + q.x * q.y)).atan2(one - two * (q.y * q.y + q.z * q.z));
         EulerAngles {
-            roll_deg: to_deg.mul_fine(roll),
-            pitch_deg: to_deg.mul_fine(sin_pitch.atan2(cos_pitch)),
-            yaw_deg: to_deg.mul_fine(yaw),
+            roll_deg: degrees_from_fine_radians(roll),
+            pitch_deg: degrees_from_fine_radians(sin_pitch.atan2(cos_pitch)),
+            yaw_deg: degrees_from_fine_radians(yaw),
         }
     }
 
@@ -213,7 +212,7 @@ impl<S: Scalar> Quaternion<S> {
 
 /// Twice a fine angle in radians, in degrees.
 fn double_angle_deg<S: Scalar>(half_rad: S::Fine) -> S {
-    S::from_f32(2.0) * rad_to_deg::<S>().mul_fine(half_rad)
+    S::from_f32(2.0) * degrees_from_fine_radians::<S>(half_rad)
 }
 
 /// `u × v` for a fine vector `u` (a rotation axis) and a physical `v`.

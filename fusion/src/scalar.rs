@@ -214,6 +214,13 @@ pub fn rad_to_deg<S: Scalar>() -> S {
     S::from_f32(180.0 / core::f32::consts::PI)
 }
 
+/// A fine angle in radians (such as an `atan2` of fine values) in degrees,
+/// at the full resolution of both formats.
+#[inline]
+pub fn degrees_from_fine_radians<S: Scalar>(angle_rad: S::Fine) -> S {
+    rad_to_deg::<S>().mul_fine(angle_rad)
+}
+
 /// Wraps an angle in degrees into (-180, 180].
 pub fn wrap_degrees<S: Scalar>(angle_deg: S) -> S {
     let full = S::from_f32(360.0);

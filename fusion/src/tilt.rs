@@ -16,7 +16,7 @@
 //! yaw from the accelerometer.
 
 use crate::quaternion::Quaternion;
-use crate::scalar::{rad_to_deg, Scalar};
+use crate::scalar::{degrees_from_fine_radians, rad_to_deg, Scalar};
 use crate::vector::Vec3;
 
 /// Roll and pitch from the accelerometer, degrees.
@@ -63,7 +63,7 @@ pub fn tilt_error_deg<S: Scalar>(predicted: Quaternion<S>, accel_g: Vec3<S>) -> 
     if sin_angle <= S::Fine::ZERO {
         return Some(Vec3::ZERO);
     }
-    let angle_deg = rad_to_deg::<S>().mul_fine(sin_angle.atan2(measured.dot(up)));
+    let angle_deg: S = degrees_from_fine_radians(sin_angle.atan2(measured.dot(up)));
     Some(axis.convert(|c| angle_deg.mul_fine(c / sin_angle)))
 }
 
