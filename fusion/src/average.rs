@@ -17,6 +17,7 @@ impl<S: Scalar> AverageSmoother<S> {
     }
 
     /// Returns (current + previous) / 2 and remembers the raw `current`.
+    #[inline(never)]
     pub fn smooth(&mut self, current: Vec3<S>) -> Vec3<S> {
         let smoothed = match self.previous {
             Some(previous) => (current + previous).map(Scalar::half),

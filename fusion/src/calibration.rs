@@ -25,6 +25,7 @@ pub struct Calibration<S> {
 impl<S: Scalar> Calibration<S> {
     /// Subtracts the gyroscope bias, and the accelerometer offsets when
     /// `include_accel` is set.
+    #[inline(never)]
     pub fn apply(&self, sample: ImuSample<S>, include_accel: bool) -> ImuSample<S> {
         let accel_g = if include_accel {
             sample.accel_g - self.accel_offset_g
@@ -62,6 +63,7 @@ impl<S: Scalar> CalibrationAccumulator<S> {
     }
 
     /// Adds one stationary sample (Welford's running mean and variance).
+    #[inline(never)]
     pub fn add(&mut self, sample: &ImuSample<S>) {
         self.count = self.count.saturating_add(1);
         let n = self.count.min(i32::MAX as u32) as i32;
@@ -74,6 +76,7 @@ impl<S: Scalar> CalibrationAccumulator<S> {
     }
 
     /// The calibration, or `None` if no sample was added.
+    #[inline(never)]
     pub fn finish(&self) -> Option<Calibration<S>> {
         if self.count == 0 {
             return None;

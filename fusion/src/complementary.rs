@@ -27,10 +27,11 @@ pub struct FirstOrderComplementary<S: Scalar> {
 impl<S: Scalar> FirstOrderComplementary<S> {
     /// A filter with the time constant (clamped to at least 1 ms) and
     /// accelerometer rejection of `settings`, starting at `orientation`.
+    #[inline(never)]
     pub fn new(settings: &EstimatorSettings, orientation: Quaternion<S>) -> Self {
         Self {
             time_constant_s: S::from_f32(settings.complementary_time_constant_s)
-                .max(S::from_f32(0.001)),
+                .max(S::constant(0.001)),
             reference: settings.gravity_reference(),
             orientation,
         }
@@ -110,7 +111,7 @@ impl<S: Scalar> OrientationEstimator<S> for SecondOrderComplementary<S> {
             .reference
             .innovation(self.orientation, accel_g)
             .map_or((Vec3::ZERO, Vec3::ZERO), |i| (i.error_deg, i.raw_error_deg));
-        let tau = S::from_f32(DISAGREEMENT_TIME_CONSTANT_S);
+        let tau = S::constant(DISAGREEMENT_TIME_CONSTANT_S);
         let dt = S::from_fine(dt_s);
         self.disagreement_deg =
             self.disagreement_deg + (raw_error_deg - self.disagreement_deg).scale(dt / (tau + dt));
@@ -122,7 +123,7 @@ impl<S: Scalar> OrientationEstimator<S> for SecondOrderComplementary<S> {
             self.integral_dps = self.integral_dps + error_deg.map(|e| (e * k * k).mul_fine(dt_s));
         }
         // 2.16
-        let rate_dps = self.integral_dps + error_deg.scale(S::from_f32(2.0) * k) + gyro_dps;
+        let rate_dps = self.integral_dps + error_deg.scale(S::constant(2.0) * k) + gyro_dps;
         // 2.17
         self.orientation = integrate_rate(self.orientation, rate_dps, dt_s);
     }

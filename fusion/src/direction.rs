@@ -112,6 +112,7 @@ pub struct DirectionDetector<S> {
 
 impl<S: Scalar> DirectionDetector<S> {
     /// A detector at rest.
+    #[inline(never)]
     pub fn new(settings: &DirectionSettings) -> Self {
         Self {
             change_delay_s: S::from_f32(settings.change_delay_s).max(S::ZERO),
@@ -129,6 +130,7 @@ impl<S: Scalar> DirectionDetector<S> {
 
     /// One step with the current velocity and whether the device is at rest
     /// (see [`crate::translation::Translation::is_at_rest`]).
+    #[inline(never)]
     pub fn update(&mut self, velocity_mps: Vec3<S>, at_rest: bool, dt_s: S::Fine) -> Direction {
         let dt_s = S::from_fine(dt_s);
         if at_rest || velocity_mps == Vec3::ZERO {

@@ -135,7 +135,9 @@ impl<const FRAC: u32> Fixed<FRAC> {
     }
 
     /// Converts an `f32` with integer operations only, rounding to nearest and
-    /// saturating; NaN and ±∞ map to zero. `const`, so constants fold.
+    /// saturating; NaN and ±∞ map to zero. `const` and expanded in place, so
+    /// constants fold ([`Scalar::constant`]).
+    #[inline(always)]
     pub const fn from_f32_bits(value: f32) -> Self {
         let Some((negative, mantissa, exponent)) = decode_f32(value) else {
             return Self(0);
@@ -207,7 +209,7 @@ impl<const FRAC: u32> Div for Fixed<FRAC> {
     /// The quotient rounded to nearest (half away from zero), saturated;
     /// x/0 is the largest value of x's sign, 0/0 is 0.
     fn div(self, rhs: Self) -> Self {
-        divide(with_fraction_bits::<FRAC>(self.0), i64::from(rhs.0))
+        divide(with_fraction_bits::<FRAC>(self.0), rhs.0)
     }
 }
 
@@ -218,12 +220,34 @@ impl<const FRAC: u32> Div for Fixed<FRAC> {
 /// fit the flash).
 #[inline(never)]
 fn mul_shift<const SHIFT: u32>(a: i32, b: i32) -> i32 {
-    let product = i64::from(a) * i64::from(b);
+    let product = widening_mul(a, b);
     Fixed::<0>::saturate((product + (1 << (SHIFT - 1))) >> SHIFT).0
+}
+
+/// The exact 64-bit product `a · b`, from four 16 × 16 → 32-bit products:
+/// the widest multiply the AVR's hardware helps with. A plain `i64` product
+/// is a generic 64 × 64-bit multiply there, several times slower.
+fn widening_mul(a: i32, b: i32) -> i64 {
+    let (ua, ub) = (a.unsigned_abs(), b.unsigned_abs());
+    let (a_low, a_high) = (ua & 0xffff, ua >> 16);
+    let (b_low, b_high) = (ub & 0xffff, ub >> 16);
+    let low = a_low * b_low;
+    let cross_1 = a_low * b_high;
+    let cross_2 = a_high * b_low;
+    let middle = (low >> 16) + (cross_1 & 0xffff) + (cross_2 & 0xffff);
+    let high = a_high * b_high + (cross_1 >> 16) + (cross_2 >> 16) + (middle >> 16);
+    let magnitude = (u64::from(high) << 32) | u64::from((low & 0xffff) | (middle << 16));
+    // |a · b| ≤ 2⁶², so the magnitude fits an i64.
+    if (a < 0) != (b < 0) {
+        -(magnitude as i64)
+    } else {
+        magnitude as i64
+    }
 }
 
 /// A finite `f32` as `(negative, mantissa, exponent)` with
 /// value = ±mantissa · 2^exponent; `None` for NaN and ±∞.
+#[inline(always)]
 const fn decode_f32(value: f32) -> Option<(bool, u32, i32)> {
     let bits = value.to_bits();
     let biased = ((bits >> 23) & 0xff) as i32;
@@ -242,6 +266,7 @@ const fn decode_f32(value: f32) -> Option<(bool, u32, i32)> {
 
 /// `value · 2^shift` for a non-negative `value` below 2⁴⁴, rounded to nearest
 /// and saturated to `i64::MAX` (far beyond any format) when it is too large.
+#[inline(always)]
 const fn shift_rounded(value: i64, shift: i32) -> i64 {
     if shift >= 0 {
         if shift > 19 {
@@ -280,28 +305,57 @@ fn with_fraction_bits<const FRAC: u32>(raw: i32) -> i64 {
 }
 
 /// `numerator / denominator` in units of 2^−FRAC, where the numerator already
-/// carries the fraction bits: rounded half away from zero, saturated.
-fn divide<const FRAC: u32>(numerator: i64, denominator: i64) -> Fixed<FRAC> {
+/// carries the fraction bits (|numerator| < 2⁶²): rounded half away from
+/// zero, saturated.
+fn divide<const FRAC: u32>(numerator: i64, denominator: i32) -> Fixed<FRAC> {
+    Fixed(divide_rounded(numerator, denominator))
+}
+
+/// `numerator / denominator` rounded half away from zero and saturated to
+/// the `i32` range; x/0 saturates to x's sign, 0/0 is 0. One copy for every
+/// format, out of line.
+#[inline(never)]
+fn divide_rounded(numerator: i64, denominator: i32) -> i32 {
     if denominator == 0 {
         return match numerator {
-            0 => Fixed(0),
-            n if n > 0 => Fixed::MAX,
-            _ => Fixed::MIN,
+            0 => 0,
+            n if n > 0 => i32::MAX,
+            _ => i32::MIN,
         };
     }
-    let n = numerator.unsigned_abs();
     let d = denominator.unsigned_abs();
-    let quotient = (n + d / 2) / d;
-    let magnitude = if quotient > i64::MAX as u64 {
-        i64::MAX
+    let quotient = long_division(numerator.unsigned_abs() + u64::from(d / 2), d);
+    let magnitude = i64::from(quotient);
+    Fixed::<0>::saturate(if (numerator < 0) != (denominator < 0) {
+        -magnitude
     } else {
-        quotient as i64
-    };
-    if (numerator < 0) != (denominator < 0) {
-        Fixed::saturate(-magnitude)
-    } else {
-        Fixed::saturate(magnitude)
+        magnitude
+    })
+    .0
+}
+
+/// `⌊n / d⌋` for `d > 0`, saturated to `u32::MAX`, by shift and subtract on
+/// 32-bit words: the general 64-bit division is 3 KB of AVR code and far
+/// slower.
+fn long_division(n: u64, d: u32) -> u32 {
+    let mut remainder = (n >> 32) as u32;
+    if remainder >= d {
+        return u32::MAX;
     }
+    let mut low = n as u32;
+    let mut quotient = 0u32;
+    for _ in 0..32 {
+        // remainder < d, so 2·remainder + 1 fits 33 bits: keep the carry.
+        let carry = remainder >> 31;
+        remainder = (remainder << 1) | (low >> 31);
+        low <<= 1;
+        quotient <<= 1;
+        if carry != 0 || remainder >= d {
+            remainder = remainder.wrapping_sub(d);
+            quotient |= 1;
+        }
+    }
+    quotient
 }
 
 /// ⌊√n⌉, the square root rounded to nearest, bit by bit.
@@ -379,8 +433,13 @@ impl<const FRAC: u32> Scalar for Fixed<FRAC> {
     const ZERO: Self = Self(0);
     const ONE: Self = Self(1 << FRAC);
 
-    #[inline(always)]
+    /// A call: run-time values are converted by one copy of the code.
+    #[inline(never)]
     fn from_f32(value: f32) -> Self {
+        Self::from_f32_bits(value)
+    }
+    #[inline(always)]
+    fn constant(value: f32) -> Self {
         Self::from_f32_bits(value)
     }
     fn to_f32(self) -> f32 {
@@ -415,13 +474,26 @@ impl<const FRAC: u32> Scalar for Fixed<FRAC> {
         Self((self.0 >> 1) + (self.0 & 1))
     }
 
-    #[inline]
+    /// Out of line and in 32 bits: a 64-bit shift expanded in place is a
+    /// hundred AVR instructions.
+    #[inline(never)]
     fn to_fine(self) -> I3F29 {
-        I3F29::rescale(i64::from(self.0), FRAC)
+        let shift = FINE_FRAC - FRAC;
+        if self.0 > i32::MAX >> shift {
+            I3F29::MAX
+        } else if self.0 < i32::MIN >> shift {
+            I3F29::MIN
+        } else {
+            Fixed(self.0 << shift)
+        }
     }
-    #[inline]
+    /// Out of line and in 32 bits, as `to_fine`; rounds half up.
+    #[inline(never)]
     fn from_fine(fine: I3F29) -> Self {
-        Self::rescale(i64::from(fine.0), FINE_FRAC)
+        match FINE_FRAC - FRAC {
+            0 => Self(fine.0),
+            shift => Self((fine.0 >> shift) + ((fine.0 >> (shift - 1)) & 1)),
+        }
     }
     #[inline]
     fn mul_fine(self, factor: I3F29) -> Self {
@@ -436,13 +508,13 @@ impl<const FRAC: u32> Scalar for Fixed<FRAC> {
     /// numerator is first converted with [`Scalar::from_i32`].
     fn from_ratio(numerator: i32, denominator: Self) -> Self {
         if numerator.unsigned_abs() < 1 << (62 - 2 * FRAC) {
-            divide(i64::from(numerator) << (2 * FRAC), i64::from(denominator.0))
+            divide(i64::from(numerator) << (2 * FRAC), denominator.0)
         } else {
             Self::from_i32(numerator) / denominator
         }
     }
     fn div_int(self, divisor: i32) -> Self {
-        divide(i64::from(self.0), i64::from(divisor))
+        divide(i64::from(self.0), divisor)
     }
 }
 
@@ -534,6 +606,44 @@ mod tests {
         assert_eq!(tiny.half().raw(), 2);
         assert_eq!(I12F20::from_micros(5000), q20(0.005));
         assert_eq!(I12F20::from_micros(u32::MAX), I12F20::MAX); // 4295 s > 2048 s
+    }
+
+    /// Edge values and a deterministic pseudo-random spread over all of `i32`.
+    fn test_words() -> impl Iterator<Item = i32> {
+        let edges = [0, 1, -1, 2, 0xffff, 0x1_0000, -0x1_0000, i32::MAX, i32::MIN, i32::MIN + 1];
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let random = (0..4000).map(move |_| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            // Vary the magnitude too, so small words are covered as well as large.
+            (state as i32) >> (state >> 59)
+        });
+        edges.into_iter().chain(random)
+    }
+
+    #[test]
+    fn widening_mul_is_the_exact_product() {
+        for a in test_words() {
+            for b in test_words().step_by(37) {
+                assert_eq!(widening_mul(a, b), i64::from(a) * i64::from(b), "{a} · {b}");
+            }
+        }
+    }
+
+    #[test]
+    fn long_division_is_the_exact_quotient_or_saturates() {
+        for a in test_words() {
+            for b in test_words().step_by(41) {
+                let n = (u64::from(a as u32) << 30) ^ u64::from(b as u32);
+                let d = (b as u32).max(1);
+                let expected = (n / u64::from(d)).min(u64::from(u32::MAX)) as u32;
+                assert_eq!(long_division(n, d), expected, "{n} / {d}");
+            }
+        }
+        assert_eq!(long_division(u64::MAX >> 2, 1), u32::MAX);
+        assert_eq!(long_division(u64::from(u32::MAX), 1), u32::MAX);
+        assert_eq!(long_division((1 << 63) - 1, u32::MAX), 1 << 31);
     }
 
     #[test]

@@ -32,9 +32,10 @@ pub struct GravityLowPass<S> {
 impl<S: Scalar> GravityLowPass<S> {
     /// A filter with time constant `time_constant_s` (seconds, at least 1 ms).
     /// The first reading initialises the gravity estimate.
+    #[inline(never)]
     pub fn new(time_constant_s: f32) -> Self {
         Self {
-            time_constant_s: S::from_f32(time_constant_s).max(S::from_f32(0.001)),
+            time_constant_s: S::from_f32(time_constant_s).max(S::constant(0.001)),
             state: None,
             readings: 0,
         }
@@ -50,6 +51,7 @@ impl<S: Scalar> GravityLowPass<S> {
     /// With `hold`, the gravity estimate is kept as it is (α = 1): while the
     /// device is known to be moving, the low-pass would otherwise absorb part
     /// of the motion.
+    #[inline(never)]
     pub fn update(&mut self, accel_g: Vec3<S>, dt_s: S::Fine, hold: bool) -> Vec3<S> {
         let linear = match self.state {
             None => Vec3::ZERO,

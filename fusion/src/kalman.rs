@@ -123,7 +123,7 @@ impl<S: Scalar> AngleBiasKalman<S> {
         // σ² = S / scale, in deg². The squares are compared first, so the
         // square root is only taken for a gated innovation; a square that
         // saturates (beyond 45° in fixed point) still compares right.
-        let variance = (self.covariance[0][0] + r_measure) / S::from_f32(COVARIANCE_SCALE);
+        let variance = (self.covariance[0][0] + r_measure) / S::constant(COVARIANCE_SCALE);
         let limit_squared = gate * gate * variance;
         if gate > S::ZERO && innovation_deg * innovation_deg > limit_squared {
             let ratio = gate * variance.sqrt() / innovation_deg.abs();
@@ -163,6 +163,7 @@ impl<S: Scalar> AngleBiasKalman<S> {
 
     /// One full step on a scalar angle: predict with the gyro rate, then
     /// correct with the accelerometer angle `measured_deg`. Returns θ.
+    #[inline(never)]
     pub fn update(&mut self, measured_deg: S, rate_dps: S, dt_s: S::Fine) -> S {
         self.predict(rate_dps, dt_s);
         let innovation = measured_deg - self.angle_deg;
@@ -233,7 +234,7 @@ impl<S: Scalar> OrientationEstimator<S> for KalmanOrientation<S> {
             return;
         };
         let up = predicted.up_in_body().to_array();
-        let floor = S::from_f32(MIN_OBSERVABILITY);
+        let floor = S::constant(MIN_OBSERVABILITY);
         let mut corrections = [S::ZERO; 3];
         for (i, axis) in self.axes.iter_mut().enumerate() {
             let observability = S::from_fine(S::Fine::ONE - up[i] * up[i]).max(floor);

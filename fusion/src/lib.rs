@@ -39,6 +39,13 @@
 //!
 //! Non-finite input never reaches the algorithms: [`sample::ImuSample::sanitized`]
 //! replaces NaN by zero and clamps infinities, so no output is ever NaN.
+//!
+//! Code size: the stages and the vector operations are marked
+//! `#[inline(never)]`. On the AVR, a function with everything inlined into it
+//! needs a stack frame larger than the 64 bytes its load and store
+//! instructions reach, and every access beyond costs five more instructions:
+//! inlined, the pipeline was 46 KB of the chip's 32 KB; out of line it is a
+//! fraction of that (the build prints its size).
 #![no_std]
 #![deny(missing_docs, unsafe_code)]
 

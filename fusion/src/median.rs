@@ -34,19 +34,32 @@ impl<S: Scalar, const N: usize> MedianFilter<S, N> {
         self.window.write(reading);
         let values = self.window.as_slice();
         Vec3::new(
-            median_of::<S, N>(values, |v| v.x),
-            median_of::<S, N>(values, |v| v.y),
-            median_of::<S, N>(values, |v| v.z),
+            median_of::<S, N>(values, Axis::X),
+            median_of::<S, N>(values, Axis::Y),
+            median_of::<S, N>(values, Axis::Z),
         )
     }
 }
 
-/// Median of one component over `values` (non-empty, at most `N` long).
-fn median_of<S: Scalar, const N: usize>(
-    values: &[Vec3<S>],
-    component: impl Fn(&Vec3<S>) -> S,
-) -> S {
-    let mut sorted: heapless::Vec<S, N> = values.iter().map(&component).collect();
+/// One component of a [`Vec3`].
+#[derive(Clone, Copy)]
+enum Axis {
+    X,
+    Y,
+    Z,
+}
+
+/// Median of one component over `values` (non-empty, at most `N` long). One
+/// function for the three axes, out of line: three inlined copies of the sort
+/// took 1.7 KB of AVR flash.
+#[inline(never)]
+fn median_of<S: Scalar, const N: usize>(values: &[Vec3<S>], axis: Axis) -> S {
+    let component = |v: &Vec3<S>| match axis {
+        Axis::X => v.x,
+        Axis::Y => v.y,
+        Axis::Z => v.z,
+    };
+    let mut sorted: heapless::Vec<S, N> = values.iter().map(component).collect();
     // Insertion sort: N is a handful of samples.
     for i in 1..sorted.len() {
         let mut j = i;

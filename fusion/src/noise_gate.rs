@@ -28,6 +28,7 @@ impl<S: Scalar> NoiseGate<S> {
     }
 
     /// `reading` when it passes, zero when it is noise.
+    #[inline(never)]
     pub fn apply(&self, reading: Vec3<S>) -> Vec3<S> {
         if self.passes(reading) {
             reading

@@ -197,6 +197,7 @@ pub struct Pipeline<S: Scalar, const MEDIAN_N: usize = DEFAULT_MEDIAN_WINDOW> {
 
 impl<S: Scalar, const MEDIAN_N: usize> Pipeline<S, MEDIAN_N> {
     /// A pipeline that has seen no sample yet.
+    #[inline(never)]
     pub fn new(config: PipelineConfig) -> Self {
         // Integer conversions: no floating-point arithmetic in a fixed-point
         // build (see `fusion::fixed`).
@@ -216,7 +217,7 @@ impl<S: Scalar, const MEDIAN_N: usize> Pipeline<S, MEDIAN_N> {
             accel_average: AverageSmoother::new(),
             estimator: Estimator::new(config.estimator, &config.estimators, Quaternion::IDENTITY),
             gravity: GravityLowPass::new(config.gravity_time_constant_s),
-            gravity_hold_s: S::from_f32(config.gravity_hold_s).clamp_to(S::ZERO, S::from_f32(60.0)),
+            gravity_hold_s: S::from_f32(config.gravity_hold_s).clamp_to(S::ZERO, S::constant(60.0)),
             moving_s: S::ZERO,
             translation_frame: Quaternion::IDENTITY,
             translation: Translation::new(&config.translation),
@@ -327,6 +328,7 @@ impl<S: Scalar, const MEDIAN_N: usize> Pipeline<S, MEDIAN_N> {
     }
 
     /// Feeds one sample and returns the state after it.
+    #[inline(never)]
     pub fn update(&mut self, sample: ImuSample<S>) -> PipelineOutput<S> {
         let sample = sample.sanitized();
         let dt_us = self.advance_clock(sample.t_us);
@@ -339,34 +341,9 @@ impl<S: Scalar, const MEDIAN_N: usize> Pipeline<S, MEDIAN_N> {
         if let Phase::Calibrating {
             elapsed_us,
             accumulator,
-        } = &mut self.phase
+        } = self.phase
         {
-            accumulator.add(&sample);
-            // Clamped like every step, so a jump in the clock cannot end the
-            // window early.
-            *elapsed_us = elapsed_us.saturating_add(dt_us.min(self.max_dt_us));
-            if *elapsed_us >= self.calibration_window_us {
-                let calibration = accumulator.finish();
-                let moved = calibration.is_some_and(|c| {
-                    self.calibration_max_noise_dps > S::ZERO
-                        && c.gyro_noise_dps > self.calibration_max_noise_dps
-                });
-                if moved {
-                    self.calibration_restarts = self.calibration_restarts.saturating_add(1);
-                    self.recalibrate();
-                    let tilt = Quaternion::from_accelerometer(sample.accel_g).unwrap_or_default();
-                    return self.output(sample.t_us, tilt, Vec3::ZERO, true);
-                }
-                self.calibration = calibration;
-                let include_accel = self.config.calibrate_accel;
-                let rest_accel_g = self.calibration.map(|c| {
-                    let mean = ImuSample::new(0, Vec3::ZERO, c.mean_accel_g);
-                    c.apply(mean, include_accel).accel_g
-                });
-                self.phase = Phase::Starting { rest_accel_g };
-            }
-            let tilt = Quaternion::from_accelerometer(sample.accel_g).unwrap_or_default();
-            return self.output(sample.t_us, tilt, Vec3::ZERO, true);
+            return self.calibrating(sample, dt_us, elapsed_us, accumulator);
         }
 
         let sample = self.corrected(sample);
@@ -396,7 +373,7 @@ impl<S: Scalar, const MEDIAN_N: usize> Pipeline<S, MEDIAN_N> {
         };
         let hold = moving && self.moving_s < self.gravity_hold_s;
         let linear_g = self.gravity.update(accel_world_g, dt_s, hold);
-        let linear_mps2 = linear_g.scale(S::from_f32(STANDARD_GRAVITY_MPS2));
+        let linear_mps2 = linear_g.scale(S::constant(STANDARD_GRAVITY_MPS2));
         self.translation
             .update(linear_mps2, dt_s, self.config.noise_gate);
         self.direction.update(
@@ -412,6 +389,49 @@ impl<S: Scalar, const MEDIAN_N: usize> Pipeline<S, MEDIAN_N> {
         )
     }
 
+    /// One sample of the calibration window (`elapsed_us` long so far, summed
+    /// in `accumulator`): add it, and at the end of the window accept the
+    /// calibration or, if the device moved, start over.
+    #[inline(never)]
+    fn calibrating(
+        &mut self,
+        sample: ImuSample<S>,
+        dt_us: u32,
+        elapsed_us: u32,
+        mut accumulator: CalibrationAccumulator<S>,
+    ) -> PipelineOutput<S> {
+        accumulator.add(&sample);
+        // Clamped like every step, so a jump in the clock cannot end the
+        // window early.
+        let elapsed_us = elapsed_us.saturating_add(dt_us.min(self.max_dt_us));
+        self.phase = Phase::Calibrating {
+            elapsed_us,
+            accumulator,
+        };
+        if elapsed_us >= self.calibration_window_us {
+            let calibration = accumulator.finish();
+            let moved = calibration.is_some_and(|c| {
+                self.calibration_max_noise_dps > S::ZERO
+                    && c.gyro_noise_dps > self.calibration_max_noise_dps
+            });
+            if moved {
+                self.calibration_restarts = self.calibration_restarts.saturating_add(1);
+                self.recalibrate();
+                let tilt = Quaternion::from_accelerometer(sample.accel_g).unwrap_or_default();
+                return self.output(sample.t_us, tilt, Vec3::ZERO, true);
+            }
+            self.calibration = calibration;
+            let include_accel = self.config.calibrate_accel;
+            let rest_accel_g = self.calibration.map(|c| {
+                let mean = ImuSample::new(0, Vec3::ZERO, c.mean_accel_g);
+                c.apply(mean, include_accel).accel_g
+            });
+            self.phase = Phase::Starting { rest_accel_g };
+        }
+        let tilt = Quaternion::from_accelerometer(sample.accel_g).unwrap_or_default();
+        self.output(sample.t_us, tilt, Vec3::ZERO, true)
+    }
+
     /// Time since the previous sample, µs (0 for the first). Timestamps wrap
     /// around `u32`, so the difference is taken modulo 2³²; a timestamp that
     /// went backwards shows as a huge gap and is clamped by the caller.
@@ -422,6 +442,7 @@ impl<S: Scalar, const MEDIAN_N: usize> Pipeline<S, MEDIAN_N> {
     }
 
     /// Average subtraction, then the enabled smoothing.
+    #[inline(never)]
     fn corrected(&mut self, sample: ImuSample<S>) -> ImuSample<S> {
         let mut sample = match (&self.calibration, self.config.subtract_average) {
             (Some(calibration), true) => calibration.apply(sample, self.config.calibrate_accel),

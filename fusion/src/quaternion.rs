@@ -99,7 +99,7 @@ impl<S: Scalar> Quaternion<S> {
     pub fn from_rotation_vector(angle_rad: RotationVector<S>) -> Self {
         type F<S> = <S as Scalar>::Fine;
         let mut half = angle_rad.map(Scalar::half);
-        let limit = F::<S>::from_f32(1.0 / 16.0); // |θ/2| ≤ 0.25 rad: series error < 1e-7
+        let limit = F::<S>::constant(1.0 / 16.0); // |θ/2| ≤ 0.25 rad: series error < 1e-7
         let mut squarings = 0;
         while half.norm_squared() > limit && squarings < 16 {
             half = half.map(Scalar::half);
@@ -107,9 +107,9 @@ impl<S: Scalar> Quaternion<S> {
         }
         let h2 = half.norm_squared();
         let one = F::<S>::ONE;
-        let sixth = F::<S>::from_f32(1.0 / 6.0);
-        let twentieth = F::<S>::from_f32(1.0 / 20.0);
-        let twelfth = F::<S>::from_f32(1.0 / 12.0);
+        let sixth = F::<S>::constant(1.0 / 6.0);
+        let twentieth = F::<S>::constant(1.0 / 20.0);
+        let twelfth = F::<S>::constant(1.0 / 12.0);
         // cos h = 1 − h²/2 (1 − h²/12), sin h / h = 1 − h²/6 (1 − h²/20)
         let w = one - h2.half() * (one - h2 * twelfth);
         let sin_ratio = one - h2 * sixth * (one - h2 * twentieth);
@@ -133,16 +133,17 @@ impl<S: Scalar> Quaternion<S> {
     }
 
     /// Rotates a body-frame vector into the world frame.
+    #[inline(never)]
     pub fn rotate(self, v: Vec3<S>) -> Vec3<S> {
         let u = self.vector();
-        let t = cross_fine(u, v).scale(S::from_f32(2.0));
+        let t = cross_fine(u, v).scale(S::constant(2.0));
         v + t.map(|c| c.mul_fine(self.w)) + cross_fine(u, t)
     }
 
     /// The world's up axis (0, 0, 1) seen in the body frame: where an ideal
     /// accelerometer at rest would read +1 g.
     pub fn up_in_body(self) -> Vec3<S::Fine> {
-        let two = S::Fine::from_f32(2.0);
+        let two = S::Fine::constant(2.0);
         Vec3::new(
             two * (self.x * self.z - self.w * self.y),
             two * (self.y * self.z + self.w * self.x),
@@ -155,9 +156,10 @@ impl<S: Scalar> Quaternion<S> {
     /// lock): the quaternion stays exact, the angles stay finite, and passing
     /// through ±90° pitch shows as pitch turning back while roll and yaw each
     /// step by 180°.
+    #[inline(never)]
     pub fn to_euler(self) -> EulerAngles<S> {
         let one = S::Fine::ONE;
-        let two = S::Fine::from_f32(2.0);
+        let two = S::Fine::constant(2.0);
         let q = self.normalized();
         let sin_pitch = (two * (q.w * q.y - q.x * q.z)).clamp_to(-one, one);
         let cos_pitch = (one - sin_pitch * sin_pitch).sqrt();
@@ -212,7 +214,7 @@ impl<S: Scalar> Quaternion<S> {
 
 /// Twice a fine angle in radians, in degrees.
 fn double_angle_deg<S: Scalar>(half_rad: S::Fine) -> S {
-    S::from_f32(2.0) * degrees_from_fine_radians::<S>(half_rad)
+    S::constant(2.0) * degrees_from_fine_radians::<S>(half_rad)
 }
 
 /// `u × v` for a fine vector `u` (a rotation axis) and a physical `v`.
@@ -226,7 +228,7 @@ fn cross_fine<S: Scalar>(u: Vec3<S::Fine>, v: Vec3<S>) -> Vec3<S> {
 
 /// cos and sin of half an angle from its cos and sin, stable in all quadrants.
 fn half_angle<S: Scalar>(cos: S, sin: S) -> (S, S) {
-    let two = S::from_f32(2.0);
+    let two = S::constant(2.0);
     if cos >= S::ZERO {
         let ch = ((S::ONE + cos).half()).sqrt();
         (ch, sin / (two * ch))

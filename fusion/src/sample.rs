@@ -39,9 +39,10 @@ impl<S: Scalar> ImuSample<S> {
     /// The sample with every component limited to ±[`MAX_RATE_DPS`] and
     /// ±[`MAX_ACCEL_G`]. For `f32`, a NaN component becomes zero and ±∞ the
     /// limit, so no stage ever sees a non-finite value.
+    #[inline(never)]
     pub fn sanitized(self) -> Self {
-        let rate_limit = S::from_f32(MAX_RATE_DPS);
-        let accel_limit = S::from_f32(MAX_ACCEL_G);
+        let rate_limit = S::constant(MAX_RATE_DPS);
+        let accel_limit = S::constant(MAX_ACCEL_G);
         let finite = |c: S, limit: S| {
             if c.is_nan() {
                 S::ZERO
@@ -112,6 +113,7 @@ impl RawSample {
 
     /// Converts to physical units (thesis 2.2.1: divide by the sensitivity of the
     /// selected full scale).
+    #[inline(never)]
     pub fn to_imu_sample<S: Scalar>(&self, t_us: u32, scale: SensorScale) -> ImuSample<S> {
         let gyro_lsb_per_dps = S::from_f32(scale.gyro.lsb_per_dps());
         let accel_lsb_per_g = S::from_f32(scale.accel.lsb_per_g());

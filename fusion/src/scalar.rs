@@ -17,9 +17,9 @@
 //! one of those operations is the plain one, so the f32 results are those of
 //! the textbook formulas. The formats are listed in [`crate::fixed`].
 //!
-//! Constants and configuration values enter through [`Scalar::from_f32`], which
-//! implementations keep trivially inlinable so that a literal argument folds to a
-//! constant at compile time.
+//! Literals enter through [`Scalar::constant`], which is expanded in place so
+//! that it folds to a constant at compile time; configuration values through
+//! [`Scalar::from_f32`], which in fixed point is a call.
 
 use core::fmt::Debug;
 use core::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
@@ -52,9 +52,16 @@ pub trait Scalar:
     /// Multiplicative identity.
     const ONE: Self;
 
-    /// Converts an `f32` (a constant or a configuration value). Non-finite input
-    /// maps to zero.
+    /// Converts an `f32` known only at run time (a configuration value).
+    /// Non-finite input maps to zero.
     fn from_f32(value: f32) -> Self;
+    /// Converts an `f32` literal. The same value as [`from_f32`](Self::from_f32),
+    /// but expanded in place, so that in fixed point the conversion folds into
+    /// a constant instead of being a call (use it for literals only).
+    #[inline(always)]
+    fn constant(value: f32) -> Self {
+        Self::from_f32(value)
+    }
     /// Converts to `f32` (for display and tests).
     fn to_f32(self) -> f32;
     /// Converts a whole number (saturating where it is out of range).
@@ -120,7 +127,7 @@ pub trait Scalar:
     /// Half of the value.
     #[inline]
     fn half(self) -> Self {
-        self * Self::from_f32(0.5)
+        self * Self::constant(0.5)
     }
 }
 
@@ -199,19 +206,19 @@ impl Scalar for f32 {
 /// π as a [`Scalar`].
 #[inline(always)]
 pub fn pi<S: Scalar>() -> S {
-    S::from_f32(core::f32::consts::PI)
+    S::constant(core::f32::consts::PI)
 }
 
 /// Multiply degrees by this to get radians.
 #[inline(always)]
 pub fn deg_to_rad<S: Scalar>() -> S {
-    S::from_f32(core::f32::consts::PI / 180.0)
+    S::constant(core::f32::consts::PI / 180.0)
 }
 
 /// Multiply radians by this to get degrees.
 #[inline(always)]
 pub fn rad_to_deg<S: Scalar>() -> S {
-    S::from_f32(180.0 / core::f32::consts::PI)
+    S::constant(180.0 / core::f32::consts::PI)
 }
 
 /// A fine angle in radians (such as an `atan2` of fine values) in degrees,
@@ -223,8 +230,8 @@ pub fn degrees_from_fine_radians<S: Scalar>(angle_rad: S::Fine) -> S {
 
 /// Wraps an angle in degrees into (-180, 180].
 pub fn wrap_degrees<S: Scalar>(angle_deg: S) -> S {
-    let full = S::from_f32(360.0);
-    let half = S::from_f32(180.0);
+    let full = S::constant(360.0);
+    let half = S::constant(180.0);
     let mut wrapped = angle_deg;
     // Inputs are bounded by the callers (a few turns at most), so a few
     // iterations suffice; the bound keeps this total for any input.

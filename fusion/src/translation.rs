@@ -44,6 +44,7 @@ pub struct Translation<S> {
 
 impl<S: Scalar> Translation<S> {
     /// At rest at the origin.
+    #[inline(never)]
     pub fn new(settings: &TranslationSettings) -> Self {
         let rest_hold_s = S::from_f32(settings.rest_hold_s).max(S::ZERO);
         Self {
@@ -59,6 +60,7 @@ impl<S: Scalar> Translation<S> {
     /// One step: v ← v + a·Δt, d ← d + v·Δt. With `zero_velocity_rule` (the
     /// thesis's optimization mode), the velocity is set to zero instead while
     /// the device is at rest (see [`TranslationSettings`]).
+    #[inline(never)]
     pub fn update(&mut self, linear_mps2: Vec3<S>, dt_s: S::Fine, zero_velocity_rule: bool) {
         self.below_threshold = !self.rest_gate.passes(linear_mps2);
         if !self.below_threshold {

@@ -66,13 +66,13 @@ impl<S: Scalar> Vec3<S> {
     }
 
     /// Dot product.
-    #[inline]
+    #[inline(never)]
     pub fn dot(self, other: Self) -> S {
         self.x * other.x + self.y * other.y + self.z * other.z
     }
 
     /// Cross product `self × other`.
-    #[inline]
+    #[inline(never)]
     pub fn cross(self, other: Self) -> Self {
         Self::new(
             self.y * other.z - self.z * other.y,
@@ -82,7 +82,7 @@ impl<S: Scalar> Vec3<S> {
     }
 
     /// Squared Euclidean norm.
-    #[inline]
+    #[inline(never)]
     pub fn norm_squared(self) -> S {
         self.dot(self)
     }
@@ -94,17 +94,17 @@ impl<S: Scalar> Vec3<S> {
     /// changes nothing.
     #[inline]
     pub fn norm(self) -> S {
-        let large = S::from_f32(16.0);
+        let large = S::constant(16.0);
         if self.x.abs() > large || self.y.abs() > large || self.z.abs() > large {
-            let down = S::from_f32(1.0 / 64.0);
-            self.scale(down).norm_squared().sqrt() * S::from_f32(64.0)
+            let down = S::constant(1.0 / 64.0);
+            self.scale(down).norm_squared().sqrt() * S::constant(64.0)
         } else {
             self.norm_squared().sqrt()
         }
     }
 
     /// Multiplies every component by `factor`.
-    #[inline]
+    #[inline(never)]
     pub fn scale(self, factor: S) -> Self {
         self.map(|c| c * factor)
     }
@@ -128,7 +128,7 @@ impl<S: Scalar> Vec3<S> {
 
 impl<S: Scalar> Add for Vec3<S> {
     type Output = Self;
-    #[inline]
+    #[inline(never)]
     fn add(self, rhs: Self) -> Self {
         self.zip(rhs, |a, b| a + b)
     }
@@ -136,7 +136,7 @@ impl<S: Scalar> Add for Vec3<S> {
 
 impl<S: Scalar> Sub for Vec3<S> {
     type Output = Self;
-    #[inline]
+    #[inline(never)]
     fn sub(self, rhs: Self) -> Self {
         self.zip(rhs, |a, b| a - b)
     }
@@ -144,7 +144,7 @@ impl<S: Scalar> Sub for Vec3<S> {
 
 impl<S: Scalar> Neg for Vec3<S> {
     type Output = Self;
-    #[inline]
+    #[inline(never)]
     fn neg(self) -> Self {
         self.map(|c| -c)
     }
