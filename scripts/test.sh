@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
 # Every test of imu-fusion, on a fresh machine too: installs what is missing,
 # checks formatting and lints, builds `fusion` for the AVR and a Cortex-M4F,
-# builds the firmware and prints its size, checks that the fixed-point pipeline
-# links no soft-float routine on the AVR, then runs every cargo test: fusion
+# builds the firmware and the on-chip pipeline benchmark and prints their
+# sizes, checks that the fixed-point pipeline links no soft-float routine on
+# the AVR, then runs every cargo test: fusion
 # unit and property tests, the mpu6050 driver against exact bus transactions,
-# host-tool tests on the fixtures and the BROAD trials, and the firmware ELF
-# in simavr against the simulated MPU-6050.
+# host-tool tests on the fixtures and the BROAD trials, the firmware ELF in
+# simavr against the simulated MPU-6050, and the pipeline on the simulated
+# chip against the host, bit for bit.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -29,19 +31,17 @@ step "firmware (avr-none, release): lints, build, size"
 (cd firmware-avr && cargo clippy --quiet --release -- -D warnings && cargo build --quiet --release --bin firmware-avr)
 avr-size firmware-avr/target/avr-none/release/firmware-avr.elf
 
-step "fixed-point pipeline for avr-none: no soft-float routine"
-# Linked even where it overflows the 32 KB flash (--noinhibit-exec), so that
-# its symbols can be checked and its size shown while it does not fit yet.
-(cd firmware-avr && cargo rustc --quiet --release --bin fixed-pipeline-check -- \
-  -C link-arg=-Wl,--noinhibit-exec 2>&1 | grep -v "^\s*$" || true)
-fixed_elf=firmware-avr/target/avr-none/release/fixed-pipeline-check.elf
-avr-size "$fixed_elf"
+step "fixed-point pipeline on the ATmega328P (pipeline-bench): size, no soft-float routine"
+# The ELF that --test chip_pipeline runs in simavr against the host.
+(cd firmware-avr && cargo build --quiet --release --bin pipeline-bench)
+bench_elf=firmware-avr/target/avr-none/release/pipeline-bench.elf
+avr-size "$bench_elf"
 soft_float='(__(add|sub|mul|div|neg)[sd]f3|__(fix|fixuns)[sd]f[sd]i|__float(un)?[sd]i[sd]f|__(eq|ne|lt|le|gt|ge|cmp|unord)[sd]f2|__extendsfdf2|__truncdfsf2|(atan2|atan|sqrt|sin|cos|exp|log)f?)$'
-if avr-nm "$fixed_elf" | grep -E " [TtWU] $soft_float"; then
+if avr-nm "$bench_elf" | grep -E " [TtWU] $soft_float"; then
   echo "error: the fixed-point pipeline links the floating-point routines above" >&2
   exit 1
 fi
-echo "no soft-float routine in $fixed_elf"
+echo "no soft-float routine in $bench_elf"
 
 step "cargo test"
 log=$(mktemp)

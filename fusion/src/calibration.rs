@@ -68,11 +68,10 @@ impl<S: Scalar> CalibrationAccumulator<S> {
         self.count = self.count.saturating_add(1);
         let n = self.count.min(i32::MAX as u32) as i32;
         let delta_gyro = sample.gyro_dps - self.mean_gyro_dps;
-        self.mean_gyro_dps = self.mean_gyro_dps + delta_gyro.map(|d| d.div_int(n));
+        self.mean_gyro_dps = self.mean_gyro_dps + delta_gyro.div_int(n);
         let delta_after = sample.gyro_dps - self.mean_gyro_dps;
-        self.gyro_sum_sq_dev = self.gyro_sum_sq_dev + delta_gyro.zip(delta_after, |a, b| a * b);
-        self.mean_accel_g =
-            self.mean_accel_g + (sample.accel_g - self.mean_accel_g).map(|d| d.div_int(n));
+        self.gyro_sum_sq_dev = self.gyro_sum_sq_dev + delta_gyro.mul_components(delta_after);
+        self.mean_accel_g = self.mean_accel_g + (sample.accel_g - self.mean_accel_g).div_int(n);
     }
 
     /// The calibration, or `None` if no sample was added.
@@ -84,7 +83,7 @@ impl<S: Scalar> CalibrationAccumulator<S> {
         let mean = self.mean_accel_g;
         let expected = ideal_rest_reading(mean);
         let n = self.count.min(i32::MAX as u32) as i32;
-        let variance = self.gyro_sum_sq_dev.map(|s| s.div_int(n));
+        let variance = self.gyro_sum_sq_dev.div_int(n);
         let largest_variance = variance.x.max(variance.y).max(variance.z);
         Some(Calibration {
             gyro_bias_dps: self.mean_gyro_dps,

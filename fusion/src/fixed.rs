@@ -62,7 +62,7 @@ const PI_Q29: i64 = 1_686_629_713;
 
 /// atan(2⁻ⁱ) in units of 2⁻²⁹ for i = 0‥15; beyond, atan(2⁻ⁱ) = 2⁻ⁱ to well
 /// under one unit.
-const ATAN_TABLE_Q29: [i32; 16] = [
+static ATAN_TABLE_Q29: [i32; 16] = [
     421_657_428,
     248_918_915,
     131_521_918,
@@ -139,12 +139,43 @@ impl<const FRAC: u32> Fixed<FRAC> {
     /// constants fold ([`Scalar::constant`]).
     #[inline(always)]
     pub const fn from_f32_bits(value: f32) -> Self {
-        let Some((negative, mantissa, exponent)) = decode_f32(value) else {
-            return Self(0);
-        };
-        let magnitude = shift_rounded(mantissa as i64, exponent + FRAC as i32);
-        Self::saturate(if negative { -magnitude } else { magnitude })
+        Self(f32_to_raw(value, FRAC))
     }
+}
+
+/// `value` in units of 2^−`frac`, rounded to nearest and saturated; NaN and
+/// ±∞ give zero. Integer operations only.
+#[inline(always)]
+const fn f32_to_raw(value: f32, frac: u32) -> i32 {
+    let Some((negative, mantissa, exponent)) = decode_f32(value) else {
+        return 0;
+    };
+    // value = ±mantissa · 2^exponent with mantissa < 2²⁴, so in units of
+    // 2^−frac it is ±mantissa · 2^shift: 32-bit words suffice.
+    let shift = exponent + frac as i32;
+    let magnitude = if mantissa == 0 {
+        0
+    } else if shift >= 8 {
+        return if negative { i32::MIN } else { i32::MAX };
+    } else if shift >= 0 {
+        mantissa << shift
+    } else if shift < -24 {
+        0
+    } else {
+        let down = (-shift) as u32;
+        (mantissa + (1 << (down - 1))) >> down
+    };
+    if negative {
+        -(magnitude as i32)
+    } else {
+        magnitude as i32
+    }
+}
+
+/// [`f32_to_raw`] for run-time values: one copy for every format.
+#[inline(never)]
+fn f32_to_raw_call(value: f32, frac: u32) -> i32 {
+    f32_to_raw(value, frac)
 }
 
 impl<const FRAC: u32> fmt::Debug for Fixed<FRAC> {
@@ -227,6 +258,7 @@ fn mul_shift<const SHIFT: u32>(a: i32, b: i32) -> i32 {
 /// The exact 64-bit product `a · b`, from four 16 × 16 → 32-bit products:
 /// the widest multiply the AVR's hardware helps with. A plain `i64` product
 /// is a generic 64 × 64-bit multiply there, several times slower.
+#[inline(never)]
 fn widening_mul(a: i32, b: i32) -> i64 {
     let (ua, ub) = (a.unsigned_abs(), b.unsigned_abs());
     let (a_low, a_high) = (ua & 0xffff, ua >> 16);
@@ -285,10 +317,10 @@ const fn shift_rounded(value: i64, shift: i32) -> i64 {
 /// `seconds` in whole microseconds, rounded, with integer operations only
 /// (so no soft-float routine is linked); negative or non-finite input gives
 /// zero, and anything beyond 71 minutes `u32::MAX`.
-pub const fn micros_from_seconds(seconds: f32) -> u32 {
+pub fn micros_from_seconds(seconds: f32) -> u32 {
     match decode_f32(seconds) {
         Some((false, mantissa, exponent)) => {
-            let micros = shift_rounded(mantissa as i64 * 1_000_000, exponent);
+            let micros = shift_rounded(widening_mul(mantissa as i32, 1_000_000), exponent);
             if micros > u32::MAX as i64 {
                 u32::MAX
             } else {
@@ -316,6 +348,7 @@ fn divide<const FRAC: u32>(numerator: i64, denominator: i32) -> Fixed<FRAC> {
 /// format, out of line.
 #[inline(never)]
 fn divide_rounded(numerator: i64, denominator: i32) -> i32 {
+    let negative = (numerator < 0) != (denominator < 0);
     if denominator == 0 {
         return match numerator {
             0 => 0,
@@ -324,14 +357,14 @@ fn divide_rounded(numerator: i64, denominator: i32) -> i32 {
         };
     }
     let d = denominator.unsigned_abs();
-    let quotient = long_division(numerator.unsigned_abs() + u64::from(d / 2), d);
-    let magnitude = i64::from(quotient);
-    Fixed::<0>::saturate(if (numerator < 0) != (denominator < 0) {
-        -magnitude
+    let magnitude = long_division(numerator.unsigned_abs() + u64::from(d / 2), d);
+    if !negative {
+        magnitude.min(i32::MAX as u32) as i32
+    } else if magnitude > 1 << 31 {
+        i32::MIN
     } else {
-        magnitude
-    })
-    .0
+        0u32.wrapping_sub(magnitude) as i32
+    }
 }
 
 /// `⌊n / d⌋` for `d > 0`, saturated to `u32::MAX`, by shift and subtract on
@@ -383,22 +416,40 @@ fn rounded_sqrt(n: u64) -> u64 {
     }
 }
 
+/// `value >> shift` (arithmetic, `shift` < 32), whole bytes first: the AVR
+/// shifts a 32-bit word one bit per loop step, so a plain variable shift by
+/// 29 costs about 200 cycles, this one at most about 50.
+fn shift_right(value: i32, shift: u32) -> i32 {
+    let mut value = value;
+    let mut shift = shift;
+    if shift >= 16 {
+        value >>= 16;
+        shift -= 16;
+    }
+    if shift >= 8 {
+        value >>= 8;
+        shift -= 8;
+    }
+    value >> shift
+}
+
 /// atan2(y, x) in units of 2⁻²⁹ rad by CORDIC vectoring; zero for (0, 0).
 fn cordic_atan2(y: i32, x: i32) -> i64 {
     if x == 0 && y == 0 {
         return 0;
     }
-    let (mut x, mut y) = (i64::from(x), i64::from(y));
     // Rotate into the right half-plane: atan2(y, x) = atan2(−y, −x) ± π.
+    // (Negation saturates: −i32::MIN becomes i32::MAX, an error of 2⁻³¹.)
+    let (mut x, mut y) = (x, y);
     let mut angle = 0i64;
     if x < 0 {
         angle = if y >= 0 { PI_Q29 } else { -PI_Q29 };
-        x = -x;
-        y = -y;
+        x = x.saturating_neg();
+        y = y.saturating_neg();
     }
     // Scale so that the larger magnitude has 29 bits: the CORDIC gain (1.65)
     // then keeps every iterate inside an i32, with 29 bits of precision.
-    let bits = 64 - x.max(y.abs()).leading_zeros();
+    let bits = 32 - (x as u32).max(y.unsigned_abs()).leading_zeros();
     if bits > 29 {
         x >>= bits - 29;
         y >>= bits - 29;
@@ -406,14 +457,13 @@ fn cordic_atan2(y: i32, x: i32) -> i64 {
         x <<= 29 - bits;
         y <<= 29 - bits;
     }
-    let (mut x, mut y) = (x as i32, y as i32);
     let mut z = 0i32;
     for i in 0..CORDIC_ITERATIONS {
         let step = match ATAN_TABLE_Q29.get(i as usize) {
             Some(&atan) => atan,
             None => 1 << (FINE_FRAC - i),
         };
-        let (dx, dy) = (y >> i, x >> i);
+        let (dx, dy) = (shift_right(y, i), shift_right(x, i));
         if y > 0 {
             x += dx;
             y -= dy;
@@ -434,9 +484,9 @@ impl<const FRAC: u32> Scalar for Fixed<FRAC> {
     const ONE: Self = Self(1 << FRAC);
 
     /// A call: run-time values are converted by one copy of the code.
-    #[inline(never)]
+    #[inline]
     fn from_f32(value: f32) -> Self {
-        Self::from_f32_bits(value)
+        Self(f32_to_raw_call(value, FRAC))
     }
     #[inline(always)]
     fn constant(value: f32) -> Self {
@@ -455,6 +505,11 @@ impl<const FRAC: u32> Scalar for Fixed<FRAC> {
     #[inline(always)]
     fn is_nan(self) -> bool {
         false
+    }
+    /// Out of line: a comparison and a negation are a dozen AVR instructions.
+    #[inline(never)]
+    fn abs(self) -> Self {
+        Self(self.0.saturating_abs())
     }
     /// Square root rounded to nearest (exact to half a unit); zero for
     /// negative input.
@@ -610,7 +665,18 @@ mod tests {
 
     /// Edge values and a deterministic pseudo-random spread over all of `i32`.
     fn test_words() -> impl Iterator<Item = i32> {
-        let edges = [0, 1, -1, 2, 0xffff, 0x1_0000, -0x1_0000, i32::MAX, i32::MIN, i32::MIN + 1];
+        let edges = [
+            0,
+            1,
+            -1,
+            2,
+            0xffff,
+            0x1_0000,
+            -0x1_0000,
+            i32::MAX,
+            i32::MIN,
+            i32::MIN + 1,
+        ];
         let mut state = 0x2545_f491_4f6c_dd1du64;
         let random = (0..4000).map(move |_| {
             state ^= state << 13;

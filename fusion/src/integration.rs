@@ -28,7 +28,7 @@ pub fn integrate_rate<S: Scalar>(
     gyro_dps: Vec3<S>,
     dt_s: S::Fine,
 ) -> Quaternion<S> {
-    q.rotated_in_body(degrees_to_rotation(gyro_dps.map(|r| r.mul_fine(dt_s))))
+    q.rotated_in_body(degrees_to_rotation(gyro_dps.scale_fine(dt_s)))
 }
 
 /// The rotation vector (radians, fine format) of the body-axis angles

@@ -90,6 +90,7 @@ impl<S: Scalar> AngleBiasKalman<S> {
     }
 
     /// Prediction, equations 2.6–2.7: θ ← θ + (ω − θ̇_b)Δt, P ← FPFᵀ + QΔt.
+    #[inline(never)]
     pub fn predict(&mut self, rate_dps: S, dt_s: S::Fine) {
         self.angle_deg += (rate_dps - self.bias_dps).mul_fine(dt_s);
         let [[p00, p01], [p10, p11]] = self.covariance;
@@ -119,6 +120,7 @@ impl<S: Scalar> AngleBiasKalman<S> {
     /// continuous at the gate, so that a tiny change in an innovation (the
     /// rounding of another arithmetic, say) never flips the filter onto
     /// another path. A gate of zero turns this off.
+    #[inline(never)]
     pub fn correct_robust(&mut self, innovation_deg: S, r_measure: S, gate: S) -> S {
         // σ² = S / scale, in deg². The squares are compared first, so the
         // square root is only taken for a gated innovation; a square that
@@ -138,6 +140,7 @@ impl<S: Scalar> AngleBiasKalman<S> {
     /// (R/R′)², in terms of S and β so that no quantity outgrows a
     /// fixed-point format. The covariance is the Joseph form
     /// (I − KH)P(I − KH)ᵀ + KR′Kᵀ, which for β = 1 is equation 2.12.
+    #[inline(never)]
     fn correct(&mut self, innovation_deg: S, r_measure: S, attenuation: S) -> S {
         let [[p00, p01], [p10, p11]] = self.covariance;
         let s = p00 + r_measure; // 2.9

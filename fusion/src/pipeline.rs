@@ -166,6 +166,16 @@ enum Phase<S> {
     Running,
 }
 
+impl<S: Scalar> Phase<S> {
+    /// The start of a calibration window.
+    fn calibration_start() -> Self {
+        Phase::Calibrating {
+            elapsed_us: 0,
+            accumulator: CalibrationAccumulator::new(),
+        }
+    }
+}
+
 /// The composed fusion pipeline, generic over the numeric type `S` and the
 /// median window `MEDIAN_N` (3 by default, as in the thesis).
 #[derive(Clone, Debug)]
@@ -201,7 +211,7 @@ impl<S: Scalar, const MEDIAN_N: usize> Pipeline<S, MEDIAN_N> {
     pub fn new(config: PipelineConfig) -> Self {
         // Integer conversions: no floating-point arithmetic in a fixed-point
         // build (see `fusion::fixed`).
-        let mut pipeline = Self {
+        Self {
             config,
             calibration_window_us: micros_from_seconds(config.calibration_s).min(3_600_000_000),
             max_dt_s: S::Fine::from_f32(config.max_dt_s).clamp_to(S::Fine::ZERO, S::Fine::ONE),
@@ -209,7 +219,12 @@ impl<S: Scalar, const MEDIAN_N: usize> Pipeline<S, MEDIAN_N> {
             calibration_max_noise_dps: S::from_f32(config.calibration_max_noise_dps),
             calibration_restarts: 0,
             gyro_gate: NoiseGate::new(S::from_f32(config.gyro_gate_dps)),
-            phase: Phase::Starting { rest_accel_g: None },
+            // Average subtraction starts with a calibration window.
+            phase: if config.subtract_average {
+                Phase::calibration_start()
+            } else {
+                Phase::Starting { rest_accel_g: None }
+            },
             calibration: None,
             gyro_median: MedianFilter::new(),
             accel_median: MedianFilter::new(),
@@ -224,11 +239,7 @@ impl<S: Scalar, const MEDIAN_N: usize> Pipeline<S, MEDIAN_N> {
             direction: DirectionDetector::new(&config.direction),
             last_t_us: None,
             rejected_gaps: 0,
-        };
-        if config.subtract_average {
-            pipeline.recalibrate();
         }
-        pipeline
     }
 
     /// The configuration, with any live changes applied.
@@ -278,10 +289,7 @@ impl<S: Scalar, const MEDIAN_N: usize> Pipeline<S, MEDIAN_N> {
 
     /// Starts recording a new calibration window with the next sample.
     pub fn recalibrate(&mut self) {
-        self.phase = Phase::Calibrating {
-            elapsed_us: 0,
-            accumulator: CalibrationAccumulator::new(),
-        };
+        self.phase = Phase::calibration_start();
     }
 
     /// Switches the estimator live; the new one continues from the current

@@ -137,7 +137,7 @@ impl<S: Scalar> Quaternion<S> {
     pub fn rotate(self, v: Vec3<S>) -> Vec3<S> {
         let u = self.vector();
         let t = cross_fine(u, v).scale(S::constant(2.0));
-        v + t.map(|c| c.mul_fine(self.w)) + cross_fine(u, t)
+        v + t.scale_fine(self.w) + cross_fine(u, t)
     }
 
     /// The world's up axis (0, 0, 1) seen in the body frame: where an ideal

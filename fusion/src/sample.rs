@@ -41,19 +41,17 @@ impl<S: Scalar> ImuSample<S> {
     /// limit, so no stage ever sees a non-finite value.
     #[inline(never)]
     pub fn sanitized(self) -> Self {
-        let rate_limit = S::constant(MAX_RATE_DPS);
-        let accel_limit = S::constant(MAX_ACCEL_G);
-        let finite = |c: S, limit: S| {
-            if c.is_nan() {
-                S::ZERO
-            } else {
-                c.clamp_to(-limit, limit)
-            }
-        };
+        let finite = |c: S| if c.is_nan() { S::ZERO } else { c };
         Self {
             t_us: self.t_us,
-            gyro_dps: self.gyro_dps.map(|c| finite(c, rate_limit)),
-            accel_g: self.accel_g.map(|c| finite(c, accel_limit)),
+            gyro_dps: self
+                .gyro_dps
+                .map(finite)
+                .clamp_components(S::constant(MAX_RATE_DPS)),
+            accel_g: self
+                .accel_g
+                .map(finite)
+                .clamp_components(S::constant(MAX_ACCEL_G)),
         }
     }
 }

@@ -71,9 +71,9 @@ impl<S: Scalar> Translation<S> {
         if zero_velocity_rule && self.is_at_rest() {
             self.velocity_mps = Vec3::ZERO;
         } else {
-            self.velocity_mps = self.velocity_mps + linear_mps2.map(|a| a.mul_fine(dt_s));
+            self.velocity_mps = self.velocity_mps + linear_mps2.scale_fine(dt_s);
         }
-        self.displacement_m = self.displacement_m + self.velocity_mps.map(|v| v.mul_fine(dt_s));
+        self.displacement_m = self.displacement_m + self.velocity_mps.scale_fine(dt_s);
     }
 
     /// Whether the acceleration has stayed under the rest threshold for the

@@ -109,6 +109,25 @@ impl<S: Scalar> Vec3<S> {
         self.map(|c| c * factor)
     }
 
+    /// Multiplies every component by a fine factor, such as the sample
+    /// interval Δt.
+    #[inline(never)]
+    pub fn scale_fine(self, factor: S::Fine) -> Self {
+        self.map(|c| c.mul_fine(factor))
+    }
+
+    /// Every component divided by a whole number, such as a sample count.
+    #[inline(never)]
+    pub fn div_int(self, divisor: i32) -> Self {
+        self.map(|c| c.div_int(divisor))
+    }
+
+    /// The component-wise product.
+    #[inline(never)]
+    pub fn mul_components(self, other: Self) -> Self {
+        self.zip(other, |a, b| a * b)
+    }
+
     /// The vector scaled to unit length, or `None` when its norm is zero.
     pub fn normalized(self) -> Option<Self> {
         let norm = self.norm();
@@ -120,7 +139,7 @@ impl<S: Scalar> Vec3<S> {
     }
 
     /// Every component limited to `[-limit, limit]`.
-    #[inline]
+    #[inline(never)]
     pub fn clamp_components(self, limit: S) -> Self {
         self.map(|c| c.clamp_to(-limit, limit))
     }

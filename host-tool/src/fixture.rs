@@ -11,7 +11,7 @@
 //! (East-North-Up, w first; `nan` where unknown), `px py pz` m, `valid` 1 where
 //! the sample is scored.
 
-use fusion::{ImuSample, Quaternion, Scalar, Vec3};
+use fusion::{ImuSample, Quaternion, RawSample, Scalar, SensorScale, Vec3};
 use std::fmt::{self, Write as _};
 use std::path::Path;
 
@@ -41,10 +41,31 @@ impl FixtureRow {
         ImuSample::new(t_us as u32, v(self.gyro_dps), v(self.accel_g))
     }
 
+    /// The row as the sensor would read it at `scale` ([`raw_reading`]).
+    pub fn to_raw(&self, scale: SensorScale) -> RawSample {
+        raw_reading(self.gyro_dps, self.accel_g, scale)
+    }
+
     /// The true orientation as a `fusion` quaternion.
     pub fn truth_quaternion(&self) -> Option<Quaternion<f32>> {
         self.truth_orientation
             .map(|[w, x, y, z]| Quaternion::new(w as f32, x as f32, y as f32, z as f32))
+    }
+}
+
+/// Rates (°/s) and specific forces (g) as the MPU-6050 reads them at
+/// `scale`: rounded to whole LSB and clamped to the 16-bit range; the
+/// temperature reads 33 °C.
+pub fn raw_reading(gyro_dps: [f64; 3], accel_g: [f64; 3], scale: SensorScale) -> RawSample {
+    let lsb = |value: f64, per_unit: f32| {
+        (value * f64::from(per_unit))
+            .round()
+            .clamp(-32768.0, 32767.0) as i16
+    };
+    RawSample {
+        accel_lsb: accel_g.map(|g| lsb(g, scale.accel.lsb_per_g())),
+        temperature_lsb: -1200,
+        gyro_lsb: gyro_dps.map(|dps| lsb(dps, scale.gyro.lsb_per_dps())),
     }
 }
 

@@ -75,8 +75,21 @@ pub fn direction_code(direction: fusion::direction::Direction) -> u8 {
     }
 }
 
+impl From<Estimator> for fusion::EstimatorKind {
+    fn from(estimator: Estimator) -> Self {
+        match estimator {
+            Estimator::GyroIntegration => Self::GyroIntegration,
+            Estimator::Accelerometer => Self::Accelerometer,
+            Estimator::Complementary1 => Self::Complementary1,
+            Estimator::Complementary2 => Self::Complementary2,
+            Estimator::Kalman => Self::Kalman,
+        }
+    }
+}
+
 impl Estimator {
-    fn from_byte(byte: u8) -> Option<Self> {
+    /// The estimator with wire code `byte`, if there is one.
+    pub fn from_byte(byte: u8) -> Option<Self> {
         Some(match byte {
             0 => Self::GyroIntegration,
             1 => Self::Accelerometer,

@@ -10,6 +10,7 @@
 #![no_std]
 #![deny(missing_docs, unsafe_code)]
 
+pub mod bench;
 pub mod cobs;
 pub mod crc;
 mod decoder;

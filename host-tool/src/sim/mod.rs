@@ -2,6 +2,7 @@
 //! runs the real ELF on a simulated ATmega328P at 16 MHz, with a simulated
 //! MPU-6050 on the TWI bus whose data-ready output drives D2 (INT0).
 
+pub mod chip_pipeline;
 pub mod mpu6050;
 
 use crate::fixture::Fixture;

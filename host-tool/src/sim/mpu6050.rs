@@ -234,21 +234,15 @@ impl SimulatedMpu6050 {
         let mix = |x: f64, y: f64| x + (y - x) * w;
         let gyro_range = GyroRange::ALL[usize::from(self.register(reg::GYRO_CONFIG) >> 3 & 3)];
         let accel_range = AccelRange::ALL[usize::from(self.register(reg::ACCEL_CONFIG) >> 3 & 3)];
-        let lsb = |value: f64, per_unit: f32| {
-            (value * f64::from(per_unit))
-                .round()
-                .clamp(-32768.0, 32767.0) as i16
+        let scale = fusion::SensorScale {
+            gyro: gyro_range,
+            accel: accel_range,
         };
-        let accel: [i16; 3] =
-            std::array::from_fn(|k| lsb(mix(a.accel_g[k], b.accel_g[k]), accel_range.lsb_per_g()));
-        let gyro: [i16; 3] = std::array::from_fn(|k| {
-            lsb(mix(a.gyro_dps[k], b.gyro_dps[k]), gyro_range.lsb_per_dps())
-        });
-        let raw = fusion::RawSample {
-            accel_lsb: accel,
-            temperature_lsb: -1200, // 33.0 °C
-            gyro_lsb: gyro,
-        };
+        let raw = crate::fixture::raw_reading(
+            std::array::from_fn(|k| mix(a.gyro_dps[k], b.gyro_dps[k])),
+            std::array::from_fn(|k| mix(a.accel_g[k], b.accel_g[k])),
+            scale,
+        );
         ServedSample {
             index,
             bytes: raw.to_burst(),

@@ -1,0 +1,116 @@
+//! The fixed-point `fusion` pipeline alone on the chip, fed over the serial
+//! port at 1 Mbaud (records in `protocol::bench`): the host configures a
+//! `Pipeline<I12F20>`, sends raw sensor bursts one at a time, and gets back
+//! the outputs and the CPU cycles they took. One configuration per boot. `host-tool` uses it to check
+//! that the chip computes exactly what the host does and to benchmark the
+//! pipeline (`cargo run -p host-tool --release --example avr_pipeline_bench`);
+//! CI also checks that it links no soft-float routine.
+//!
+//! It has only the drivers it needs (the serial port, a cycle counter, the
+//! RAM gauge), taken from the firmware's `drivers` by path, so that the
+//! pipeline's own size shows.
+#![no_std]
+#![no_main]
+#![feature(abi_avr_interrupt)]
+
+/// The firmware's drivers this binary uses.
+#[path = "../drivers"]
+#[allow(dead_code)] // the product firmware uses the rest of them
+mod drivers {
+    pub mod cycle_counter;
+    pub mod ring;
+    pub mod stack;
+    pub mod usart;
+}
+
+use drivers::cycle_counter::CycleCounter;
+use drivers::stack;
+use drivers::usart::{Baud, Serial};
+use embedded_io::Read;
+use fusion::{Pipeline, PipelineConfig, RawSample, SensorScale, I12F20};
+use protocol::bench::{self, ChipResult};
+use protocol::Estimator;
+
+#[avr_device::entry]
+fn main() -> ! {
+    stack::paint();
+    let Some(dp) = avr_device::atmega328p::Peripherals::take() else {
+        halt()
+    };
+    let mut serial = Serial::new(dp.USART0, Baud::B1000000);
+    let counter = CycleCounter::start(dp.TC1);
+    // SAFETY: the serial and timer interrupt handlers are set up.
+    unsafe { avr_device::interrupt::enable() };
+    // One configuration per boot: the pipeline lives in this frame, and a
+    // second one built beside it would not fit the 2 KB of RAM.
+    let mut pipeline: Pipeline<I12F20> = Pipeline::new(await_configuration(&mut serial));
+    serial.write_blocking(&[bench::READY]);
+    loop {
+        let mut kind = [0u8];
+        let _ = serial.read_exact(&mut kind);
+        match kind[0] {
+            bench::SAMPLE => sample(&mut pipeline, &mut serial, &counter),
+            bench::STATUS_REQUEST => {
+                let [s0, s1] = (stack::static_bytes() as u16).to_le_bytes();
+                let [p0, p1] = (stack::peak_stack_bytes() as u16).to_le_bytes();
+                serial.write_blocking(&[bench::STATUS, s0, s1, p0, p1]);
+            }
+            _ => {} // not a record start (or a second configuration): skip it
+        }
+    }
+}
+
+/// Skips bytes up to a configure record and returns its configuration.
+fn await_configuration(serial: &mut Serial) -> PipelineConfig {
+    loop {
+        let mut kind = [0u8];
+        let _ = serial.read_exact(&mut kind);
+        if kind[0] == bench::CONFIGURE {
+            let mut body = [0u8; bench::CONFIGURE_LEN - 1];
+            let _ = serial.read_exact(&mut body);
+            let estimator = Estimator::from_byte(body[0]).unwrap_or_default();
+            return bench::pipeline_config(estimator, body[1]);
+        }
+    }
+}
+
+/// Reads the body of a sample record, runs it through the pipeline and
+/// answers with the result. Out of line: the pipeline is reached through a
+/// pointer, not as part of `main`'s stack frame.
+#[inline(never)]
+fn sample(pipeline: &mut Pipeline<I12F20>, serial: &mut Serial, counter: &CycleCounter) {
+    let mut body = [0u8; bench::SAMPLE_LEN - 1];
+    let _ = serial.read_exact(&mut body);
+    let (t_us, burst) = bench::decode_sample(&body);
+    // What reading the counter costs, taken off both measurements.
+    let overhead = {
+        let start = counter.now();
+        counter.now().wrapping_sub(start)
+    };
+    let start = counter.now();
+    let sample = RawSample::from_burst(&burst).to_imu_sample(t_us, SensorScale::default());
+    let out = pipeline.update(sample);
+    let updated = counter.now();
+    let euler = out.euler();
+    let done = counter.now();
+    let result = ChipResult::from_output(
+        &out,
+        &euler,
+        updated.wrapping_sub(start).wrapping_sub(overhead),
+        done.wrapping_sub(updated).wrapping_sub(overhead),
+    );
+    serial.write_blocking(&result.encode());
+}
+
+/// Stops in a tight loop.
+fn halt() -> ! {
+    loop {
+        avr_device::asm::nop();
+    }
+}
+
+/// Stop on a panic (none is reachable on data), without formatting anything.
+#[panic_handler]
+fn panic(_info: &core::panic::PanicInfo) -> ! {
+    halt()
+}
