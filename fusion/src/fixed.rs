@@ -240,7 +240,7 @@ impl<const FRAC: u32> Div for Fixed<FRAC> {
     /// The quotient rounded to nearest (half away from zero), saturated;
     /// x/0 is the largest value of x's sign, 0/0 is 0.
     fn div(self, rhs: Self) -> Self {
-        divide(with_fraction_bits::<FRAC>(self.0), rhs.0)
+        divide(self.0, FRAC, rhs.0)
     }
 }
 
@@ -248,32 +248,194 @@ impl<const FRAC: u32> Div for Fixed<FRAC> {
 /// product of the pipeline, whatever the formats of its factors. Out of line
 /// so that each of the few hundred products in the pipeline is a call, not
 /// a 64-bit multiply and shift expanded in place (which on the AVR would not
-/// fit the flash).
+/// fit the flash). In 32-bit words throughout: the AVR shifts a 64-bit value
+/// one bit per step, 20 steps of 8 bytes for a product in `I12F20`.
 #[inline(never)]
 fn mul_shift<const SHIFT: u32>(a: i32, b: i32) -> i32 {
-    let product = widening_mul(a, b);
-    Fixed::<0>::saturate((product + (1 << (SHIFT - 1))) >> SHIFT).0
+    let negative = (a < 0) != (b < 0);
+    let product = Wide::product(a.unsigned_abs(), b.unsigned_abs());
+    // Half up on the signed product is half down on a negative one's magnitude.
+    let rounded = product.plus((1 << (SHIFT - 1)) - u32::from(negative));
+    with_sign(rounded.shifted_down::<SHIFT>(), negative)
 }
 
-/// The exact 64-bit product `a · b`, from four 16 × 16 → 32-bit products:
-/// the widest multiply the AVR's hardware helps with. A plain `i64` product
-/// is a generic 64 × 64-bit multiply there, several times slower.
-#[inline(never)]
-fn widening_mul(a: i32, b: i32) -> i64 {
-    let (ua, ub) = (a.unsigned_abs(), b.unsigned_abs());
-    let (a_low, a_high) = (ua & 0xffff, ua >> 16);
-    let (b_low, b_high) = (ub & 0xffff, ub >> 16);
-    let low = a_low * b_low;
-    let cross_1 = a_low * b_high;
-    let cross_2 = a_high * b_low;
-    let middle = (low >> 16) + (cross_1 & 0xffff) + (cross_2 & 0xffff);
-    let high = a_high * b_high + (cross_1 >> 16) + (cross_2 >> 16) + (middle >> 16);
-    let magnitude = (u64::from(high) << 32) | u64::from((low & 0xffff) | (middle << 16));
-    // |a · b| ≤ 2⁶², so the magnitude fits an i64.
-    if (a < 0) != (b < 0) {
-        -(magnitude as i64)
+/// A 64-bit unsigned value as two 32-bit words, for the few places that need
+/// one: the AVR handles a pair of words far faster than a `u64`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Wide {
+    high: u32,
+    low: u32,
+}
+
+impl Wide {
+    /// `value · 2^shift` for `shift` < 64 (exact while it fits 64 bits).
+    #[inline(always)]
+    const fn shifted(value: u32, shift: u32) -> Self {
+        if shift >= 32 {
+            Wide {
+                high: value << (shift - 32),
+                low: 0,
+            }
+        } else if shift == 0 {
+            Wide {
+                high: 0,
+                low: value,
+            }
+        } else {
+            Wide {
+                high: value >> (32 - shift),
+                low: value << shift,
+            }
+        }
+    }
+
+    /// The exact product `a · b`: on the AVR from its multiplier (see
+    /// `avr::product`), elsewhere from four 16 × 16 → 32-bit products.
+    fn product(a: u32, b: u32) -> Self {
+        #[cfg(target_arch = "avr")]
+        {
+            avr::product(a, b)
+        }
+        #[cfg(not(target_arch = "avr"))]
+        {
+            let (a_low, a_high) = (a & 0xffff, a >> 16);
+            let (b_low, b_high) = (b & 0xffff, b >> 16);
+            let (middle, middle_carry) = (a_low * b_high).overflowing_add(a_high * b_low);
+            let (low, low_carry) = (a_low * b_low).overflowing_add(middle << 16);
+            let high = a_high * b_high
+                + (middle >> 16)
+                + (u32::from(middle_carry) << 16)
+                + u32::from(low_carry);
+            Wide { high, low }
+        }
+    }
+
+    /// `self + value` (the callers' values leave room: no overflow).
+    fn plus(self, value: u32) -> Self {
+        let (low, carry) = self.low.overflowing_add(value);
+        Wide {
+            high: self.high + u32::from(carry),
+            low,
+        }
+    }
+
+    /// `⌊self / 2^SHIFT⌋` for 0 < SHIFT < 32, saturated to `u32::MAX`.
+    fn shifted_down<const SHIFT: u32>(self) -> u32 {
+        if self.high >> SHIFT != 0 {
+            u32::MAX
+        } else {
+            (self.high << (32 - SHIFT)) | (self.low >> SHIFT)
+        }
+    }
+
+    /// The value as a `u64` (for tests and conversions off the hot path).
+    fn to_u64(self) -> u64 {
+        (u64::from(self.high) << 32) | u64::from(self.low)
+    }
+}
+
+/// Hand-written AVR code for the two hot spots of fixed point, the 32 × 32 →
+/// 64-bit product and the 64 / 32-bit division: LLVM builds the product from
+/// four calls of a 32-bit multiply and a page of carries (about 450 cycles;
+/// the 16 byte products written out take about 110), and its division loop
+/// is four times slower than the one below. The on-chip tests
+/// (`host-tool --test chip_pipeline`) check both against the portable code.
+#[cfg(target_arch = "avr")]
+#[allow(unsafe_code)]
+mod avr {
+    use super::Wide;
+    use core::arch::asm;
+
+    /// The exact product `a · b`: every byte product `aᵢ·bⱼ` added at byte
+    /// `i + j`, its carry rippled to the top.
+    #[inline(always)]
+    pub(super) fn product(a: u32, b: u32) -> Wide {
+        let [a0, a1, a2, a3] = a.to_le_bytes();
+        let [b0, b1, b2, b3] = b.to_le_bytes();
+        let mut p = [0u8; 8];
+        // SAFETY: register-only arithmetic. `mul` writes r1:r0: r0 is LLVM's
+        // scratch register, never live across instructions, and r1, the zero
+        // register, is cleared before the end.
+        unsafe {
+            asm!(
+                "clr {zero}",
+            "mul {a0}, {b0}\nadd {p0}, r0\nadc {p1}, r1\nadc {p2}, {zero}\nadc {p3}, {zero}\nadc {p4}, {zero}\nadc {p5}, {zero}\nadc {p6}, {zero}\nadc {p7}, {zero}",
+            "mul {a0}, {b1}\nadd {p1}, r0\nadc {p2}, r1\nadc {p3}, {zero}\nadc {p4}, {zero}\nadc {p5}, {zero}\nadc {p6}, {zero}\nadc {p7}, {zero}",
+            "mul {a0}, {b2}\nadd {p2}, r0\nadc {p3}, r1\nadc {p4}, {zero}\nadc {p5}, {zero}\nadc {p6}, {zero}\nadc {p7}, {zero}",
+            "mul {a0}, {b3}\nadd {p3}, r0\nadc {p4}, r1\nadc {p5}, {zero}\nadc {p6}, {zero}\nadc {p7}, {zero}",
+            "mul {a1}, {b0}\nadd {p1}, r0\nadc {p2}, r1\nadc {p3}, {zero}\nadc {p4}, {zero}\nadc {p5}, {zero}\nadc {p6}, {zero}\nadc {p7}, {zero}",
+            "mul {a1}, {b1}\nadd {p2}, r0\nadc {p3}, r1\nadc {p4}, {zero}\nadc {p5}, {zero}\nadc {p6}, {zero}\nadc {p7}, {zero}",
+            "mul {a1}, {b2}\nadd {p3}, r0\nadc {p4}, r1\nadc {p5}, {zero}\nadc {p6}, {zero}\nadc {p7}, {zero}",
+            "mul {a1}, {b3}\nadd {p4}, r0\nadc {p5}, r1\nadc {p6}, {zero}\nadc {p7}, {zero}",
+            "mul {a2}, {b0}\nadd {p2}, r0\nadc {p3}, r1\nadc {p4}, {zero}\nadc {p5}, {zero}\nadc {p6}, {zero}\nadc {p7}, {zero}",
+            "mul {a2}, {b1}\nadd {p3}, r0\nadc {p4}, r1\nadc {p5}, {zero}\nadc {p6}, {zero}\nadc {p7}, {zero}",
+            "mul {a2}, {b2}\nadd {p4}, r0\nadc {p5}, r1\nadc {p6}, {zero}\nadc {p7}, {zero}",
+            "mul {a2}, {b3}\nadd {p5}, r0\nadc {p6}, r1\nadc {p7}, {zero}",
+            "mul {a3}, {b0}\nadd {p3}, r0\nadc {p4}, r1\nadc {p5}, {zero}\nadc {p6}, {zero}\nadc {p7}, {zero}",
+            "mul {a3}, {b1}\nadd {p4}, r0\nadc {p5}, r1\nadc {p6}, {zero}\nadc {p7}, {zero}",
+            "mul {a3}, {b2}\nadd {p5}, r0\nadc {p6}, r1\nadc {p7}, {zero}",
+            "mul {a3}, {b3}\nadd {p6}, r0\nadc {p7}, r1",
+                "clr r1",
+                a0 = in(reg) a0, a1 = in(reg) a1, a2 = in(reg) a2, a3 = in(reg) a3,
+                b0 = in(reg) b0, b1 = in(reg) b1, b2 = in(reg) b2, b3 = in(reg) b3,
+                p0 = inout(reg) p[0], p1 = inout(reg) p[1], p2 = inout(reg) p[2],
+                p3 = inout(reg) p[3], p4 = inout(reg) p[4], p5 = inout(reg) p[5],
+                p6 = inout(reg) p[6], p7 = inout(reg) p[7],
+                zero = out(reg) _,
+                options(pure, nomem, nostack),
+            );
+        }
+        Wide {
+            high: u32::from_le_bytes([p[4], p[5], p[6], p[7]]),
+            low: u32::from_le_bytes([p[0], p[1], p[2], p[3]]),
+        }
+    }
+
+    /// `⌊n / d⌋` for `n.high < d`: 32 steps of shift, compare and subtract
+    /// on the bytes (about 600 cycles; LLVM's code for the same loop takes
+    /// four times as long). The dividend's low word becomes the quotient.
+    #[inline(always)]
+    pub(super) fn long_division(n: Wide, d: u32) -> u32 {
+        let [mut l0, mut l1, mut l2, mut l3] = n.low.to_le_bytes();
+        let [m0, m1, m2, m3] = n.high.to_le_bytes();
+        let [d0, d1, d2, d3] = d.to_le_bytes();
+        // SAFETY: register-only arithmetic and branches to local labels.
+        unsafe {
+            asm!(
+                "2:",
+                // (remainder, low) <<= 1; a bit shifted out of the remainder
+                // means it is beyond 32 bits, so certainly ≥ d.
+                "lsl {l0}\nrol {l1}\nrol {l2}\nrol {l3}",
+                "rol {m0}\nrol {m1}\nrol {m2}\nrol {m3}",
+                "brcs 3f",
+                "cp {m0}, {d0}\ncpc {m1}, {d1}\ncpc {m2}, {d2}\ncpc {m3}, {d3}",
+                "brcs 4f",
+                "3:",
+                "sub {m0}, {d0}\nsbc {m1}, {d1}\nsbc {m2}, {d2}\nsbc {m3}, {d3}",
+                "inc {l0}",
+                "4:",
+                "dec {count}",
+                "brne 2b",
+                l0 = inout(reg) l0, l1 = inout(reg) l1, l2 = inout(reg) l2, l3 = inout(reg) l3,
+                m0 = inout(reg) m0 => _, m1 = inout(reg) m1 => _,
+                m2 = inout(reg) m2 => _, m3 = inout(reg) m3 => _,
+                d0 = in(reg) d0, d1 = in(reg) d1, d2 = in(reg) d2, d3 = in(reg) d3,
+                count = inout(reg) 32u8 => _,
+                options(pure, nomem, nostack),
+            );
+        }
+        u32::from_le_bytes([l0, l1, l2, l3])
+    }
+}
+
+/// `±magnitude` saturated to the `i32` range.
+fn with_sign(magnitude: u32, negative: bool) -> i32 {
+    if !negative {
+        magnitude.min(i32::MAX as u32) as i32
+    } else if magnitude > 1 << 31 {
+        i32::MIN
     } else {
-        magnitude as i64
+        0u32.wrapping_sub(magnitude) as i32
     }
 }
 
@@ -320,7 +482,8 @@ const fn shift_rounded(value: i64, shift: i32) -> i64 {
 pub fn micros_from_seconds(seconds: f32) -> u32 {
     match decode_f32(seconds) {
         Some((false, mantissa, exponent)) => {
-            let micros = shift_rounded(widening_mul(mantissa as i32, 1_000_000), exponent);
+            let product = Wide::product(mantissa, 1_000_000).to_u64() as i64;
+            let micros = shift_rounded(product, exponent);
             if micros > u32::MAX as i64 {
                 u32::MAX
             } else {
@@ -331,95 +494,94 @@ pub fn micros_from_seconds(seconds: f32) -> u32 {
     }
 }
 
-/// `raw · 2^FRAC`: a dividend carrying the fraction bits of the quotient.
-fn with_fraction_bits<const FRAC: u32>(raw: i32) -> i64 {
-    i64::from(raw) << FRAC
+/// `raw · 2^shift / denominator` in units of 2^−FRAC (the shift carries the
+/// fraction bits of the quotient; `|raw| · 2^shift` < 2⁶²): rounded half away
+/// from zero, saturated.
+#[inline(always)]
+fn divide<const FRAC: u32>(raw: i32, shift: u32, denominator: i32) -> Fixed<FRAC> {
+    let numerator = Wide::shifted(raw.unsigned_abs(), shift);
+    Fixed(divide_rounded(numerator, raw < 0, denominator))
 }
 
-/// `numerator / denominator` in units of 2^−FRAC, where the numerator already
-/// carries the fraction bits (|numerator| < 2⁶²): rounded half away from
-/// zero, saturated.
-fn divide<const FRAC: u32>(numerator: i64, denominator: i32) -> Fixed<FRAC> {
-    Fixed(divide_rounded(numerator, denominator))
-}
-
-/// `numerator / denominator` rounded half away from zero and saturated to
+/// `±numerator / denominator` rounded half away from zero and saturated to
 /// the `i32` range; x/0 saturates to x's sign, 0/0 is 0. One copy for every
 /// format, out of line.
 #[inline(never)]
-fn divide_rounded(numerator: i64, denominator: i32) -> i32 {
-    let negative = (numerator < 0) != (denominator < 0);
+fn divide_rounded(numerator: Wide, negative: bool, denominator: i32) -> i32 {
     if denominator == 0 {
-        return match numerator {
-            0 => 0,
-            n if n > 0 => i32::MAX,
-            _ => i32::MIN,
+        return match (numerator.high | numerator.low, negative) {
+            (0, _) => 0,
+            (_, false) => i32::MAX,
+            (_, true) => i32::MIN,
         };
     }
     let d = denominator.unsigned_abs();
-    let magnitude = long_division(numerator.unsigned_abs() + u64::from(d / 2), d);
-    if !negative {
-        magnitude.min(i32::MAX as u32) as i32
-    } else if magnitude > 1 << 31 {
-        i32::MIN
-    } else {
-        0u32.wrapping_sub(magnitude) as i32
-    }
+    let quotient = long_division(numerator.plus(d / 2), d);
+    with_sign(quotient, negative != (denominator < 0))
 }
 
 /// `⌊n / d⌋` for `d > 0`, saturated to `u32::MAX`, by shift and subtract on
-/// 32-bit words: the general 64-bit division is 3 KB of AVR code and far
-/// slower.
-fn long_division(n: u64, d: u32) -> u32 {
-    let mut remainder = (n >> 32) as u32;
-    if remainder >= d {
+/// 32-bit words (on the AVR in its own code: see `avr::long_division`): the
+/// general 64-bit division is 3 KB of AVR code and far slower. The
+/// dividend's low word shifts out at the top as the quotient's bits shift in
+/// at the bottom.
+fn long_division(n: Wide, d: u32) -> u32 {
+    if n.high >= d {
         return u32::MAX;
     }
-    let mut low = n as u32;
-    let mut quotient = 0u32;
-    for _ in 0..32 {
-        // remainder < d, so 2·remainder + 1 fits 33 bits: keep the carry.
-        let carry = remainder >> 31;
-        remainder = (remainder << 1) | (low >> 31);
-        low <<= 1;
-        quotient <<= 1;
-        if carry != 0 || remainder >= d {
-            remainder = remainder.wrapping_sub(d);
-            quotient |= 1;
-        }
+    #[cfg(target_arch = "avr")]
+    {
+        avr::long_division(n, d)
     }
-    quotient
+    #[cfg(not(target_arch = "avr"))]
+    {
+        let Wide {
+            high: mut remainder,
+            mut low,
+        } = n;
+        for _ in 0..32u8 {
+            // remainder < d, so 2·remainder + 1 fits 33 bits: keep the carry.
+            let carry = remainder >> 31;
+            remainder = (remainder << 1) | (low >> 31);
+            low <<= 1;
+            if carry != 0 || remainder >= d {
+                remainder = remainder.wrapping_sub(d);
+                low |= 1;
+            }
+        }
+        low
+    }
 }
 
-/// ⌊√n⌉, the square root rounded to nearest, bit by bit.
-fn rounded_sqrt(n: u64) -> u64 {
-    let mut remainder = n;
-    let mut root = 0u64;
-    let mut bit = 1u64 << 62;
-    while bit > n {
-        bit >>= 2;
-    }
-    while bit != 0 {
-        if remainder >= root + bit {
-            remainder -= root + bit;
-            root = (root >> 1) + bit;
-        } else {
-            root >>= 1;
+/// ⌊√n⌉, the square root rounded to nearest, two bits of `n` per step
+/// (`n` < 2⁶², so the root fits 31 bits).
+fn rounded_sqrt(n: Wide) -> u32 {
+    let Wide { mut high, mut low } = n;
+    let mut remainder = 0u64;
+    let mut root = 0u32;
+    for _ in 0..32u8 {
+        remainder = (remainder << 2) | u64::from(high >> 30);
+        high = (high << 2) | (low >> 30);
+        low <<= 2;
+        let trial = (u64::from(root) << 2) | 1;
+        root <<= 1;
+        if remainder >= trial {
+            remainder -= trial;
+            root |= 1;
         }
-        bit >>= 2;
     }
     // n = root² + remainder; round up when n > (root + ½)², i.e. remainder > root.
-    if remainder > root {
+    if remainder > u64::from(root) {
         root + 1
     } else {
         root
     }
 }
 
-/// `value >> shift` (arithmetic, `shift` < 32), whole bytes first: the AVR
-/// shifts a 32-bit word one bit per loop step, so a plain variable shift by
-/// 29 costs about 200 cycles, this one at most about 50.
-fn shift_right(value: i32, shift: u32) -> i32 {
+/// `value >> shift` (arithmetic, `shift` < 32), whole bytes first and then
+/// bit by bit: a variable shift of a 32-bit word is a loop on the AVR, and
+/// this one runs at most 7 times.
+fn shift_right(value: i32, shift: u8) -> i32 {
     let mut value = value;
     let mut shift = shift;
     if shift >= 16 {
@@ -430,7 +592,11 @@ fn shift_right(value: i32, shift: u32) -> i32 {
         value >>= 8;
         shift -= 8;
     }
-    value >> shift
+    while shift > 0 {
+        value >>= 1;
+        shift -= 1;
+    }
+    value
 }
 
 /// atan2(y, x) in units of 2⁻²⁹ rad by CORDIC vectoring; zero for (0, 0).
@@ -458,10 +624,16 @@ fn cordic_atan2(y: i32, x: i32) -> i64 {
         y <<= 29 - bits;
     }
     let mut z = 0i32;
-    for i in 0..CORDIC_ITERATIONS {
-        let step = match ATAN_TABLE_Q29.get(i as usize) {
+    // Beyond the table, atan(2⁻ⁱ) = 2⁻ⁱ: halved at every step.
+    let mut small_step = 1i32 << (FINE_FRAC - ATAN_TABLE_Q29.len() as u32);
+    for i in 0..CORDIC_ITERATIONS as u8 {
+        let step = match ATAN_TABLE_Q29.get(usize::from(i)) {
             Some(&atan) => atan,
-            None => 1 << (FINE_FRAC - i),
+            None => {
+                let step = small_step;
+                small_step >>= 1;
+                step
+            }
         };
         let (dx, dy) = (shift_right(y, i), shift_right(x, i));
         if y > 0 {
@@ -500,7 +672,7 @@ impl<const FRAC: u32> Scalar for Fixed<FRAC> {
         Self::rescale(i64::from(value), 0)
     }
     fn from_micros(us: u32) -> Self {
-        divide(i64::from(us) << FRAC, 1_000_000)
+        Self(divide_rounded(Wide::shifted(us, FRAC), false, 1_000_000))
     }
     #[inline(always)]
     fn is_nan(self) -> bool {
@@ -517,7 +689,7 @@ impl<const FRAC: u32> Scalar for Fixed<FRAC> {
         if self.0 <= 0 {
             return Self(0);
         }
-        Self(rounded_sqrt((self.0 as u64) << FRAC) as i32)
+        Self(rounded_sqrt(Wide::shifted(self.0 as u32, FRAC)) as i32)
     }
     /// CORDIC, within [`ATAN2_MAX_ERROR_RAD`] of the exact angle before the
     /// final rounding to this format.
@@ -563,13 +735,13 @@ impl<const FRAC: u32> Scalar for Fixed<FRAC> {
     /// numerator is first converted with [`Scalar::from_i32`].
     fn from_ratio(numerator: i32, denominator: Self) -> Self {
         if numerator.unsigned_abs() < 1 << (62 - 2 * FRAC) {
-            divide(i64::from(numerator) << (2 * FRAC), denominator.0)
+            divide(numerator, 2 * FRAC, denominator.0)
         } else {
             Self::from_i32(numerator) / denominator
         }
     }
     fn div_int(self, divisor: i32) -> Self {
-        divide(i64::from(self.0), divisor)
+        divide(self.0, 0, divisor)
     }
 }
 
@@ -689,27 +861,60 @@ mod tests {
     }
 
     #[test]
-    fn widening_mul_is_the_exact_product() {
+    fn products_are_exact_and_round_like_the_i64_formula() {
         for a in test_words() {
             for b in test_words().step_by(37) {
-                assert_eq!(widening_mul(a, b), i64::from(a) * i64::from(b), "{a} · {b}");
+                let exact = i64::from(a) * i64::from(b);
+                let product = Wide::product(a.unsigned_abs(), b.unsigned_abs());
+                assert_eq!(product.to_u64(), exact.unsigned_abs(), "{a} · {b}");
+                let reference = |shift: u32| {
+                    ((exact + (1 << (shift - 1))) >> shift).clamp(i32::MIN.into(), i32::MAX.into())
+                        as i32
+                };
+                assert_eq!(mul_shift::<20>(a, b), reference(20), "{a} · {b} >> 20");
+                assert_eq!(mul_shift::<29>(a, b), reference(29), "{a} · {b} >> 29");
             }
         }
     }
 
     #[test]
-    fn long_division_is_the_exact_quotient_or_saturates() {
+    fn quotients_are_exact_and_round_half_away_from_zero() {
         for a in test_words() {
             for b in test_words().step_by(41) {
-                let n = (u64::from(a as u32) << 30) ^ u64::from(b as u32);
-                let d = (b as u32).max(1);
-                let expected = (n / u64::from(d)).min(u64::from(u32::MAX)) as u32;
-                assert_eq!(long_division(n, d), expected, "{n} / {d}");
+                for shift in [0, 20, 29, 40] {
+                    let n = i128::from(a) << shift;
+                    if n.unsigned_abs() >= 1 << 62 || b == 0 {
+                        continue;
+                    }
+                    let d = i128::from(b);
+                    let magnitude = (n.abs() + d.abs() / 2) / d.abs();
+                    let expected = if (n < 0) != (d < 0) {
+                        -magnitude
+                    } else {
+                        magnitude
+                    }
+                    .clamp(i32::MIN.into(), i32::MAX.into())
+                        as i32;
+                    let got = divide::<0>(a, shift, b).raw();
+                    assert_eq!(got, expected, "({a} << {shift}) / {b}");
+                }
             }
         }
-        assert_eq!(long_division(u64::MAX >> 2, 1), u32::MAX);
-        assert_eq!(long_division(u64::from(u32::MAX), 1), u32::MAX);
-        assert_eq!(long_division((1 << 63) - 1, u32::MAX), 1 << 31);
+        assert_eq!(divide::<0>(5, 0, 0).raw(), i32::MAX);
+        assert_eq!(divide::<0>(-5, 0, 0).raw(), i32::MIN);
+        assert_eq!(divide::<0>(0, 20, 0).raw(), 0);
+    }
+
+    #[test]
+    fn long_division_saturates_beyond_32_bits() {
+        let wide = |n: u64| Wide {
+            high: (n >> 32) as u32,
+            low: n as u32,
+        };
+        assert_eq!(long_division(wide(u64::MAX >> 2), 1), u32::MAX);
+        assert_eq!(long_division(wide(u64::from(u32::MAX)), 1), u32::MAX);
+        assert_eq!(long_division(wide((1 << 63) - 1), u32::MAX), 1 << 31);
+        assert_eq!(long_division(wide(1 << 32), 2), 1 << 31);
     }
 
     #[test]

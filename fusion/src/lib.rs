@@ -47,6 +47,7 @@
 //! inlined, the pipeline was 46 KB of the chip's 32 KB; out of line it is a
 //! fraction of that (the build prints its size).
 #![no_std]
+#![cfg_attr(target_arch = "avr", feature(asm_experimental_arch))]
 #![deny(missing_docs, unsafe_code)]
 
 pub mod average;
