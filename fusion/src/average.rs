@@ -23,8 +23,14 @@ impl<S: Scalar> AverageSmoother<S> {
             Some(previous) => (current + previous).map(Scalar::half),
             None => current,
         };
-        self.previous = Some(current);
+        self.record(current);
         smoothed
+    }
+
+    /// Remembers `current` without smoothing it: keeps the history while the
+    /// smoothing is off, so that turning it on is seamless.
+    pub fn record(&mut self, current: Vec3<S>) {
+        self.previous = Some(current);
     }
 }
 

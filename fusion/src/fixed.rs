@@ -352,7 +352,9 @@ mod avr {
     pub(super) fn product(a: u32, b: u32) -> Wide {
         let [a0, a1, a2, a3] = a.to_le_bytes();
         let [b0, b1, b2, b3] = b.to_le_bytes();
-        let mut p = [0u8; 8];
+        // Eight locals, not an array: an array would live in memory.
+        let (mut p0, mut p1, mut p2, mut p3) = (0u8, 0u8, 0u8, 0u8);
+        let (mut p4, mut p5, mut p6, mut p7) = (0u8, 0u8, 0u8, 0u8);
         // SAFETY: register-only arithmetic. `mul` writes r1:r0: r0 is LLVM's
         // scratch register, never live across instructions, and r1, the zero
         // register, is cleared before the end.
@@ -378,16 +380,16 @@ mod avr {
                 "clr r1",
                 a0 = in(reg) a0, a1 = in(reg) a1, a2 = in(reg) a2, a3 = in(reg) a3,
                 b0 = in(reg) b0, b1 = in(reg) b1, b2 = in(reg) b2, b3 = in(reg) b3,
-                p0 = inout(reg) p[0], p1 = inout(reg) p[1], p2 = inout(reg) p[2],
-                p3 = inout(reg) p[3], p4 = inout(reg) p[4], p5 = inout(reg) p[5],
-                p6 = inout(reg) p[6], p7 = inout(reg) p[7],
+                p0 = inout(reg) p0, p1 = inout(reg) p1, p2 = inout(reg) p2,
+                p3 = inout(reg) p3, p4 = inout(reg) p4, p5 = inout(reg) p5,
+                p6 = inout(reg) p6, p7 = inout(reg) p7,
                 zero = out(reg) _,
                 options(pure, nomem, nostack),
             );
         }
         Wide {
-            high: u32::from_le_bytes([p[4], p[5], p[6], p[7]]),
-            low: u32::from_le_bytes([p[0], p[1], p[2], p[3]]),
+            high: u32::from_le_bytes([p4, p5, p6, p7]),
+            low: u32::from_le_bytes([p0, p1, p2, p3]),
         }
     }
 
@@ -425,6 +427,59 @@ mod avr {
             );
         }
         u32::from_le_bytes([l0, l1, l2, l3])
+    }
+
+    /// `(⌊√n⌋, n − ⌊√n⌋²)` for `n` < 2⁶², digit by digit: for each byte of
+    /// `n` from the top, four steps that bring two bits into the remainder
+    /// and try the next root bit (about 1,700 cycles in all, against 6,300
+    /// for LLVM's code).
+    #[inline(always)]
+    pub(super) fn sqrt_remainder(n: Wide) -> (u32, u64) {
+        let mut remainder = [0u8; 5];
+        let mut root = [0u8; 4];
+        let [h3, h2, h1, h0] = n.high.to_be_bytes();
+        let [l3, l2, l1, l0] = n.low.to_be_bytes();
+        for byte in [h3, h2, h1, h0, l3, l2, l1, l0] {
+            let [e0, e1, e2, e3, e4] = &mut remainder;
+            let [r0, r1, r2, r3] = &mut root;
+            // SAFETY: register-only arithmetic and branches to local labels.
+            unsafe {
+                asm!(
+                    "2:",
+                    // remainder = 4·remainder + the next two bits of n
+                    "lsl {b}\nrol {e0}\nrol {e1}\nrol {e2}\nrol {e3}\nrol {e4}",
+                    "lsl {b}\nrol {e0}\nrol {e1}\nrol {e2}\nrol {e3}\nrol {e4}",
+                    // trial = 4·root + 1
+                    "mov {t0}, {r0}\nmov {t1}, {r1}\nmov {t2}, {r2}\nmov {t3}, {r3}\nclr {t4}",
+                    "lsl {t0}\nrol {t1}\nrol {t2}\nrol {t3}\nrol {t4}",
+                    "lsl {t0}\nrol {t1}\nrol {t2}\nrol {t3}\nrol {t4}",
+                    "inc {t0}",
+                    "lsl {r0}\nrol {r1}\nrol {r2}\nrol {r3}",
+                    // remainder ≥ trial: take it off, and the root bit is 1
+                    "cp {e0}, {t0}\ncpc {e1}, {t1}\ncpc {e2}, {t2}\ncpc {e3}, {t3}\ncpc {e4}, {t4}",
+                    "brcs 3f",
+                    "sub {e0}, {t0}\nsbc {e1}, {t1}\nsbc {e2}, {t2}\nsbc {e3}, {t3}\nsbc {e4}, {t4}",
+                    "inc {r0}",
+                    "3:",
+                    "dec {count}",
+                    "brne 2b",
+                    b = inout(reg) byte => _,
+                    e0 = inout(reg) *e0, e1 = inout(reg) *e1, e2 = inout(reg) *e2,
+                    e3 = inout(reg) *e3, e4 = inout(reg) *e4,
+                    r0 = inout(reg) *r0, r1 = inout(reg) *r1, r2 = inout(reg) *r2,
+                    r3 = inout(reg) *r3,
+                    t0 = out(reg) _, t1 = out(reg) _, t2 = out(reg) _, t3 = out(reg) _,
+                    t4 = out(reg) _,
+                    count = inout(reg) 4u8 => _,
+                    options(pure, nomem, nostack),
+                );
+            }
+        }
+        let [e0, e1, e2, e3, e4] = remainder;
+        (
+            u32::from_le_bytes(root),
+            u64::from_le_bytes([e0, e1, e2, e3, e4, 0, 0, 0]),
+        )
     }
 }
 
@@ -553,28 +608,42 @@ fn long_division(n: Wide, d: u32) -> u32 {
     }
 }
 
-/// ⌊√n⌉, the square root rounded to nearest, two bits of `n` per step
-/// (`n` < 2⁶², so the root fits 31 bits).
+/// ⌊√n⌉, the square root rounded to nearest (`n` < 2⁶², so the root fits 31
+/// bits).
 fn rounded_sqrt(n: Wide) -> u32 {
-    let Wide { mut high, mut low } = n;
-    let mut remainder = 0u64;
-    let mut root = 0u32;
-    for _ in 0..32u8 {
-        remainder = (remainder << 2) | u64::from(high >> 30);
-        high = (high << 2) | (low >> 30);
-        low <<= 2;
-        let trial = (u64::from(root) << 2) | 1;
-        root <<= 1;
-        if remainder >= trial {
-            remainder -= trial;
-            root |= 1;
-        }
-    }
+    let (root, remainder) = sqrt_remainder(n);
     // n = root² + remainder; round up when n > (root + ½)², i.e. remainder > root.
     if remainder > u64::from(root) {
         root + 1
     } else {
         root
+    }
+}
+
+/// `(⌊√n⌋, n − ⌊√n⌋²)`, two bits of `n` per step, from the top (on the AVR in
+/// its own code: see `avr::sqrt_remainder`).
+fn sqrt_remainder(n: Wide) -> (u32, u64) {
+    #[cfg(target_arch = "avr")]
+    {
+        avr::sqrt_remainder(n)
+    }
+    #[cfg(not(target_arch = "avr"))]
+    {
+        let Wide { mut high, mut low } = n;
+        let mut remainder = 0u64;
+        let mut root = 0u32;
+        for _ in 0..32u8 {
+            remainder = (remainder << 2) | u64::from(high >> 30);
+            high = (high << 2) | (low >> 30);
+            low <<= 2;
+            let trial = (u64::from(root) << 2) | 1;
+            root <<= 1;
+            if remainder >= trial {
+                remainder -= trial;
+                root |= 1;
+            }
+        }
+        (root, remainder)
     }
 }
 

@@ -31,13 +31,19 @@ impl<S: Scalar, const N: usize> MedianFilter<S, N> {
 
     /// Adds `reading` and returns the per-axis median of the window.
     pub fn filter(&mut self, reading: Vec3<S>) -> Vec3<S> {
-        self.window.write(reading);
+        self.record(reading);
         let values = self.window.as_slice();
         Vec3::new(
             median_of::<S, N>(values, Axis::X),
             median_of::<S, N>(values, Axis::Y),
             median_of::<S, N>(values, Axis::Z),
         )
+    }
+
+    /// Adds `reading` without taking the median: keeps the window full while
+    /// the filter is off, so that turning it on is seamless.
+    pub fn record(&mut self, reading: Vec3<S>) {
+        self.window.write(reading);
     }
 }
 

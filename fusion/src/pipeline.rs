@@ -456,18 +456,21 @@ impl<S: Scalar, const MEDIAN_N: usize> Pipeline<S, MEDIAN_N> {
             (Some(calibration), true) => calibration.apply(sample, self.config.calibrate_accel),
             _ => sample,
         };
-        // The filters see every sample so that switching them on is seamless.
-        let gyro_median = self.gyro_median.filter(sample.gyro_dps);
-        let accel_median = self.accel_median.filter(sample.accel_g);
+        // The filters keep their history while they are off, so that
+        // switching them on is seamless; they only compute while on.
         if self.config.median {
-            sample.gyro_dps = gyro_median;
-            sample.accel_g = accel_median;
+            sample.gyro_dps = self.gyro_median.filter(sample.gyro_dps);
+            sample.accel_g = self.accel_median.filter(sample.accel_g);
+        } else {
+            self.gyro_median.record(sample.gyro_dps);
+            self.accel_median.record(sample.accel_g);
         }
-        let gyro_average = self.gyro_average.smooth(sample.gyro_dps);
-        let accel_average = self.accel_average.smooth(sample.accel_g);
         if self.config.average {
-            sample.gyro_dps = gyro_average;
-            sample.accel_g = accel_average;
+            sample.gyro_dps = self.gyro_average.smooth(sample.gyro_dps);
+            sample.accel_g = self.accel_average.smooth(sample.accel_g);
+        } else {
+            self.gyro_average.record(sample.gyro_dps);
+            self.accel_average.record(sample.accel_g);
         }
         sample
     }

@@ -87,6 +87,27 @@ impl<S: Scalar> Quaternion<S> {
         }
     }
 
+    /// The quaternion brought back to unit norm when it is already within
+    /// 1/32 of it, as after a small rotation: one Newton step,
+    /// `q · (3 − |q|²)/2`, which squares the error and takes neither a square
+    /// root nor a division (a tenth of [`normalized`](Self::normalized)'s
+    /// cost on the AVR). Farther off, [`normalized`](Self::normalized).
+    pub fn renormalized(self) -> Self {
+        let error = S::Fine::ONE - self.norm_squared();
+        // Written so that a NaN error (f32) takes the exact path too.
+        let near_unit = error.abs() <= S::Fine::constant(1.0 / 32.0);
+        if !near_unit {
+            return self.normalized();
+        }
+        let factor = S::Fine::ONE + error.half();
+        Self::new(
+            self.w * factor,
+            self.x * factor,
+            self.y * factor,
+            self.z * factor,
+        )
+    }
+
     /// The vector part `(x, y, z)`.
     pub fn vector(self) -> Vec3<S::Fine> {
         Vec3::new(self.x, self.y, self.z)
@@ -122,14 +143,14 @@ impl<S: Scalar> Quaternion<S> {
         for _ in 0..squarings {
             q = q * q;
         }
-        q.normalized()
+        q.renormalized()
     }
 
     /// This orientation turned by `angle_rad` about body axes (a rotation
     /// vector in the body frame): `q ⊗ exp(angle/2)`. Gyro integration
     /// (thesis 3.2.1) is this with `angle = ω·Δt`.
     pub fn rotated_in_body(self, angle_rad: RotationVector<S>) -> Self {
-        (self * Self::from_rotation_vector(angle_rad)).normalized()
+        (self * Self::from_rotation_vector(angle_rad)).renormalized()
     }
 
     /// Rotates a body-frame vector into the world frame.
