@@ -32,8 +32,9 @@ step "firmware (avr-none, release): lints, build, size"
 avr-size firmware-avr/target/avr-none/release/firmware-avr.elf
 
 step "fixed-point pipeline on the ATmega328P (pipeline-bench): size, no soft-float routine"
-# The ELF that --test chip_pipeline runs in simavr against the host.
-(cd firmware-avr && cargo build --quiet --release --bin pipeline-bench)
+# The ELFs that --test chip_pipeline and --test chip_arithmetic run in simavr
+# against the host.
+(cd firmware-avr && cargo build --quiet --release --bin pipeline-bench --bin arith-check)
 bench_elf=firmware-avr/target/avr-none/release/pipeline-bench.elf
 avr-size "$bench_elf"
 soft_float='(__(add|sub|mul|div|neg)[sd]f3|__(fix|fixuns)[sd]f[sd]i|__float(un)?[sd]i[sd]f|__(eq|ne|lt|le|gt|ge|cmp|unord)[sd]f2|__extendsfdf2|__truncdfsf2|(atan2|atan|sqrt|sin|cos|exp|log)f?)$'

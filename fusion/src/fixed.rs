@@ -291,6 +291,9 @@ impl Wide {
 
     /// The exact product `a · b`: on the AVR from its multiplier (see
     /// `avr::product`), elsewhere from four 16 × 16 → 32-bit products.
+    /// Expanded in place: as a call it saved and restored 18 registers, as
+    /// much work again as the product.
+    #[inline(always)]
     fn product(a: u32, b: u32) -> Self {
         #[cfg(target_arch = "avr")]
         {
@@ -337,7 +340,7 @@ impl Wide {
 /// Hand-written AVR code for the two hot spots of fixed point, the 32 × 32 →
 /// 64-bit product and the 64 / 32-bit division: LLVM builds the product from
 /// four calls of a 32-bit multiply and a page of carries (about 450 cycles;
-/// the 16 byte products written out take about 110), and its division loop
+/// the 16 byte products written out take about 80), and its division loop
 /// is four times slower than the one below. The on-chip tests
 /// (`host-tool --test chip_pipeline`) check both against the portable code.
 #[cfg(target_arch = "avr")]
@@ -346,8 +349,9 @@ mod avr {
     use super::Wide;
     use core::arch::asm;
 
-    /// The exact product `a · b`: every byte product `aᵢ·bⱼ` added at byte
-    /// `i + j`, its carry rippled to the top.
+    /// The exact product `a · b`, column by column: every byte product
+    /// `aᵢ·bⱼ` is added into bytes `i + j` to `i + j + 2`, which is as far as
+    /// the sum of the columns up to `i + j` reaches (it is below 2¹⁹·256ⁱ⁺ʲ).
     #[inline(always)]
     pub(super) fn product(a: u32, b: u32) -> Wide {
         let [a0, a1, a2, a3] = a.to_le_bytes();
@@ -361,25 +365,29 @@ mod avr {
         unsafe {
             asm!(
                 "clr {zero}",
-            "mul {a0}, {b0}\nadd {p0}, r0\nadc {p1}, r1\nadc {p2}, {zero}\nadc {p3}, {zero}\nadc {p4}, {zero}\nadc {p5}, {zero}\nadc {p6}, {zero}\nadc {p7}, {zero}",
-            "mul {a0}, {b1}\nadd {p1}, r0\nadc {p2}, r1\nadc {p3}, {zero}\nadc {p4}, {zero}\nadc {p5}, {zero}\nadc {p6}, {zero}\nadc {p7}, {zero}",
-            "mul {a0}, {b2}\nadd {p2}, r0\nadc {p3}, r1\nadc {p4}, {zero}\nadc {p5}, {zero}\nadc {p6}, {zero}\nadc {p7}, {zero}",
-            "mul {a0}, {b3}\nadd {p3}, r0\nadc {p4}, r1\nadc {p5}, {zero}\nadc {p6}, {zero}\nadc {p7}, {zero}",
-            "mul {a1}, {b0}\nadd {p1}, r0\nadc {p2}, r1\nadc {p3}, {zero}\nadc {p4}, {zero}\nadc {p5}, {zero}\nadc {p6}, {zero}\nadc {p7}, {zero}",
-            "mul {a1}, {b1}\nadd {p2}, r0\nadc {p3}, r1\nadc {p4}, {zero}\nadc {p5}, {zero}\nadc {p6}, {zero}\nadc {p7}, {zero}",
-            "mul {a1}, {b2}\nadd {p3}, r0\nadc {p4}, r1\nadc {p5}, {zero}\nadc {p6}, {zero}\nadc {p7}, {zero}",
-            "mul {a1}, {b3}\nadd {p4}, r0\nadc {p5}, r1\nadc {p6}, {zero}\nadc {p7}, {zero}",
-            "mul {a2}, {b0}\nadd {p2}, r0\nadc {p3}, r1\nadc {p4}, {zero}\nadc {p5}, {zero}\nadc {p6}, {zero}\nadc {p7}, {zero}",
-            "mul {a2}, {b1}\nadd {p3}, r0\nadc {p4}, r1\nadc {p5}, {zero}\nadc {p6}, {zero}\nadc {p7}, {zero}",
-            "mul {a2}, {b2}\nadd {p4}, r0\nadc {p5}, r1\nadc {p6}, {zero}\nadc {p7}, {zero}",
+            "mul {a0}, {b0}\nadd {p0}, r0\nadc {p1}, r1\nadc {p2}, {zero}",
+            "mul {a0}, {b1}\nadd {p1}, r0\nadc {p2}, r1\nadc {p3}, {zero}",
+            "mul {a1}, {b0}\nadd {p1}, r0\nadc {p2}, r1\nadc {p3}, {zero}",
+            "mul {a0}, {b2}\nadd {p2}, r0\nadc {p3}, r1\nadc {p4}, {zero}",
+            "mul {a1}, {b1}\nadd {p2}, r0\nadc {p3}, r1\nadc {p4}, {zero}",
+            "mul {a2}, {b0}\nadd {p2}, r0\nadc {p3}, r1\nadc {p4}, {zero}",
+            "mul {a0}, {b3}\nadd {p3}, r0\nadc {p4}, r1\nadc {p5}, {zero}",
+            "mul {a1}, {b2}\nadd {p3}, r0\nadc {p4}, r1\nadc {p5}, {zero}",
+            "mul {a2}, {b1}\nadd {p3}, r0\nadc {p4}, r1\nadc {p5}, {zero}",
+            "mul {a3}, {b0}\nadd {p3}, r0\nadc {p4}, r1\nadc {p5}, {zero}",
+            "mul {a1}, {b3}\nadd {p4}, r0\nadc {p5}, r1\nadc {p6}, {zero}",
+            "mul {a2}, {b2}\nadd {p4}, r0\nadc {p5}, r1\nadc {p6}, {zero}",
+            "mul {a3}, {b1}\nadd {p4}, r0\nadc {p5}, r1\nadc {p6}, {zero}",
             "mul {a2}, {b3}\nadd {p5}, r0\nadc {p6}, r1\nadc {p7}, {zero}",
-            "mul {a3}, {b0}\nadd {p3}, r0\nadc {p4}, r1\nadc {p5}, {zero}\nadc {p6}, {zero}\nadc {p7}, {zero}",
-            "mul {a3}, {b1}\nadd {p4}, r0\nadc {p5}, r1\nadc {p6}, {zero}\nadc {p7}, {zero}",
             "mul {a3}, {b2}\nadd {p5}, r0\nadc {p6}, r1\nadc {p7}, {zero}",
             "mul {a3}, {b3}\nadd {p6}, r0\nadc {p7}, r1",
                 "clr r1",
-                a0 = in(reg) a0, a1 = in(reg) a1, a2 = in(reg) a2, a3 = in(reg) a3,
-                b0 = in(reg) b0, b1 = in(reg) b1, b2 = in(reg) b2, b3 = in(reg) b3,
+                // Upper registers for the factors: LLVM may pass a constant
+                // zero byte in r1, which the first `mul` overwrites.
+                a0 = in(reg_upper) a0, a1 = in(reg_upper) a1,
+                a2 = in(reg_upper) a2, a3 = in(reg_upper) a3,
+                b0 = in(reg_upper) b0, b1 = in(reg_upper) b1,
+                b2 = in(reg_upper) b2, b3 = in(reg_upper) b3,
                 p0 = inout(reg) p0, p1 = inout(reg) p1, p2 = inout(reg) p2,
                 p3 = inout(reg) p3, p4 = inout(reg) p4, p5 = inout(reg) p5,
                 p6 = inout(reg) p6, p7 = inout(reg) p7,

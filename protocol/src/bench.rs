@@ -15,7 +15,7 @@
 //! | status (chip → host) | `0x58`, static RAM u16, peak stack u16 (bytes) |
 
 use crate::frame::{flags, Estimator};
-use fusion::{EulerAngles, PipelineConfig, PipelineOutput, Vec3, I12F20};
+use fusion::{EulerAngles, PipelineConfig, PipelineOutput, Scalar, Vec3, I12F20, I3F29};
 
 /// Type byte: configure a new pipeline.
 pub const CONFIGURE: u8 = 0xC1;
@@ -156,6 +156,47 @@ pub fn decode_sample(body: &[u8; SAMPLE_LEN - 1]) -> (u32, [u8; fusion::RawSampl
     let mut burst = [0u8; fusion::RawSample::BURST_LEN];
     burst.copy_from_slice(&body[4..]);
     (t_us, burst)
+}
+
+/// A digest of the fixed-point primitives over `count` inputs (the edges of
+/// the `i32` range, then pseudo-random words of every magnitude): products
+/// in both formats, quotients, square roots, `atan2`, `f32` conversions and
+/// seconds to microseconds, each folded into one word. On the AVR these run
+/// hand-written code; the chip's digest (firmware-avr's `arith-check`) must
+/// equal the host's, which runs the portable code.
+pub fn arithmetic_digest(count: u16) -> [u32; 7] {
+    const EDGES: [i32; 8] = [0, 1, -1, 2, i32::MAX, i32::MIN, i32::MIN + 1, 0x8000];
+    let mut state = 0x2545_f491u32;
+    let mut random = move || {
+        state ^= state << 13;
+        state ^= state >> 17;
+        state ^= state << 5;
+        state
+    };
+    let mut digest = [0u32; 7];
+    for i in 0..count {
+        let (x, y) = (random(), random());
+        let (a, b) = match EDGES.get(usize::from(i)) {
+            Some(&edge) => (edge, EDGES[(usize::from(i) + 3) % EDGES.len()]),
+            // Both magnitudes vary, so small words are covered as well as large.
+            None => ((x as i32) >> (y >> 27), (y as i32) >> (x >> 27)),
+        };
+        let (coarse_a, coarse_b) = (I12F20::from_raw(a), I12F20::from_raw(b));
+        let (fine_a, fine_b) = (I3F29::from_raw(a), I3F29::from_raw(b));
+        let words = [
+            (coarse_a * coarse_b).raw(),
+            (fine_a * fine_b).raw(),
+            (coarse_a / coarse_b).raw(),
+            coarse_a.sqrt().raw() ^ fine_a.sqrt().raw(),
+            fine_a.atan2(fine_b).raw(),
+            I12F20::from_f32(f32::from_bits(x)).raw(),
+            fusion::fixed::micros_from_seconds(f32::from_bits(0x3000_0000 + (y >> 4))) as i32,
+        ];
+        for (sum, word) in digest.iter_mut().zip(words) {
+            *sum = sum.wrapping_mul(31).wrapping_add(word as u32);
+        }
+    }
+    digest
 }
 
 #[cfg(test)]
