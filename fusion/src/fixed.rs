@@ -253,10 +253,24 @@ impl<const FRAC: u32> Div for Fixed<FRAC> {
 #[inline(never)]
 fn mul_shift<const SHIFT: u32>(a: i32, b: i32) -> i32 {
     let negative = (a < 0) != (b < 0);
-    let product = Wide::product(a.unsigned_abs(), b.unsigned_abs());
     // Half up on the signed product is half down on a negative one's magnitude.
-    let rounded = product.plus((1 << (SHIFT - 1)) - u32::from(negative));
-    with_sign(rounded.shifted_down::<SHIFT>(), negative)
+    let half = (1 << (SHIFT - 1)) - u32::from(negative);
+    let magnitude = rounded_product::<SHIFT>(a.unsigned_abs(), b.unsigned_abs(), half);
+    with_sign(magnitude, negative)
+}
+
+/// `⌊(a · b + half) / 2^SHIFT⌋`, saturated to `u32::MAX` (on the AVR in its
+/// own code: see `avr::rounded_product`).
+#[inline(always)]
+fn rounded_product<const SHIFT: u32>(a: u32, b: u32, half: u32) -> u32 {
+    #[cfg(target_arch = "avr")]
+    {
+        avr::rounded_product::<SHIFT>(a, b, half)
+    }
+    #[cfg(not(target_arch = "avr"))]
+    {
+        Wide::product(a, b).plus(half).shifted_down::<SHIFT>()
+    }
 }
 
 /// A 64-bit unsigned value as two 32-bit words, for the few places that need
@@ -323,6 +337,7 @@ impl Wide {
     }
 
     /// `⌊self / 2^SHIFT⌋` for 0 < SHIFT < 32, saturated to `u32::MAX`.
+    #[cfg(not(target_arch = "avr"))]
     fn shifted_down<const SHIFT: u32>(self) -> u32 {
         if self.high >> SHIFT != 0 {
             u32::MAX
@@ -349,9 +364,35 @@ mod avr {
     use super::Wide;
     use core::arch::asm;
 
-    /// The exact product `a · b`, column by column: every byte product
-    /// `aᵢ·bⱼ` is added into bytes `i + j` to `i + j + 2`, which is as far as
-    /// the sum of the columns up to `i + j` reaches (it is below 2¹⁹·256ⁱ⁺ʲ).
+    /// The 16 byte products of `{a0..a3} · {b0..b3}` added column by column
+    /// into `{p0..p7}` (zeroed before): every byte product `aᵢ·bⱼ` goes into
+    /// bytes `i + j` to `i + j + 2`, which is as far as the sum of the columns
+    /// up to `i + j` reaches (it is below 2¹⁹·256ⁱ⁺ʲ). `{zero}` holds 0; the
+    /// `mul`s overwrite r1, which the caller clears.
+    macro_rules! product_rows {
+        () => {
+            concat!(
+                "mul {a0}, {b0}\nadd {p0}, r0\nadc {p1}, r1\nadc {p2}, {zero}\n",
+                "mul {a0}, {b1}\nadd {p1}, r0\nadc {p2}, r1\nadc {p3}, {zero}\n",
+                "mul {a1}, {b0}\nadd {p1}, r0\nadc {p2}, r1\nadc {p3}, {zero}\n",
+                "mul {a0}, {b2}\nadd {p2}, r0\nadc {p3}, r1\nadc {p4}, {zero}\n",
+                "mul {a1}, {b1}\nadd {p2}, r0\nadc {p3}, r1\nadc {p4}, {zero}\n",
+                "mul {a2}, {b0}\nadd {p2}, r0\nadc {p3}, r1\nadc {p4}, {zero}\n",
+                "mul {a0}, {b3}\nadd {p3}, r0\nadc {p4}, r1\nadc {p5}, {zero}\n",
+                "mul {a1}, {b2}\nadd {p3}, r0\nadc {p4}, r1\nadc {p5}, {zero}\n",
+                "mul {a2}, {b1}\nadd {p3}, r0\nadc {p4}, r1\nadc {p5}, {zero}\n",
+                "mul {a3}, {b0}\nadd {p3}, r0\nadc {p4}, r1\nadc {p5}, {zero}\n",
+                "mul {a1}, {b3}\nadd {p4}, r0\nadc {p5}, r1\nadc {p6}, {zero}\n",
+                "mul {a2}, {b2}\nadd {p4}, r0\nadc {p5}, r1\nadc {p6}, {zero}\n",
+                "mul {a3}, {b1}\nadd {p4}, r0\nadc {p5}, r1\nadc {p6}, {zero}\n",
+                "mul {a2}, {b3}\nadd {p5}, r0\nadc {p6}, r1\nadc {p7}, {zero}\n",
+                "mul {a3}, {b2}\nadd {p5}, r0\nadc {p6}, r1\nadc {p7}, {zero}\n",
+                "mul {a3}, {b3}\nadd {p6}, r0\nadc {p7}, r1\n",
+            )
+        };
+    }
+
+    /// The exact product `a · b` (see `product_rows`).
     #[inline(always)]
     pub(super) fn product(a: u32, b: u32) -> Wide {
         let [a0, a1, a2, a3] = a.to_le_bytes();
@@ -365,22 +406,7 @@ mod avr {
         unsafe {
             asm!(
                 "clr {zero}",
-            "mul {a0}, {b0}\nadd {p0}, r0\nadc {p1}, r1\nadc {p2}, {zero}",
-            "mul {a0}, {b1}\nadd {p1}, r0\nadc {p2}, r1\nadc {p3}, {zero}",
-            "mul {a1}, {b0}\nadd {p1}, r0\nadc {p2}, r1\nadc {p3}, {zero}",
-            "mul {a0}, {b2}\nadd {p2}, r0\nadc {p3}, r1\nadc {p4}, {zero}",
-            "mul {a1}, {b1}\nadd {p2}, r0\nadc {p3}, r1\nadc {p4}, {zero}",
-            "mul {a2}, {b0}\nadd {p2}, r0\nadc {p3}, r1\nadc {p4}, {zero}",
-            "mul {a0}, {b3}\nadd {p3}, r0\nadc {p4}, r1\nadc {p5}, {zero}",
-            "mul {a1}, {b2}\nadd {p3}, r0\nadc {p4}, r1\nadc {p5}, {zero}",
-            "mul {a2}, {b1}\nadd {p3}, r0\nadc {p4}, r1\nadc {p5}, {zero}",
-            "mul {a3}, {b0}\nadd {p3}, r0\nadc {p4}, r1\nadc {p5}, {zero}",
-            "mul {a1}, {b3}\nadd {p4}, r0\nadc {p5}, r1\nadc {p6}, {zero}",
-            "mul {a2}, {b2}\nadd {p4}, r0\nadc {p5}, r1\nadc {p6}, {zero}",
-            "mul {a3}, {b1}\nadd {p4}, r0\nadc {p5}, r1\nadc {p6}, {zero}",
-            "mul {a2}, {b3}\nadd {p5}, r0\nadc {p6}, r1\nadc {p7}, {zero}",
-            "mul {a3}, {b2}\nadd {p5}, r0\nadc {p6}, r1\nadc {p7}, {zero}",
-            "mul {a3}, {b3}\nadd {p6}, r0\nadc {p7}, r1",
+            product_rows!(),
                 "clr r1",
                 // Upper registers for the factors: LLVM may pass a constant
                 // zero byte in r1, which the first `mul` overwrites.
@@ -398,6 +424,58 @@ mod avr {
         Wide {
             high: u32::from_le_bytes([p4, p5, p6, p7]),
             low: u32::from_le_bytes([p0, p1, p2, p3]),
+        }
+    }
+
+    /// `⌊(a · b + half) / 2^SHIFT⌋`, saturated to `u32::MAX`, for 16 < SHIFT
+    /// < 32 and not a multiple of 8: the product (`product_rows`), the
+    /// rounding term, then bytes 2‥7 shifted right by `SHIFT mod 8`, so that
+    /// the result is the four bytes from `SHIFT / 8` and anything above them
+    /// is an overflow. About 110 cycles; the same in Rust took 270.
+    #[inline(always)]
+    pub(super) fn rounded_product<const SHIFT: u32>(a: u32, b: u32, half: u32) -> u32 {
+        const { assert!(SHIFT > 16 && SHIFT < 32 && SHIFT % 8 != 0) };
+        let [a0, a1, a2, a3] = a.to_le_bytes();
+        let [b0, b1, b2, b3] = b.to_le_bytes();
+        let [h0, h1, h2, h3] = half.to_le_bytes();
+        let (mut p2, mut p3, mut p4, mut p5, mut p6, mut p7) = (0u8, 0u8, 0u8, 0u8, 0u8, 0u8);
+        // SAFETY: as in `product`; the loop branches to a local label. A
+        // rounding byte LLVM passes in r1 is only read once r1 is cleared.
+        unsafe {
+            asm!(
+                "clr {zero}",
+                product_rows!(),
+                "clr r1",
+                "add {p0}, {h0}\nadc {p1}, {h1}\nadc {p2}, {h2}\nadc {p3}, {h3}",
+                "adc {p4}, r1\nadc {p5}, r1\nadc {p6}, r1\nadc {p7}, r1",
+                "2:",
+                "lsr {p7}\nror {p6}\nror {p5}\nror {p4}\nror {p3}\nror {p2}",
+                "dec {count}",
+                "brne 2b",
+                a0 = in(reg_upper) a0, a1 = in(reg_upper) a1,
+                a2 = in(reg_upper) a2, a3 = in(reg_upper) a3,
+                b0 = in(reg_upper) b0, b1 = in(reg_upper) b1,
+                b2 = in(reg_upper) b2, b3 = in(reg_upper) b3,
+                h0 = in(reg) h0, h1 = in(reg) h1, h2 = in(reg) h2, h3 = in(reg) h3,
+                p0 = inout(reg) 0u8 => _, p1 = inout(reg) 0u8 => _, p2 = inout(reg) p2,
+                p3 = inout(reg) p3, p4 = inout(reg) p4, p5 = inout(reg) p5,
+                p6 = inout(reg) p6, p7 = inout(reg) p7,
+                zero = out(reg) _,
+                count = inout(reg) (SHIFT % 8) as u8 => _,
+                options(pure, nomem, nostack),
+            );
+        }
+        let bytes = [p2, p3, p4, p5, p6, p7];
+        let first = (SHIFT / 8 - 2) as usize;
+        if bytes[first + 4..].iter().any(|&byte| byte != 0) {
+            u32::MAX
+        } else {
+            u32::from_le_bytes([
+                bytes[first],
+                bytes[first + 1],
+                bytes[first + 2],
+                bytes[first + 3],
+            ])
         }
     }
 

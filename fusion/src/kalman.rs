@@ -148,10 +148,14 @@ impl<S: Scalar> AngleBiasKalman<S> {
             return S::ZERO;
         }
         let beta = attenuation;
-        let k0 = p00 / s * beta; // 2.10, for R′
-        let relative_r = r_measure * beta / (s - p00 * beta); // R / R′
-        let bias_weight = relative_r * relative_r;
-        let k1 = p10 / s * beta * bias_weight;
+        let (k0, k1, bias_weight) = if beta == S::ONE {
+            // Not gated: R′ = R, so the weight is 1 (and the work is a third).
+            (p00 / s, p10 / s, S::ONE)
+        } else {
+            let relative_r = r_measure * beta / (s - p00 * beta); // R / R′
+            let bias_weight = relative_r * relative_r;
+            (p00 / s * beta, p10 / s * beta * bias_weight, bias_weight) // 2.10, for R′
+        };
         let angle_correction = k0 * innovation_deg; // 2.11
         self.angle_deg += angle_correction;
         self.bias_dps += k1 * innovation_deg;
