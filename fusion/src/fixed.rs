@@ -250,26 +250,33 @@ impl<const FRAC: u32> Div for Fixed<FRAC> {
 /// a 64-bit multiply and shift expanded in place (which on the AVR would not
 /// fit the flash). In 32-bit words throughout: the AVR shifts a 64-bit value
 /// one bit per step, 20 steps of 8 bytes for a product in `I12F20`.
-#[inline(never)]
+#[cfg_attr(target_arch = "avr", inline(always))]
+#[cfg_attr(not(target_arch = "avr"), inline(never))]
 fn mul_shift<const SHIFT: u32>(a: i32, b: i32) -> i32 {
-    let negative = (a < 0) != (b < 0);
-    // Half up on the signed product is half down on a negative one's magnitude.
-    let half = (1 << (SHIFT - 1)) - u32::from(negative);
-    let magnitude = rounded_product::<SHIFT>(a.unsigned_abs(), b.unsigned_abs(), half);
-    with_sign(magnitude, negative)
-}
-
-/// `⌊(a · b + half) / 2^SHIFT⌋`, saturated to `u32::MAX` (on the AVR in its
-/// own code: see `avr::rounded_product`).
-#[inline(always)]
-fn rounded_product<const SHIFT: u32>(a: u32, b: u32, half: u32) -> u32 {
     #[cfg(target_arch = "avr")]
     {
-        avr::rounded_product::<SHIFT>(a, b, half)
+        // On the AVR each call goes straight to its hand-written function.
+        const {
+            assert!(
+                SHIFT == 20 || SHIFT == 29,
+                "AVR products exist for 2^-20 and 2^-29"
+            )
+        };
+        if SHIFT == 20 {
+            avr::mul_shift_20(a, b)
+        } else {
+            avr::mul_shift_29(a, b)
+        }
     }
     #[cfg(not(target_arch = "avr"))]
     {
-        Wide::product(a, b).plus(half).shifted_down::<SHIFT>()
+        let negative = (a < 0) != (b < 0);
+        // Half up on the signed product is half down on a negative one's magnitude.
+        let half = (1 << (SHIFT - 1)) - u32::from(negative);
+        let magnitude = Wide::product(a.unsigned_abs(), b.unsigned_abs())
+            .plus(half)
+            .shifted_down::<SHIFT>();
+        with_sign(magnitude, negative)
     }
 }
 
@@ -364,30 +371,243 @@ mod avr {
     use super::Wide;
     use core::arch::asm;
 
-    /// The 16 byte products of `{a0..a3} · {b0..b3}` added column by column
-    /// into `{p0..p7}` (zeroed before): every byte product `aᵢ·bⱼ` goes into
-    /// bytes `i + j` to `i + j + 2`, which is as far as the sum of the columns
-    /// up to `i + j` reaches (it is below 2¹⁹·256ⁱ⁺ʲ). `{zero}` holds 0; the
-    /// `mul`s overwrite r1, which the caller clears.
+    /// The 16 byte products of `a0‥a3 · b0‥b3` (register names) added column
+    /// by column into `p0‥p7` (zeroed before): every byte product `aᵢ·bⱼ`
+    /// goes into bytes `i + j` to `i + j + 2`, which is as far as the sum of
+    /// the columns up to `i + j` reaches (it is below 2¹⁹·256ⁱ⁺ʲ). `zero`
+    /// holds 0; the `mul`s overwrite r1, which the caller clears.
     macro_rules! product_rows {
-        () => {
+        ($a0:literal, $a1:literal, $a2:literal, $a3:literal, $b0:literal, $b1:literal, $b2:literal, $b3:literal, $p0:literal, $p1:literal, $p2:literal, $p3:literal, $p4:literal, $p5:literal, $p6:literal, $p7:literal, $zero:literal) => {
             concat!(
-                "mul {a0}, {b0}\nadd {p0}, r0\nadc {p1}, r1\nadc {p2}, {zero}\n",
-                "mul {a0}, {b1}\nadd {p1}, r0\nadc {p2}, r1\nadc {p3}, {zero}\n",
-                "mul {a1}, {b0}\nadd {p1}, r0\nadc {p2}, r1\nadc {p3}, {zero}\n",
-                "mul {a0}, {b2}\nadd {p2}, r0\nadc {p3}, r1\nadc {p4}, {zero}\n",
-                "mul {a1}, {b1}\nadd {p2}, r0\nadc {p3}, r1\nadc {p4}, {zero}\n",
-                "mul {a2}, {b0}\nadd {p2}, r0\nadc {p3}, r1\nadc {p4}, {zero}\n",
-                "mul {a0}, {b3}\nadd {p3}, r0\nadc {p4}, r1\nadc {p5}, {zero}\n",
-                "mul {a1}, {b2}\nadd {p3}, r0\nadc {p4}, r1\nadc {p5}, {zero}\n",
-                "mul {a2}, {b1}\nadd {p3}, r0\nadc {p4}, r1\nadc {p5}, {zero}\n",
-                "mul {a3}, {b0}\nadd {p3}, r0\nadc {p4}, r1\nadc {p5}, {zero}\n",
-                "mul {a1}, {b3}\nadd {p4}, r0\nadc {p5}, r1\nadc {p6}, {zero}\n",
-                "mul {a2}, {b2}\nadd {p4}, r0\nadc {p5}, r1\nadc {p6}, {zero}\n",
-                "mul {a3}, {b1}\nadd {p4}, r0\nadc {p5}, r1\nadc {p6}, {zero}\n",
-                "mul {a2}, {b3}\nadd {p5}, r0\nadc {p6}, r1\nadc {p7}, {zero}\n",
-                "mul {a3}, {b2}\nadd {p5}, r0\nadc {p6}, r1\nadc {p7}, {zero}\n",
-                "mul {a3}, {b3}\nadd {p6}, r0\nadc {p7}, r1\n",
+                "mul ",
+                $a0,
+                ", ",
+                $b0,
+                "\nadd ",
+                $p0,
+                ", r0\nadc ",
+                $p1,
+                ", r1\n",
+                "adc ",
+                $p2,
+                ", ",
+                $zero,
+                "\n",
+                "mul ",
+                $a0,
+                ", ",
+                $b1,
+                "\nadd ",
+                $p1,
+                ", r0\nadc ",
+                $p2,
+                ", r1\n",
+                "adc ",
+                $p3,
+                ", ",
+                $zero,
+                "\n",
+                "mul ",
+                $a1,
+                ", ",
+                $b0,
+                "\nadd ",
+                $p1,
+                ", r0\nadc ",
+                $p2,
+                ", r1\n",
+                "adc ",
+                $p3,
+                ", ",
+                $zero,
+                "\n",
+                "mul ",
+                $a0,
+                ", ",
+                $b2,
+                "\nadd ",
+                $p2,
+                ", r0\nadc ",
+                $p3,
+                ", r1\n",
+                "adc ",
+                $p4,
+                ", ",
+                $zero,
+                "\n",
+                "mul ",
+                $a1,
+                ", ",
+                $b1,
+                "\nadd ",
+                $p2,
+                ", r0\nadc ",
+                $p3,
+                ", r1\n",
+                "adc ",
+                $p4,
+                ", ",
+                $zero,
+                "\n",
+                "mul ",
+                $a2,
+                ", ",
+                $b0,
+                "\nadd ",
+                $p2,
+                ", r0\nadc ",
+                $p3,
+                ", r1\n",
+                "adc ",
+                $p4,
+                ", ",
+                $zero,
+                "\n",
+                "mul ",
+                $a0,
+                ", ",
+                $b3,
+                "\nadd ",
+                $p3,
+                ", r0\nadc ",
+                $p4,
+                ", r1\n",
+                "adc ",
+                $p5,
+                ", ",
+                $zero,
+                "\n",
+                "mul ",
+                $a1,
+                ", ",
+                $b2,
+                "\nadd ",
+                $p3,
+                ", r0\nadc ",
+                $p4,
+                ", r1\n",
+                "adc ",
+                $p5,
+                ", ",
+                $zero,
+                "\n",
+                "mul ",
+                $a2,
+                ", ",
+                $b1,
+                "\nadd ",
+                $p3,
+                ", r0\nadc ",
+                $p4,
+                ", r1\n",
+                "adc ",
+                $p5,
+                ", ",
+                $zero,
+                "\n",
+                "mul ",
+                $a3,
+                ", ",
+                $b0,
+                "\nadd ",
+                $p3,
+                ", r0\nadc ",
+                $p4,
+                ", r1\n",
+                "adc ",
+                $p5,
+                ", ",
+                $zero,
+                "\n",
+                "mul ",
+                $a1,
+                ", ",
+                $b3,
+                "\nadd ",
+                $p4,
+                ", r0\nadc ",
+                $p5,
+                ", r1\n",
+                "adc ",
+                $p6,
+                ", ",
+                $zero,
+                "\n",
+                "mul ",
+                $a2,
+                ", ",
+                $b2,
+                "\nadd ",
+                $p4,
+                ", r0\nadc ",
+                $p5,
+                ", r1\n",
+                "adc ",
+                $p6,
+                ", ",
+                $zero,
+                "\n",
+                "mul ",
+                $a3,
+                ", ",
+                $b1,
+                "\nadd ",
+                $p4,
+                ", r0\nadc ",
+                $p5,
+                ", r1\n",
+                "adc ",
+                $p6,
+                ", ",
+                $zero,
+                "\n",
+                "mul ",
+                $a2,
+                ", ",
+                $b3,
+                "\nadd ",
+                $p5,
+                ", r0\nadc ",
+                $p6,
+                ", r1\n",
+                "adc ",
+                $p7,
+                ", ",
+                $zero,
+                "\n",
+                "mul ",
+                $a3,
+                ", ",
+                $b2,
+                "\nadd ",
+                $p5,
+                ", r0\nadc ",
+                $p6,
+                ", r1\n",
+                "adc ",
+                $p7,
+                ", ",
+                $zero,
+                "\n",
+                "mul ",
+                $a3,
+                ", ",
+                $b3,
+                "\nadd ",
+                $p6,
+                ", r0\nadc ",
+                $p7,
+                ", r1\n",
+            )
+        };
+    }
+
+    /// [`product_rows`] on the operands of an `asm!` block.
+    macro_rules! product_rows_on_operands {
+        () => {
+            product_rows!(
+                "{a0}", "{a1}", "{a2}", "{a3}", "{b0}", "{b1}", "{b2}", "{b3}", "{p0}", "{p1}",
+                "{p2}", "{p3}", "{p4}", "{p5}", "{p6}", "{p7}", "{zero}"
             )
         };
     }
@@ -406,7 +626,7 @@ mod avr {
         unsafe {
             asm!(
                 "clr {zero}",
-            product_rows!(),
+                product_rows_on_operands!(),
                 "clr r1",
                 // Upper registers for the factors: LLVM may pass a constant
                 // zero byte in r1, which the first `mul` overwrites.
@@ -427,57 +647,106 @@ mod avr {
         }
     }
 
-    /// `⌊(a · b + half) / 2^SHIFT⌋`, saturated to `u32::MAX`, for 16 < SHIFT
-    /// < 32 and not a multiple of 8: the product (`product_rows`), the
-    /// rounding term, then bytes 2‥7 shifted right by `SHIFT mod 8`, so that
-    /// the result is the four bytes from `SHIFT / 8` and anything above them
-    /// is an overflow. About 110 cycles; the same in Rust took 270.
-    #[inline(always)]
-    pub(super) fn rounded_product<const SHIFT: u32>(a: u32, b: u32, half: u32) -> u32 {
-        const { assert!(SHIFT > 16 && SHIFT < 32 && SHIFT % 8 != 0) };
-        let [a0, a1, a2, a3] = a.to_le_bytes();
-        let [b0, b1, b2, b3] = b.to_le_bytes();
-        let [h0, h1, h2, h3] = half.to_le_bytes();
-        let (mut p2, mut p3, mut p4, mut p5, mut p6, mut p7) = (0u8, 0u8, 0u8, 0u8, 0u8, 0u8);
-        // SAFETY: as in `product`; the loop branches to a local label. A
-        // rounding byte LLVM passes in r1 is only read once r1 is cleared.
-        unsafe {
-            asm!(
-                "clr {zero}",
-                product_rows!(),
-                "clr r1",
-                "add {p0}, {h0}\nadc {p1}, {h1}\nadc {p2}, {h2}\nadc {p3}, {h3}",
-                "adc {p4}, r1\nadc {p5}, r1\nadc {p6}, r1\nadc {p7}, r1",
-                "2:",
-                "lsr {p7}\nror {p6}\nror {p5}\nror {p4}\nror {p3}\nror {p2}",
-                "dec {count}",
-                "brne 2b",
-                a0 = in(reg_upper) a0, a1 = in(reg_upper) a1,
-                a2 = in(reg_upper) a2, a3 = in(reg_upper) a3,
-                b0 = in(reg_upper) b0, b1 = in(reg_upper) b1,
-                b2 = in(reg_upper) b2, b3 = in(reg_upper) b3,
-                h0 = in(reg) h0, h1 = in(reg) h1, h2 = in(reg) h2, h3 = in(reg) h3,
-                p0 = inout(reg) 0u8 => _, p1 = inout(reg) 0u8 => _, p2 = inout(reg) p2,
-                p3 = inout(reg) p3, p4 = inout(reg) p4, p5 = inout(reg) p5,
-                p6 = inout(reg) p6, p7 = inout(reg) p7,
-                zero = out(reg) _,
-                count = inout(reg) (SHIFT % 8) as u8 => _,
-                options(pure, nomem, nostack),
-            );
-        }
-        let bytes = [p2, p3, p4, p5, p6, p7];
-        let first = (SHIFT / 8 - 2) as usize;
-        if bytes[first + 4..].iter().any(|&byte| byte != 0) {
-            u32::MAX
-        } else {
-            u32::from_le_bytes([
-                bytes[first],
-                bytes[first + 1],
-                bytes[first + 2],
-                bytes[first + 3],
-            ])
-        }
+    /// `a · b · 2^−SHIFT` rounded half up and saturated, as `super::mul_shift`,
+    /// for SHIFT 20 and 29: one function each whose asm takes its factors
+    /// where the C calling convention puts them (a in r22‥r25, b in r18‥r21,
+    /// the result back in r22‥r25), so that there is no glue around the
+    /// arithmetic. It uses r12‥r17 (saved by the prologue), takes the
+    /// magnitudes of the factors, multiplies them
+    /// (`product_rows` into r26, r27, r30, r12‥r16, r17 holding zero), adds
+    /// the rounding term 2^(SHIFT−1), less one for a negative product, shifts
+    /// bytes 2‥7 right by SHIFT mod 8, and then saturates and applies the
+    /// sign (kept in bit 7 of r31).
+    macro_rules! mul_shift_function {
+        ($name:ident, half: $half:literal, shift_bits: $bits:literal,
+         result: $result:literal, overflow: $overflow:literal) => {
+            #[inline(never)]
+            pub(super) fn $name(a: i32, b: i32) -> i32 {
+                let [a0, a1, a2, a3] = a.to_le_bytes();
+                let [b0, b1, b2, b3] = b.to_le_bytes();
+                let (r0, r1, r2, r3): (u8, u8, u8, u8);
+                // SAFETY: register-only arithmetic and branches to local
+                // labels; every register it writes is declared, and r1 is
+                // cleared after the `mul`s.
+                unsafe {
+                    asm!(
+                    // sign of the product, then the magnitudes of a and b
+                    "mov r31, r25\neor r31, r21",
+                    "sbrs r25, 7\nrjmp 1f",
+                    "com r25\ncom r24\ncom r23\nneg r22\nsbci r23, 0xff\nsbci r24, 0xff\nsbci r25, 0xff",
+                    "1:",
+                    "sbrs r21, 7\nrjmp 2f",
+                    "com r21\ncom r20\ncom r19\nneg r18\nsbci r19, 0xff\nsbci r20, 0xff\nsbci r21, 0xff",
+                    "2:",
+                    "clr r26\nclr r27\nclr r30\nclr r12\nclr r13\nclr r14\nclr r15\nclr r16\nclr r17",
+                    product_rows!(
+                        "r22", "r23", "r24", "r25", "r18", "r19", "r20", "r21",
+                        "r26", "r27", "r30", "r12", "r13", "r14", "r15", "r16", "r17"
+                    ),
+                    "clr r1",
+                    // + 2^(SHIFT−1), − 1 for a negative product
+                    $half,
+                    "sbrs r31, 7\nrjmp 3f",
+                    "subi r18, 1\nsbci r19, 0\nsbci r20, 0\nsbci r21, 0",
+                    "3:",
+                    "add r26, r18\nadc r27, r19\nadc r30, r20\nadc r12, r21",
+                    "adc r13, r1\nadc r14, r1\nadc r15, r1\nadc r16, r1",
+                    // bytes 2‥7 (r30, r12‥r16) >> SHIFT mod 8
+                    $bits,
+                    "4:",
+                    "lsr r16\nror r15\nror r14\nror r13\nror r12\nror r30",
+                    "dec r22\nbrne 4b",
+                    // anything above the four result bytes is an overflow
+                    $overflow,
+                    "brne 5f",
+                    $result,
+                    "rjmp 6f",
+                    "5:",
+                    "ldi r22, 0xff\nldi r23, 0xff\nldi r24, 0xff\nldi r25, 0xff",
+                    "6:",
+                    "sbrc r31, 7\nrjmp 7f",
+                    // positive: a magnitude of 2³¹ or more saturates to i32::MAX
+                    "sbrs r25, 7\nrjmp 9f",
+                    "ldi r25, 0x7f\nldi r24, 0xff\nldi r23, 0xff\nldi r22, 0xff",
+                    "rjmp 9f",
+                    "7:",
+                    // negative: −magnitude; beyond 2³¹ it comes out positive
+                    // and non-zero, and saturates to i32::MIN
+                    "com r25\ncom r24\ncom r23\nneg r22\nsbci r23, 0xff\nsbci r24, 0xff\nsbci r25, 0xff",
+                    "sbrc r25, 7\nrjmp 9f",
+                    "mov r0, r22\nor r0, r23\nor r0, r24\nor r0, r25",
+                    "breq 9f",
+                    "ldi r25, 0x80\nclr r24\nclr r23\nclr r22",
+                    "9:",
+                    inout("r22") a0 => r0, inout("r23") a1 => r1,
+                    inout("r24") a2 => r2, inout("r25") a3 => r3,
+                    inout("r18") b0 => _, inout("r19") b1 => _,
+                    inout("r20") b2 => _, inout("r21") b3 => _,
+                    out("r12") _, out("r13") _, out("r14") _, out("r15") _,
+                    out("r16") _, out("r17") _, out("r26") _, out("r27") _,
+                    out("r30") _, out("r31") _,
+                    options(pure, nomem, nostack),
+                    );
+                }
+                i32::from_le_bytes([r0, r1, r2, r3])
+            }
+        };
     }
+
+    mul_shift_function!(
+        mul_shift_20,
+        half: "ldi r18, 0x00\nldi r19, 0x00\nldi r20, 0x08\nldi r21, 0x00",
+        shift_bits: "ldi r22, 4",
+        result: "mov r22, r30\nmov r23, r12\nmov r24, r13\nmov r25, r14",
+        overflow: "mov r0, r15\nor r0, r16"
+    );
+    mul_shift_function!(
+        mul_shift_29,
+        half: "ldi r18, 0x00\nldi r19, 0x00\nldi r20, 0x00\nldi r21, 0x10",
+        shift_bits: "ldi r22, 5",
+        result: "movw r22, r12\nmovw r24, r14",
+        overflow: "tst r16"
+    );
 
     /// `⌊n / d⌋` for `n.high < d`: 32 steps of shift, compare and subtract
     /// on the bytes (about 600 cycles; LLVM's code for the same loop takes
