@@ -122,10 +122,12 @@ impl<S: Scalar> AngleBiasKalman<S> {
     /// another path. A gate of zero turns this off.
     #[inline(never)]
     pub fn correct_robust(&mut self, innovation_deg: S, r_measure: S, gate: S) -> S {
-        // σ² = S / scale, in deg². The squares are compared first, so the
-        // square root is only taken for a gated innovation; a square that
-        // saturates (beyond 45° in fixed point) still compares right.
-        let variance = (self.covariance[0][0] + r_measure) / S::constant(COVARIANCE_SCALE);
+        // σ² = S / scale, in deg², as a product with the exact reciprocal
+        // (the same value as the quotient for a variance, never negative, and
+        // no division). The squares are compared first, so the square root is
+        // only taken for a gated innovation; a square that saturates (beyond
+        // 45° in fixed point) still compares right.
+        let variance = (self.covariance[0][0] + r_measure) * S::constant(1.0 / COVARIANCE_SCALE);
         let limit_squared = gate * gate * variance;
         if gate > S::ZERO && innovation_deg * innovation_deg > limit_squared {
             let ratio = gate * variance.sqrt() / innovation_deg.abs();
