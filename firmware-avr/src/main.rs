@@ -18,24 +18,9 @@ mod drivers;
 fn main() -> ! {
     drivers::stack::paint();
     let Some(board) = board::Board::take() else {
-        halt()
+        drivers::halt::halt()
     };
     // SAFETY: every interrupt handler and the state it shares are set up.
     unsafe { avr_device::interrupt::enable() };
     app::App::new(board).run()
-}
-
-/// Stops the CPU in a tight loop (the watchdog then resets it).
-fn halt() -> ! {
-    loop {
-        avr_device::asm::nop();
-    }
-}
-
-/// No panic is reachable on data; if one happens anyway, stop and let the
-/// watchdog reset the chip. Reading `PanicInfo` would pull formatting code
-/// into a 32 KB flash, so it is not read.
-#[panic_handler]
-fn panic(_info: &core::panic::PanicInfo) -> ! {
-    halt()
 }

@@ -12,6 +12,7 @@
 #[path = "../drivers"]
 #[allow(dead_code)] // the product firmware uses the rest of them
 mod drivers {
+    pub mod halt;
     pub mod ring;
     pub mod usart;
 }
@@ -25,7 +26,7 @@ const COUNT: u16 = 3000;
 #[avr_device::entry]
 fn main() -> ! {
     let Some(dp) = avr_device::atmega328p::Peripherals::take() else {
-        halt()
+        drivers::halt::halt()
     };
     let mut serial = Serial::new(dp.USART0, Baud::B1000000);
     // SAFETY: the serial interrupt handlers are set up.
@@ -37,18 +38,5 @@ fn main() -> ! {
     }
     let _ = ufmt::uwrite!(serial, "\n");
     serial.flush();
-    halt()
-}
-
-/// Stops in a tight loop.
-fn halt() -> ! {
-    loop {
-        avr_device::asm::nop();
-    }
-}
-
-/// Stop on a panic (none is reachable on data), without formatting anything.
-#[panic_handler]
-fn panic(_info: &core::panic::PanicInfo) -> ! {
-    halt()
+    drivers::halt::halt()
 }

@@ -18,8 +18,10 @@
 #[allow(dead_code)] // the product firmware uses the rest of them
 mod drivers {
     pub mod cycle_counter;
+    pub mod halt;
     pub mod ring;
     pub mod stack;
+    pub mod timer1;
     pub mod usart;
 }
 
@@ -35,7 +37,7 @@ use protocol::Estimator;
 fn main() -> ! {
     stack::paint();
     let Some(dp) = avr_device::atmega328p::Peripherals::take() else {
-        halt()
+        drivers::halt::halt()
     };
     let mut serial = Serial::new(dp.USART0, Baud::B1000000);
     let counter = CycleCounter::start(dp.TC1);
@@ -100,17 +102,4 @@ fn sample(pipeline: &mut Pipeline<I12F20>, serial: &mut Serial, counter: &CycleC
         done.wrapping_sub(updated).wrapping_sub(overhead),
     );
     serial.write_blocking(&result.encode());
-}
-
-/// Stops in a tight loop.
-fn halt() -> ! {
-    loop {
-        avr_device::asm::nop();
-    }
-}
-
-/// Stop on a panic (none is reachable on data), without formatting anything.
-#[panic_handler]
-fn panic(_info: &core::panic::PanicInfo) -> ! {
-    halt()
 }

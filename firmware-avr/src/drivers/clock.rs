@@ -2,8 +2,9 @@
 //! overflow interrupt every 32.768 ms that extends the count. [`micros`] wraps
 //! around u32 every 71.6 minutes, as `fusion` expects.
 
+use crate::drivers::timer1;
 use avr_device::atmega328p::TC1;
-use avr_device::interrupt::{self, Mutex};
+use avr_device::interrupt::Mutex;
 use core::cell::Cell;
 
 /// Timer1 overflows since start.
@@ -42,20 +43,10 @@ impl Clock {
 
 /// Microseconds since the clock started, modulo 2³².
 pub fn micros() -> u32 {
-    interrupt::free(|cs| {
-        // SAFETY: read-only access to Timer1's counter and flag registers.
-        let timer = unsafe { &*TC1::ptr() };
-        let mut overflows = OVERFLOWS.borrow(cs).get();
-        let mut count = timer.tcnt1().read().bits();
-        // An overflow that happened while interrupts were off is still pending.
-        if timer.tifr1().read().tov1().bit_is_set() {
-            count = timer.tcnt1().read().bits();
-            overflows = overflows.wrapping_add(1);
-        }
-        overflows
-            .wrapping_mul(32_768)
-            .wrapping_add(u32::from(count >> 1))
-    })
+    let (overflows, count) = timer1::read(&OVERFLOWS);
+    overflows
+        .wrapping_mul(32_768)
+        .wrapping_add(u32::from(count >> 1))
 }
 
 impl embedded_hal::delay::DelayNs for Clock {
@@ -69,8 +60,5 @@ impl embedded_hal::delay::DelayNs for Clock {
 
 #[avr_device::interrupt(atmega328p)]
 fn TIMER1_OVF() {
-    interrupt::free(|cs| {
-        let overflows = OVERFLOWS.borrow(cs);
-        overflows.set(overflows.get().wrapping_add(1));
-    });
+    timer1::count_overflow(&OVERFLOWS);
 }

@@ -3,12 +3,13 @@
 //! extends the count to 32 bits. The product firmware uses Timer1 as its
 //! microsecond clock instead (`clock`); a binary has one or the other.
 
+use crate::drivers::timer1;
 use avr_device::atmega328p::TC1;
-use avr_device::interrupt::{self, Mutex};
+use avr_device::interrupt::Mutex;
 use core::cell::Cell;
 
 /// Timer1 overflows since start.
-static OVERFLOWS: Mutex<Cell<u16>> = Mutex::new(Cell::new(0));
+static OVERFLOWS: Mutex<Cell<u32>> = Mutex::new(Cell::new(0));
 
 /// The running counter; it owns Timer1.
 pub struct CycleCounter {
@@ -28,25 +29,12 @@ impl CycleCounter {
 
     /// CPU cycles since start, modulo 2³² (wraps after 268 s).
     pub fn now(&self) -> u32 {
-        interrupt::free(|cs| {
-            // SAFETY: read-only access to Timer1's counter and flag registers.
-            let timer = unsafe { &*TC1::ptr() };
-            let mut overflows = OVERFLOWS.borrow(cs).get();
-            let mut count = timer.tcnt1().read().bits();
-            // An overflow that happened while interrupts were off is still pending.
-            if timer.tifr1().read().tov1().bit_is_set() {
-                count = timer.tcnt1().read().bits();
-                overflows = overflows.wrapping_add(1);
-            }
-            (u32::from(overflows) << 16) | u32::from(count)
-        })
+        let (overflows, count) = timer1::read(&OVERFLOWS);
+        (overflows << 16) | u32::from(count)
     }
 }
 
 #[avr_device::interrupt(atmega328p)]
 fn TIMER1_OVF() {
-    interrupt::free(|cs| {
-        let overflows = OVERFLOWS.borrow(cs);
-        overflows.set(overflows.get().wrapping_add(1));
-    });
+    timer1::count_overflow(&OVERFLOWS);
 }
