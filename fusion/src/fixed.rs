@@ -359,12 +359,14 @@ impl Wide {
     }
 }
 
-/// Hand-written AVR code for the two hot spots of fixed point, the 32 × 32 →
-/// 64-bit product and the 64 / 32-bit division: LLVM builds the product from
-/// four calls of a 32-bit multiply and a page of carries (about 450 cycles;
-/// the 16 byte products written out take about 80), and its division loop
-/// is four times slower than the one below. The on-chip tests
-/// (`host-tool --test chip_pipeline`) check both against the portable code.
+/// Hand-written AVR code for the hot spots of fixed point, found by stepping
+/// a pipeline update in simavr: the rounded products (LLVM built the 64-bit
+/// product from four calls of a 32-bit multiply and a page of carries, and
+/// wrapped it in as much glue again: 255 instructions a product, now about
+/// 150), the 64 / 32-bit division (its loop four times faster than LLVM's)
+/// and the square root. `host-tool --test chip_arithmetic` checks them
+/// against the portable code the host runs, and `--test chip_pipeline`
+/// every output of the pipeline.
 #[cfg(target_arch = "avr")]
 #[allow(unsafe_code)]
 mod avr {
@@ -495,62 +497,62 @@ mod avr {
                 // cleared after the `mul`s.
                 unsafe {
                     asm!(
-                    // sign of the product, then the magnitudes of a and b
-                    "mov r31, r25\neor r31, r21",
-                    "sbrs r25, 7\nrjmp 1f",
-                    "com r25\ncom r24\ncom r23\nneg r22\nsbci r23, 0xff\nsbci r24, 0xff\nsbci r25, 0xff",
-                    "1:",
-                    "sbrs r21, 7\nrjmp 2f",
-                    "com r21\ncom r20\ncom r19\nneg r18\nsbci r19, 0xff\nsbci r20, 0xff\nsbci r21, 0xff",
-                    "2:",
-                    "clr r26\nclr r27\nclr r30\nclr r12\nclr r13\nclr r14\nclr r15\nclr r16\nclr r17",
-                    product_rows!(
-                        "r22", "r23", "r24", "r25", "r18", "r19", "r20", "r21",
-                        "r26", "r27", "r30", "r12", "r13", "r14", "r15", "r16", "r17"
-                    ),
-                    "clr r1",
-                    // + 2^(SHIFT−1), − 1 for a negative product
-                    $half,
-                    "sbrs r31, 7\nrjmp 3f",
-                    "subi r18, 1\nsbci r19, 0\nsbci r20, 0\nsbci r21, 0",
-                    "3:",
-                    "add r26, r18\nadc r27, r19\nadc r30, r20\nadc r12, r21",
-                    "adc r13, r1\nadc r14, r1\nadc r15, r1\nadc r16, r1",
-                    // bytes 2‥7 (r30, r12‥r16) >> SHIFT mod 8
-                    $bits,
-                    "4:",
-                    "lsr r16\nror r15\nror r14\nror r13\nror r12\nror r30",
-                    "dec r22\nbrne 4b",
-                    // anything above the four result bytes is an overflow
-                    $overflow,
-                    "brne 5f",
-                    $result,
-                    "rjmp 6f",
-                    "5:",
-                    "ldi r22, 0xff\nldi r23, 0xff\nldi r24, 0xff\nldi r25, 0xff",
-                    "6:",
-                    "sbrc r31, 7\nrjmp 7f",
-                    // positive: a magnitude of 2³¹ or more saturates to i32::MAX
-                    "sbrs r25, 7\nrjmp 9f",
-                    "ldi r25, 0x7f\nldi r24, 0xff\nldi r23, 0xff\nldi r22, 0xff",
-                    "rjmp 9f",
-                    "7:",
-                    // negative: −magnitude; beyond 2³¹ it comes out positive
-                    // and non-zero, and saturates to i32::MIN
-                    "com r25\ncom r24\ncom r23\nneg r22\nsbci r23, 0xff\nsbci r24, 0xff\nsbci r25, 0xff",
-                    "sbrc r25, 7\nrjmp 9f",
-                    "mov r0, r22\nor r0, r23\nor r0, r24\nor r0, r25",
-                    "breq 9f",
-                    "ldi r25, 0x80\nclr r24\nclr r23\nclr r22",
-                    "9:",
-                    inout("r22") a0 => r0, inout("r23") a1 => r1,
-                    inout("r24") a2 => r2, inout("r25") a3 => r3,
-                    inout("r18") b0 => _, inout("r19") b1 => _,
-                    inout("r20") b2 => _, inout("r21") b3 => _,
-                    out("r12") _, out("r13") _, out("r14") _, out("r15") _,
-                    out("r16") _, out("r17") _, out("r26") _, out("r27") _,
-                    out("r30") _, out("r31") _,
-                    options(pure, nomem, nostack),
+                        // sign of the product, then the magnitudes of a and b
+                        "mov r31, r25\neor r31, r21",
+                        "sbrs r25, 7\nrjmp 1f",
+                        "com r25\ncom r24\ncom r23\nneg r22\nsbci r23, 0xff\nsbci r24, 0xff\nsbci r25, 0xff",
+                        "1:",
+                        "sbrs r21, 7\nrjmp 2f",
+                        "com r21\ncom r20\ncom r19\nneg r18\nsbci r19, 0xff\nsbci r20, 0xff\nsbci r21, 0xff",
+                        "2:",
+                        "clr r26\nclr r27\nclr r30\nclr r12\nclr r13\nclr r14\nclr r15\nclr r16\nclr r17",
+                        product_rows!(
+                            "r22", "r23", "r24", "r25", "r18", "r19", "r20", "r21",
+                            "r26", "r27", "r30", "r12", "r13", "r14", "r15", "r16", "r17"
+                        ),
+                        "clr r1",
+                        // + 2^(SHIFT−1), − 1 for a negative product
+                        $half,
+                        "sbrs r31, 7\nrjmp 3f",
+                        "subi r18, 1\nsbci r19, 0\nsbci r20, 0\nsbci r21, 0",
+                        "3:",
+                        "add r26, r18\nadc r27, r19\nadc r30, r20\nadc r12, r21",
+                        "adc r13, r1\nadc r14, r1\nadc r15, r1\nadc r16, r1",
+                        // bytes 2‥7 (r30, r12‥r16) >> SHIFT mod 8
+                        $bits,
+                        "4:",
+                        "lsr r16\nror r15\nror r14\nror r13\nror r12\nror r30",
+                        "dec r22\nbrne 4b",
+                        // anything above the four result bytes is an overflow
+                        $overflow,
+                        "brne 5f",
+                        $result,
+                        "rjmp 6f",
+                        "5:",
+                        "ldi r22, 0xff\nldi r23, 0xff\nldi r24, 0xff\nldi r25, 0xff",
+                        "6:",
+                        "sbrc r31, 7\nrjmp 7f",
+                        // positive: a magnitude of 2³¹ or more saturates to i32::MAX
+                        "sbrs r25, 7\nrjmp 9f",
+                        "ldi r25, 0x7f\nldi r24, 0xff\nldi r23, 0xff\nldi r22, 0xff",
+                        "rjmp 9f",
+                        "7:",
+                        // negative: −magnitude; beyond 2³¹ it comes out positive
+                        // and non-zero, and saturates to i32::MIN
+                        "com r25\ncom r24\ncom r23\nneg r22\nsbci r23, 0xff\nsbci r24, 0xff\nsbci r25, 0xff",
+                        "sbrc r25, 7\nrjmp 9f",
+                        "mov r0, r22\nor r0, r23\nor r0, r24\nor r0, r25",
+                        "breq 9f",
+                        "ldi r25, 0x80\nclr r24\nclr r23\nclr r22",
+                        "9:",
+                        inout("r22") a0 => r0, inout("r23") a1 => r1,
+                        inout("r24") a2 => r2, inout("r25") a3 => r3,
+                        inout("r18") b0 => _, inout("r19") b1 => _,
+                        inout("r20") b2 => _, inout("r21") b3 => _,
+                        out("r12") _, out("r13") _, out("r14") _, out("r15") _,
+                        out("r16") _, out("r17") _, out("r26") _, out("r27") _,
+                        out("r30") _, out("r31") _,
+                        options(pure, nomem, nostack),
                     );
                 }
                 i32::from_le_bytes([r0, r1, r2, r3])
