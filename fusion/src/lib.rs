@@ -44,8 +44,12 @@
 //! `#[inline(never)]`. On the AVR, a function with everything inlined into it
 //! needs a stack frame larger than the 64 bytes its load and store
 //! instructions reach, and every access beyond costs five more instructions:
-//! inlined, the pipeline was 46 KB of the chip's 32 KB; out of line it is a
-//! fraction of that (the build prints its size).
+//! inlined, the pipeline was 46 KB of the chip's 32 KB, out of line 29 KB
+//! (the test command prints the size of `firmware-avr`'s `pipeline-bench`).
+//!
+//! The crate's only `unsafe` code is the AVR assembly of `fixed.rs` (the hot
+//! arithmetic), compiled for the AVR alone and checked there against the
+//! portable code the host runs.
 #![no_std]
 #![cfg_attr(target_arch = "avr", feature(asm_experimental_arch))]
 #![deny(missing_docs, unsafe_code)]
