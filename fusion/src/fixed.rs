@@ -245,11 +245,11 @@ impl<const FRAC: u32> Div for Fixed<FRAC> {
 }
 
 /// `a · b · 2^−SHIFT`, rounded to nearest (half up) and saturated: every
-/// product of the pipeline, whatever the formats of its factors. Out of line
-/// so that each of the few hundred products in the pipeline is a call, not
-/// a 64-bit multiply and shift expanded in place (which on the AVR would not
-/// fit the flash). In 32-bit words throughout: the AVR shifts a 64-bit value
-/// one bit per step, 20 steps of 8 bytes for a product in `I12F20`.
+/// product of the pipeline, whatever the formats of its factors. Each of
+/// the few hundred products in the pipeline is a call, not a multiply
+/// expanded in place (which on the AVR would not fit the flash): on the AVR
+/// straight to `avr::mul_shift_20` or `avr::mul_shift_29`, elsewhere to
+/// this function, in 32-bit words.
 #[cfg_attr(target_arch = "avr", inline(always))]
 #[cfg_attr(not(target_arch = "avr"), inline(never))]
 fn mul_shift<const SHIFT: u32>(a: i32, b: i32) -> i32 {
