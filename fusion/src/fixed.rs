@@ -82,8 +82,8 @@ static ATAN_TABLE_Q29: [i32; 16] = [
 ];
 
 /// Number of CORDIC iterations in [`Fixed::atan2`]: the residual angle after
-/// the last one is below 2⁻²⁸ rad.
-const CORDIC_ITERATIONS: u32 = 30;
+/// the last one is below 2⁻²⁵ rad (3·10⁻⁸, a fifth of the stated bound).
+const CORDIC_ITERATIONS: u32 = 26;
 
 /// The largest error of [`Fixed::atan2`] against the exact value, radians, for
 /// any inputs (tested over the whole input range).
@@ -576,8 +576,9 @@ mod avr {
     );
 
     /// `⌊n / d⌋` for `n.high < d`: 32 steps of shift, compare and subtract
-    /// on the bytes (about 600 cycles; LLVM's code for the same loop takes
-    /// four times as long). The dividend's low word becomes the quotient.
+    /// on the bytes, skipping whole bytes of leading zeros in the quotient
+    /// (at most about 650 cycles; LLVM's code for the same loop takes four
+    /// times as long). The dividend's low word becomes the quotient.
     #[inline(always)]
     pub(super) fn long_division(n: Wide, d: u32) -> u32 {
         let [mut l0, mut l1, mut l2, mut l3] = n.low.to_le_bytes();
@@ -586,6 +587,18 @@ mod avr {
         // SAFETY: register-only arithmetic and branches to local labels.
         unsafe {
             asm!(
+                // Leading zero bytes of the quotient, a byte at a time: while
+                // the remainder has no top byte and the next byte of the
+                // dividend would leave it below d, eight steps give 0 bits.
+                "1:",
+                "cpi {count}, 8\nbrlo 2f",
+                "tst {m3}\nbrne 2f",
+                "cp {l3}, {d0}\ncpc {m0}, {d1}\ncpc {m1}, {d2}\ncpc {m2}, {d3}",
+                "brsh 2f",
+                "mov {m3}, {m2}\nmov {m2}, {m1}\nmov {m1}, {m0}\nmov {m0}, {l3}",
+                "mov {l3}, {l2}\nmov {l2}, {l1}\nmov {l1}, {l0}\nclr {l0}",
+                "subi {count}, 8\nbrne 1b",
+                "rjmp 5f",
                 "2:",
                 // (remainder, low) <<= 1; a bit shifted out of the remainder
                 // means it is beyond 32 bits, so certainly ≥ d.
@@ -600,11 +613,12 @@ mod avr {
                 "4:",
                 "dec {count}",
                 "brne 2b",
+                "5:",
                 l0 = inout(reg) l0, l1 = inout(reg) l1, l2 = inout(reg) l2, l3 = inout(reg) l3,
                 m0 = inout(reg) m0 => _, m1 = inout(reg) m1 => _,
                 m2 = inout(reg) m2 => _, m3 = inout(reg) m3 => _,
                 d0 = in(reg) d0, d1 = in(reg) d1, d2 = in(reg) d2, d3 = in(reg) d3,
-                count = inout(reg) 32u8 => _,
+                count = inout(reg_upper) 32u8 => _,
                 options(pure, nomem, nostack),
             );
         }

@@ -17,7 +17,7 @@ use crate::estimator::{EstimatorSettings, OrientationEstimator};
 use crate::integration::degrees_to_rotation;
 use crate::quaternion::Quaternion;
 use crate::scalar::Scalar;
-use crate::tilt::tilt_error_deg;
+use crate::tilt::tilt_error_from_up_deg;
 use crate::vector::Vec3;
 
 /// The factor by which the filter stores its noise parameters and
@@ -190,7 +190,7 @@ const MIN_OBSERVABILITY: f32 = 0.01;
 /// Each axis filter runs in error-state form: its angle is the rotation about
 /// its body axis since the previous sample, the gyro prediction (2.6) turns the
 /// quaternion, and the accelerometer's measurement is the tilt error of
-/// [`tilt_error_deg`] on that axis. An axis is observable by the accelerometer
+/// [`crate::tilt::tilt_error_deg`] on that axis. An axis is observable by the accelerometer
 /// only as far as it is horizontal, so its R is divided by 1 − u², where u is
 /// the up direction's component on that axis: the filter then never learns a
 /// bias about the vertical, where gravity says nothing. Outlying innovations,
@@ -238,11 +238,12 @@ impl<S: Scalar> OrientationEstimator<S> for KalmanOrientation<S> {
         let predicted = self
             .orientation
             .rotated_in_body(degrees_to_rotation(Vec3::from_array(increments)));
-        let Some(error_deg) = tilt_error_deg(predicted, accel_g) else {
+        let up = predicted.up_in_body();
+        let Some(error_deg) = tilt_error_from_up_deg(up, accel_g) else {
             self.orientation = predicted;
             return;
         };
-        let up = predicted.up_in_body().to_array();
+        let up = up.to_array();
         let floor = S::constant(MIN_OBSERVABILITY);
         let mut corrections = [S::ZERO; 3];
         for (i, axis) in self.axes.iter_mut().enumerate() {

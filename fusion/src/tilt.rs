@@ -56,8 +56,13 @@ pub fn z_axis_elevation_deg<S: Scalar>(accel_g: Vec3<S>) -> S {
 /// axis. The component along the up axis is always zero: heading is not
 /// observed. `None` for a zero reading.
 pub fn tilt_error_deg<S: Scalar>(predicted: Quaternion<S>, accel_g: Vec3<S>) -> Option<Vec3<S>> {
+    tilt_error_from_up_deg(predicted.up_in_body(), accel_g)
+}
+
+/// [`tilt_error_deg`] from the predicted up direction in body axes
+/// ([`Quaternion::up_in_body`]), for a caller that needs it too.
+pub fn tilt_error_from_up_deg<S: Scalar>(up: Vec3<S::Fine>, accel_g: Vec3<S>) -> Option<Vec3<S>> {
     let measured = accel_g.normalized()?.convert(S::to_fine);
-    let up = predicted.up_in_body();
     let axis = measured.cross(up);
     let sin_angle = axis.norm();
     if sin_angle <= S::Fine::ZERO {
