@@ -995,15 +995,9 @@ impl<const FRAC: u32> Scalar for Fixed<FRAC> {
     fn mul_into_fine(self, factor: I3F29) -> I3F29 {
         Fixed(mul_shift::<FRAC>(self.0, factor.0))
     }
-    /// Exact (rounded once) while the numerator has at most 62 − 2·FRAC
-    /// bits, ±2²² for [`I12F20`], more than any raw reading; beyond, the
-    /// numerator is first converted with [`Scalar::from_i32`].
-    fn from_ratio(numerator: i32, denominator: Self) -> Self {
-        if numerator.unsigned_abs() < 1 << (62 - 2 * FRAC) {
-            divide(numerator, 2 * FRAC, denominator.0)
-        } else {
-            Self::from_i32(numerator) / denominator
-        }
+    /// Exact, rounded once, for any `i32` operands.
+    fn from_ratio(numerator: i32, denominator: i32) -> Self {
+        divide(numerator, FRAC, denominator)
     }
     fn div_int(self, divisor: i32) -> Self {
         divide(self.0, 0, divisor)
@@ -1194,16 +1188,13 @@ mod tests {
         assert_eq!(q20(100.0).to_fine(), I3F29::MAX);
         let scaled = q20(57.295_78).mul_fine(I3F29::from_f32(0.5));
         assert!((scaled.to_f64() - 28.647_89).abs() < 1e-6);
-        let sensitivity = I12F20::from_f32(16.4);
-        let full_scale = I12F20::from_ratio(32_767, sensitivity);
-        assert_eq!(full_scale, q20(32_767.0 / sensitivity.to_f64()));
+        let full_scale = I12F20::from_ratio(327_670, 164); // 32767 LSB at 16.4 LSB/(°/s)
+        assert_eq!(full_scale, q20(327_670.0 / 164.0));
+        assert_eq!(I12F20::from_ratio(-32_768, 16_384), q20(-2.0));
         assert_eq!(q20(3.0).div_int(4), q20(0.75));
-        assert_eq!(I12F20::from_ratio(i32::MAX, I12F20::ONE), I12F20::MAX);
-        assert_eq!(I3F29::from_ratio(-100, I3F29::ONE), I3F29::MIN);
-        assert_eq!(
-            I3F29::from_ratio(3, I3F29::from_i32(2)),
-            I3F29::from_f32(1.5)
-        );
+        assert_eq!(I12F20::from_ratio(i32::MAX, 1), I12F20::MAX);
+        assert_eq!(I3F29::from_ratio(-100, 1), I3F29::MIN);
+        assert_eq!(I3F29::from_ratio(3, 2), I3F29::from_f32(1.5));
     }
 
     #[test]

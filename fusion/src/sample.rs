@@ -113,15 +113,17 @@ impl RawSample {
     /// selected full scale).
     #[inline(never)]
     pub fn to_imu_sample<S: Scalar>(&self, t_us: u32, scale: SensorScale) -> ImuSample<S> {
-        let gyro_lsb_per_dps = S::from_f32(scale.gyro.lsb_per_dps());
-        let accel_lsb_per_g = S::from_f32(scale.accel.lsb_per_g());
-        let convert = |lsb: [i16; 3], per_unit: S| {
-            Vec3::from_array(lsb.map(|v| S::from_ratio(i32::from(v), per_unit)))
+        // Whole-number ratios: a sensitivity of 16384 LSB/g is beyond the
+        // fixed-point formats, and 65.5 LSB/(°/s) is 655 per 10 °/s.
+        let gyro_lsb_per_ten_dps = scale.gyro.lsb_per_ten_dps();
+        let accel_lsb_per_g = scale.accel.lsb_per_g_int();
+        let convert = |lsb: [i16; 3], scale: i32, per_unit: i32| {
+            Vec3::from_array(lsb.map(|v| S::from_ratio(scale * i32::from(v), per_unit)))
         };
         ImuSample::new(
             t_us,
-            convert(self.gyro_lsb, gyro_lsb_per_dps),
-            convert(self.accel_lsb, accel_lsb_per_g),
+            convert(self.gyro_lsb, 10, gyro_lsb_per_ten_dps),
+            convert(self.accel_lsb, 1, accel_lsb_per_g),
         )
     }
 }
@@ -129,6 +131,7 @@ impl RawSample {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fixed::I12F20;
 
     #[test]
     fn burst_round_trips_and_is_big_endian() {
@@ -163,6 +166,11 @@ mod tests {
         );
         assert_eq!(wide.accel_g.x, 8.0);
         assert!((wide.gyro_dps.z - 100.0).abs() < 1e-4);
+        // The same in fixed point, where 16384 LSB/g is beyond the format.
+        let fixed: ImuSample<I12F20> = raw.to_imu_sample(7, SensorScale::default());
+        assert_eq!(fixed.accel_g, Vec3::from_f32(1.0, -0.5, 0.25));
+        assert_eq!(fixed.gyro_dps.x, I12F20::ONE);
+        assert!((fixed.gyro_dps.z.to_f32() - 1640.0 / 131.0).abs() < 1e-6);
     }
 
     #[test]

@@ -85,9 +85,10 @@ pub trait Scalar:
     /// `self · factor` as a fine value: a rate times a small coefficient
     /// giving a per-sample increment, kept at the fine resolution.
     fn mul_into_fine(self, factor: Self::Fine) -> Self::Fine;
-    /// `numerator / denominator` for a whole numerator that may itself be out
-    /// of range, such as a raw reading of ±32768 LSB over its sensitivity.
-    fn from_ratio(numerator: i32, denominator: Self) -> Self;
+    /// `numerator / denominator` for whole numbers that may themselves be out
+    /// of range, such as a raw reading of ±32768 LSB over a sensitivity of
+    /// 16384 LSB per g.
+    fn from_ratio(numerator: i32, denominator: i32) -> Self;
     /// `self / divisor` for a whole divisor that may itself be out of range,
     /// such as a sample count.
     fn div_int(self, divisor: i32) -> Self;
@@ -194,8 +195,8 @@ impl Scalar for f32 {
         self * factor
     }
     #[inline(always)]
-    fn from_ratio(numerator: i32, denominator: Self) -> Self {
-        numerator as f32 / denominator
+    fn from_ratio(numerator: i32, denominator: i32) -> Self {
+        numerator as f32 / denominator as f32
     }
     #[inline(always)]
     fn div_int(self, divisor: i32) -> Self {

@@ -32,6 +32,17 @@ impl GyroRange {
         }
     }
 
+    /// Sensitivity in LSB per 10 °/s: ten times [`lsb_per_dps`](Self::lsb_per_dps),
+    /// a whole number, for an exact conversion in any arithmetic.
+    pub const fn lsb_per_ten_dps(self) -> i32 {
+        match self {
+            Self::Dps250 => 1310,
+            Self::Dps500 => 655,
+            Self::Dps1000 => 328,
+            Self::Dps2000 => 164,
+        }
+    }
+
     /// Full-scale magnitude in °/s.
     pub const fn full_scale_dps(self) -> f32 {
         match self {
@@ -80,11 +91,17 @@ impl AccelRange {
 
     /// Sensitivity in LSB per g.
     pub const fn lsb_per_g(self) -> f32 {
+        self.lsb_per_g_int() as f32
+    }
+
+    /// Sensitivity in LSB per g as a whole number (16384 is beyond the range
+    /// of the fixed-point formats).
+    pub const fn lsb_per_g_int(self) -> i32 {
         match self {
-            Self::G2 => 16384.0,
-            Self::G4 => 8192.0,
-            Self::G8 => 4096.0,
-            Self::G16 => 2048.0,
+            Self::G2 => 16384,
+            Self::G4 => 8192,
+            Self::G8 => 4096,
+            Self::G16 => 2048,
         }
     }
 

@@ -1,23 +1,35 @@
 //! The fixed-point pipeline on the ATmega328P (simavr running `firmware-avr`'s
 //! `pipeline-bench` ELF) gives bit-identical results to the host: the same
 //! quaternion, Euler angles, displacement, direction and calibration state,
-//! sample for sample, for every estimator and smoothing stage. The ELF is the
-//! release build (scripts/test.sh builds it).
+//! sample for sample, for every estimator and smoothing stage. And they are
+//! the right results: the f32 pipeline on the same raw readings agrees within
+//! the bounds of `--test equivalence` (an accelerometer read 8× too large,
+//! say, shows in the displacement). The ELF is the release build
+//! (scripts/test.sh builds it).
 
 mod common;
 
-use fusion::{Pipeline, SensorScale, I12F20};
+use fusion::{Pipeline, RawSample, Scalar, SensorScale, Vec3, I12F20, I3F29};
 use host_tool::sim::chip_pipeline::{default_elf, host_result, ChipPipeline};
 use protocol::bench::pipeline_config;
 use protocol::{flags, Estimator};
 
-/// Feeds the first `samples` rows of `fixture` (from `skip` on) to the chip
-/// and to the host, and asserts every result is identical.
+/// Orientation bound against f32, degrees (as `--test equivalence`).
+const ANGLE_BOUND_DEG: f32 = 0.05;
+/// Displacement bound against f32 with the noise gate: 1 mm plus this share
+/// of the largest f32 displacement (as `--test equivalence`).
+const DISPLACEMENT_BOUND_PER_M: f32 = 0.02;
+
+/// Feeds the first `samples` rows of `fixture` to the chip and to the host,
+/// and asserts every result is identical, and close to f32's.
 fn assert_identical(fixture: &str, estimator: Estimator, flag_bits: u8, samples: usize) {
     let rows = common::load(fixture).rows;
     let mut chip = ChipPipeline::new(&default_elf()).unwrap();
     chip.configure(estimator, flag_bits).unwrap();
-    let mut host: Pipeline<I12F20> = Pipeline::new(pipeline_config(estimator, flag_bits));
+    let config = pipeline_config(estimator, flag_bits);
+    let mut host: Pipeline<I12F20> = Pipeline::new(config);
+    let mut reference: Pipeline<f32> = Pipeline::new(config);
+    let (mut worst_angle_deg, mut worst_displacement_m, mut largest_m) = (0.0f32, 0.0f32, 0.0f32);
     let mut fused = 0;
     for (i, row) in rows.iter().take(samples).enumerate() {
         let t_us = (row.t_s * 1e6).round() as u32;
@@ -39,8 +51,29 @@ fn assert_identical(fixture: &str, estimator: Estimator, flag_bits: u8, samples:
             "sample {i}: no cycles counted"
         );
         fused += usize::from(on_chip.calibrating == 0);
+
+        let raw = RawSample::from_burst(&burst);
+        let f32_out = reference.update(raw.to_imu_sample(t_us, SensorScale::default()));
+        let [w, x, y, z] = on_chip.quaternion.map(|c| I3F29::from_raw(c).to_f32());
+        let chip_q = fusion::Quaternion::new(w, x, y, z);
+        worst_angle_deg = worst_angle_deg.max(chip_q.inclination_error_deg(f32_out.orientation));
+        let [dx, dy, dz] = on_chip.displacement_m.map(|c| I12F20::from_raw(c).to_f32());
+        let f32_m = f32_out.displacement_m;
+        worst_displacement_m = worst_displacement_m.max((Vec3::new(dx, dy, dz) - f32_m).norm());
+        largest_m = largest_m.max(f32_m.norm());
     }
     assert!(fused > 0, "{fixture}: every sample was still calibrating");
+    assert!(
+        worst_angle_deg <= ANGLE_BOUND_DEG,
+        "{fixture} {estimator:?}: {worst_angle_deg}° from f32"
+    );
+    if flag_bits & flags::NOISE_GATE != 0 {
+        let bound = 1e-3 + DISPLACEMENT_BOUND_PER_M * largest_m;
+        assert!(
+            worst_displacement_m <= bound,
+            "{fixture} {estimator:?}: {worst_displacement_m} m from f32 (bound {bound} m)"
+        );
+    }
 }
 
 /// Long enough for the 5 s calibration at 200 Hz and a few seconds of fusion.
