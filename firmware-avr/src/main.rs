@@ -3,7 +3,7 @@
 //! port (115200 8N1 to start with): raw readings as text lines for a terminal,
 //! or checksummed binary frames for `host-tool record`. Fusing in this
 //! firmware is the next step: the fixed-point pipeline alone takes 29 KB of
-//! flash and about 117k cycles a sample with Kalman (`pipeline-bench`).
+//! flash and about 110k cycles a sample with Kalman (`pipeline-bench`).
 //!
 //! Layers: the avr-device PAC → `drivers` (one file per peripheral, all the
 //! `unsafe`) → `board` (the Uno's pins) → `app`.
