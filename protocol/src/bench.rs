@@ -7,7 +7,7 @@
 //!
 //! | record | bytes |
 //! |---|---|
-//! | configure (host → chip) | `0xC1`, estimator code ([`Estimator`]), [`flags`] |
+//! | configure (host → chip; the first one after boot counts) | `0xC1`, estimator code ([`Estimator`]), [`flags`] |
 //! | ready (chip → host) | `0xC2` |
 //! | sample (host → chip) | `0x5A`, `t_us` u32, the sensor's 14-byte burst |
 //! | result (chip → host) | `0xA5`, then [`ChipResult`]'s fields in order |
