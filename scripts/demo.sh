@@ -2,12 +2,13 @@
 # The main job, as far as it goes today: the real firmware running in the
 # cycle-accurate simulator against a simulated MPU-6050 that replays a
 # recorded motion (its serial readout), the same board on a pseudo-terminal
-# recorded to MCAP, then motions fused by the `fusion` pipeline on the host,
-# and the thesis's error table.
+# recorded to MCAP, the fixed-point fusion pipeline on the simulated chip
+# (checked against the host, with its cycle counts), motions fused by the
+# same pipeline on the host, and the thesis's error table.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
-(cd firmware-avr && cargo build --quiet --release --bin firmware-avr)
+(cd firmware-avr && cargo build --quiet --release --bin firmware-avr --bin pipeline-bench)
 cargo build --quiet --release -p host-tool
 tool=target/release/host-tool
 mkdir -p target/demo
@@ -25,6 +26,9 @@ port=$(awk '/^pty:/ { print $2 }' target/demo/pty.txt)
 "$tool" record --port "$port" --out target/demo/recording.mcap --duration 8 2> /dev/null
 wait "$board" || true
 printf '  open target/demo/recording.mcap in Foxglove: /imu/raw, /host/orientation/* (3D panel), /host/fused (plots)\n'
+
+printf '\n== The fixed-point fusion pipeline on the ATmega328P itself (simavr), 7 s of the rotations\n'
+cargo run --quiet --release -p host-tool --example avr_pipeline_bench -- fixtures/rotations.csv 1400
 
 printf '\n== Rotate 90° about x, y and z and back (thesis 4.2), fused on the host, Kalman mode\n'
 "$tool" replay fixtures/rotations.csv --mode kalman --out target/demo/rotations-kalman.csv

@@ -4,7 +4,9 @@
 //! chip simavr simulates (`firmware-avr`'s `pipeline-bench` ELF; build it with
 //! `cd firmware-avr && cargo build --release --bin pipeline-bench`).
 //!
-//! `cargo run -p host-tool --release --example avr_pipeline_bench [FIXTURE.csv]`
+//! `cargo run -p host-tool --release --example avr_pipeline_bench [FIXTURE.csv [SAMPLES]]`
+//! (default: all of `fixtures/rotations.csv`; SAMPLES limits each run to its
+//! first rows, 5 s of which calibrate).
 //!
 //! Every answer is also checked against the host's pipeline, bit for bit.
 
@@ -30,8 +32,16 @@ fn main() -> ExitCode {
         || PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../fixtures/rotations.csv"),
         PathBuf::from,
     );
-    let rows = match fixture::read(&path) {
-        Ok(fixture) => fixture.rows,
+    let limit = match std::env::args().nth(2).map(|arg| arg.parse::<usize>()) {
+        None => usize::MAX,
+        Some(Ok(samples)) => samples,
+        Some(Err(e)) => {
+            eprintln!("error: SAMPLES must be a whole number: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    let rows: Vec<_> = match fixture::read(&path) {
+        Ok(fixture) => fixture.rows.into_iter().take(limit).collect(),
         Err(e) => {
             eprintln!("error: {}: {e}", path.display());
             return ExitCode::FAILURE;
