@@ -1,10 +1,10 @@
 //! The fixed-point `fusion` pipeline alone on the chip, fed over the serial
 //! port at 1 Mbaud (records in `protocol::bench`): the host configures a
-//! `Pipeline<I12F20>`, sends raw sensor bursts one at a time, and gets back
-//! the outputs and the CPU cycles they took. One configuration per boot. `host-tool` uses it to check
-//! that the chip computes exactly what the host does and to benchmark the
-//! pipeline (`cargo run -p host-tool --release --example avr_pipeline_bench`);
-//! CI also checks that it links no soft-float routine.
+//! `Pipeline<I12F20>` (once per boot), sends raw sensor bursts one at a
+//! time, and gets back the outputs and the CPU cycles they took. `host-tool`
+//! uses it to check that the chip computes exactly what the host does and to
+//! benchmark the pipeline (`cargo run -p host-tool --release --example
+//! avr_pipeline_bench`); CI also checks that it links no soft-float routine.
 //!
 //! It has only the drivers it needs (the serial port, a cycle counter, the
 //! RAM gauge), taken from the firmware's `drivers` by path, so that the
