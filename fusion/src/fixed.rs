@@ -310,28 +310,18 @@ impl Wide {
         }
     }
 
-    /// The exact product `a · b`: on the AVR from its multiplier (see
-    /// `avr::product`), elsewhere from four 16 × 16 → 32-bit products.
-    /// Expanded in place: as a call it saved and restored 18 registers, as
-    /// much work again as the product.
-    #[inline(always)]
+    /// The exact product `a · b`, from four 16 × 16 → 32-bit products (the
+    /// AVR's hot products are `avr::mul_shift_20` and `avr::mul_shift_29`).
     fn product(a: u32, b: u32) -> Self {
-        #[cfg(target_arch = "avr")]
-        {
-            avr::product(a, b)
-        }
-        #[cfg(not(target_arch = "avr"))]
-        {
-            let (a_low, a_high) = (a & 0xffff, a >> 16);
-            let (b_low, b_high) = (b & 0xffff, b >> 16);
-            let (middle, middle_carry) = (a_low * b_high).overflowing_add(a_high * b_low);
-            let (low, low_carry) = (a_low * b_low).overflowing_add(middle << 16);
-            let high = a_high * b_high
-                + (middle >> 16)
-                + (u32::from(middle_carry) << 16)
-                + u32::from(low_carry);
-            Wide { high, low }
-        }
+        let (a_low, a_high) = (a & 0xffff, a >> 16);
+        let (b_low, b_high) = (b & 0xffff, b >> 16);
+        let (middle, middle_carry) = (a_low * b_high).overflowing_add(a_high * b_low);
+        let (low, low_carry) = (a_low * b_low).overflowing_add(middle << 16);
+        let high = a_high * b_high
+            + (middle >> 16)
+            + (u32::from(middle_carry) << 16)
+            + u32::from(low_carry);
+        Wide { high, low }
     }
 
     /// `self + value` (the callers' values leave room: no overflow).
@@ -363,7 +353,7 @@ impl Wide {
 /// a pipeline update in simavr: the rounded products (LLVM built the 64-bit
 /// product from four calls of a 32-bit multiply and a page of carries, and
 /// wrapped it in as much glue again: 255 instructions a product, now about
-/// 150), the 64 / 32-bit division (its loop four times faster than LLVM's)
+/// 185), the 64 / 32-bit division (its loop four times faster than LLVM's)
 /// and the square root. `host-tool --test chip_arithmetic` checks them
 /// against the portable code the host runs, and `--test chip_pipeline`
 /// every output of the pipeline.
@@ -427,51 +417,6 @@ mod avr {
                 ", r1\n"
             )
         };
-    }
-
-    /// [`product_rows`] on the operands of an `asm!` block.
-    macro_rules! product_rows_on_operands {
-        () => {
-            product_rows!(
-                "{a0}", "{a1}", "{a2}", "{a3}", "{b0}", "{b1}", "{b2}", "{b3}", "{p0}", "{p1}",
-                "{p2}", "{p3}", "{p4}", "{p5}", "{p6}", "{p7}", "{zero}"
-            )
-        };
-    }
-
-    /// The exact product `a · b` (see `product_rows`).
-    #[inline(always)]
-    pub(super) fn product(a: u32, b: u32) -> Wide {
-        let [a0, a1, a2, a3] = a.to_le_bytes();
-        let [b0, b1, b2, b3] = b.to_le_bytes();
-        // Eight locals, not an array: an array would live in memory.
-        let (mut p0, mut p1, mut p2, mut p3) = (0u8, 0u8, 0u8, 0u8);
-        let (mut p4, mut p5, mut p6, mut p7) = (0u8, 0u8, 0u8, 0u8);
-        // SAFETY: register-only arithmetic. `mul` writes r1:r0: r0 is LLVM's
-        // scratch register, never live across instructions, and r1, the zero
-        // register, is cleared before the end.
-        unsafe {
-            asm!(
-                "clr {zero}",
-                product_rows_on_operands!(),
-                "clr r1",
-                // Upper registers for the factors: LLVM may pass a constant
-                // zero byte in r1, which the first `mul` overwrites.
-                a0 = in(reg_upper) a0, a1 = in(reg_upper) a1,
-                a2 = in(reg_upper) a2, a3 = in(reg_upper) a3,
-                b0 = in(reg_upper) b0, b1 = in(reg_upper) b1,
-                b2 = in(reg_upper) b2, b3 = in(reg_upper) b3,
-                p0 = inout(reg) p0, p1 = inout(reg) p1, p2 = inout(reg) p2,
-                p3 = inout(reg) p3, p4 = inout(reg) p4, p5 = inout(reg) p5,
-                p6 = inout(reg) p6, p7 = inout(reg) p7,
-                zero = out(reg) _,
-                options(pure, nomem, nostack),
-            );
-        }
-        Wide {
-            high: u32::from_le_bytes([p4, p5, p6, p7]),
-            low: u32::from_le_bytes([p0, p1, p2, p3]),
-        }
     }
 
     /// `a · b · 2^−SHIFT` rounded half up and saturated, as `super::mul_shift`,
@@ -711,7 +656,6 @@ const fn decode_f32(value: f32) -> Option<(bool, u32, i32)> {
 
 /// `value · 2^shift` for a non-negative `value` below 2⁴⁴, rounded to nearest
 /// and saturated to `i64::MAX` (far beyond any format) when it is too large.
-#[inline(always)]
 const fn shift_rounded(value: i64, shift: i32) -> i64 {
     if shift >= 0 {
         if shift > 19 {

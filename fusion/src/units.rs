@@ -24,12 +24,7 @@ impl GyroRange {
 
     /// Sensitivity in LSB per °/s.
     pub const fn lsb_per_dps(self) -> f32 {
-        match self {
-            Self::Dps250 => 131.0,
-            Self::Dps500 => 65.5,
-            Self::Dps1000 => 32.8,
-            Self::Dps2000 => 16.4,
-        }
+        self.lsb_per_ten_dps() as f32 / 10.0
     }
 
     /// Sensitivity in LSB per 10 °/s: ten times [`lsb_per_dps`](Self::lsb_per_dps),

@@ -101,7 +101,7 @@ fn main() -> ExitCode {
         let mut host: Pipeline<I12F20> = Pipeline::new(pipeline_config(estimator, flag_bits));
         let (mut calibrating, mut fusing, mut euler) = (Vec::new(), Vec::new(), Vec::new());
         for row in &rows {
-            let t_us = (row.t_s * 1e6).round() as u64 as u32;
+            let t_us = row.t_us();
             let burst = row.to_raw(SensorScale::default()).to_burst();
             let result = match chip.sample(t_us, &burst) {
                 Ok(result) => result,
@@ -111,12 +111,7 @@ fn main() -> ExitCode {
                 }
             };
             let expected = host_result(&mut host, t_us, &burst);
-            let timed = protocol::bench::ChipResult {
-                update_cycles: result.update_cycles,
-                euler_cycles: result.euler_cycles,
-                ..expected
-            };
-            mismatches += usize::from(result != timed);
+            mismatches += usize::from(result.untimed() != expected);
             if result.calibrating == 1 {
                 calibrating.push(result.update_cycles);
             } else {

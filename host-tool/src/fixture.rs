@@ -36,9 +36,14 @@ impl FixtureRow {
     /// The row as a `fusion` sample, its time in whole microseconds (wrapping
     /// at 2³², as the firmware's clock does).
     pub fn to_sample<S: Scalar>(&self) -> ImuSample<S> {
-        let t_us = (self.t_s * 1e6).round() as u64;
         let v = |a: [f64; 3]| Vec3::from_f32(a[0] as f32, a[1] as f32, a[2] as f32);
-        ImuSample::new(t_us as u32, v(self.gyro_dps), v(self.accel_g))
+        ImuSample::new(self.t_us(), v(self.gyro_dps), v(self.accel_g))
+    }
+
+    /// The row's time in whole microseconds, wrapping at 2³² as the
+    /// firmware's clock does.
+    pub fn t_us(&self) -> u32 {
+        (self.t_s * 1e6).round() as u64 as u32
     }
 
     /// The row as the sensor would read it at `scale` ([`raw_reading`]).

@@ -32,22 +32,17 @@ fn assert_identical(fixture: &str, estimator: Estimator, flag_bits: u8, samples:
     let (mut worst_angle_deg, mut worst_displacement_m, mut largest_m) = (0.0f32, 0.0f32, 0.0f32);
     let mut fused = 0;
     for (i, row) in rows.iter().take(samples).enumerate() {
-        let t_us = (row.t_s * 1e6).round() as u32;
+        let t_us = row.t_us();
         let burst = row.to_raw(SensorScale::default()).to_burst();
         let on_chip = chip.sample(t_us, &burst).unwrap();
         let expected = host_result(&mut host, t_us, &burst);
-        let cycles = (on_chip.update_cycles, on_chip.euler_cycles);
         assert_eq!(
-            on_chip,
-            protocol::bench::ChipResult {
-                update_cycles: cycles.0,
-                euler_cycles: cycles.1,
-                ..expected
-            },
+            on_chip.untimed(),
+            expected,
             "{fixture} {estimator:?} flags {flag_bits:#x}: sample {i} differs"
         );
         assert!(
-            cycles.0 > 0 && cycles.1 > 0,
+            on_chip.update_cycles > 0 && on_chip.euler_cycles > 0,
             "sample {i}: no cycles counted"
         );
         fused += usize::from(on_chip.calibrating == 0);

@@ -99,6 +99,16 @@ impl ChipResult {
         }
     }
 
+    /// The same result with its cycle counts zeroed, to compare what was
+    /// computed (a host result has none).
+    pub fn untimed(self) -> Self {
+        Self {
+            update_cycles: 0,
+            euler_cycles: 0,
+            ..self
+        }
+    }
+
     /// The result record.
     pub fn encode(&self) -> [u8; RESULT_LEN] {
         let [q0, q1, q2, q3] = self.quaternion;

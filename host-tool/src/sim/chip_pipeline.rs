@@ -64,10 +64,7 @@ impl ChipPipeline {
         let reply = self.exchange(&[bench::CONFIGURE, estimator as u8, flags], 1)?;
         match reply[0] {
             bench::READY => Ok(()),
-            other => Err(format!(
-                "the chip answered 0x{other:02x} to configure, then {:?}",
-                self.received
-            )),
+            other => Err(format!("the chip answered 0x{other:02x} to configure")),
         }
     }
 
