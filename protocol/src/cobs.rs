@@ -2,40 +2,43 @@
 //! bytes, so a zero can end every frame and a reader that lost its place
 //! resynchronises at the next zero. At most one byte per 254 is added.
 
+/// Longest packet [`encode`] takes: a block of 254 bytes without zero
+/// would need splitting, and no frame comes near it.
+pub const MAX_ENCODED_PACKET: usize = 253;
+
 /// Largest encoded length for `len` payload bytes (excluding the delimiter).
 pub const fn max_encoded_len(len: usize) -> usize {
     len + len / 254 + 1
 }
 
-/// Encodes `input` into `output`; returns the encoded length, or `None` if
-/// `output` is too short. The delimiter is not written.
+/// Encodes `input` (at most [`MAX_ENCODED_PACKET`] bytes) into `output`;
+/// returns the encoded length, or `None` if `input` is too long or `output`
+/// too short. The delimiter is not written.
 pub fn encode(input: &[u8], output: &mut [u8]) -> Option<usize> {
-    if output.len() < max_encoded_len(input.len()) {
+    let room = output.get_mut(1..=input.len())?;
+    room.copy_from_slice(input);
+    encode_in_place(output, input.len())
+}
+
+/// Encodes the packet of `len` bytes (at most [`MAX_ENCODED_PACKET`]) held
+/// in `buffer[1..=len]` where it stands: every zero becomes the distance
+/// to the next zero (or to the end), and `buffer[0]` the distance to the
+/// first. Returns the encoded length, `len + 1`, or `None` if `len` is too
+/// long or `buffer` too short. The delimiter is not written.
+pub fn encode_in_place(buffer: &mut [u8], len: usize) -> Option<usize> {
+    if len > MAX_ENCODED_PACKET {
         return None;
     }
-    let mut code_index = 0;
-    let mut out = 1;
-    let mut code: u8 = 1;
-    for &byte in input {
-        if byte == 0 {
-            output[code_index] = code;
-            code_index = out;
-            out += 1;
-            code = 1;
-        } else {
-            output[out] = byte;
-            out += 1;
-            code += 1;
-            if code == 0xFF {
-                output[code_index] = code;
-                code_index = out;
-                out += 1;
-                code = 1;
-            }
+    let encoded = buffer.get_mut(..=len)?;
+    let mut code_at = 0;
+    for at in 1..encoded.len() {
+        if encoded[at] == 0 {
+            encoded[code_at] = (at - code_at) as u8;
+            code_at = at;
         }
     }
-    output[code_index] = code;
-    Some(out)
+    encoded[code_at] = (encoded.len() - code_at) as u8;
+    Some(encoded.len())
 }
 
 /// Decodes `input` (one frame, without its delimiter) into `output`; returns
@@ -97,12 +100,26 @@ mod tests {
     }
 
     #[test]
-    fn long_runs_without_zeros() {
-        let data: [u8; 300] = core::array::from_fn(|i| (i % 255 + 1) as u8);
-        let (_, n) = round_trip(&data);
-        assert!(n <= max_encoded_len(300));
-        round_trip(&[7u8; 254]);
-        round_trip(&[7u8; 508]);
+    fn the_longest_packet_and_no_longer() {
+        let data: [u8; MAX_ENCODED_PACKET] = core::array::from_fn(|i| (i % 255 + 1) as u8);
+        let (e, n) = round_trip(&data);
+        assert_eq!((n, e[0]), (MAX_ENCODED_PACKET + 1, 254));
+        round_trip(&[0u8; MAX_ENCODED_PACKET]);
+        assert_eq!(
+            encode(&[7u8; MAX_ENCODED_PACKET + 1], &mut [0u8; 600]),
+            None
+        );
+    }
+
+    #[test]
+    fn full_blocks_from_elsewhere_decode() {
+        // Another encoder splits 254 bytes without zero as 0xFF + 254 bytes.
+        let mut encoded = [7u8; 256];
+        encoded[0] = 0xFF;
+        encoded[255] = 0x01;
+        let mut decoded = [0u8; 300];
+        assert_eq!(decode(&encoded, &mut decoded), Some(254));
+        assert_eq!(&decoded[..254], &[7u8; 254]);
     }
 
     #[test]

@@ -5,7 +5,7 @@
 //! COBS-encoded and followed by a zero byte. See `docs/protocol.md`.
 
 use crate::cobs;
-use crate::crc::{crc32, Crc32};
+use crate::crc::crc32;
 
 /// The protocol version this crate speaks.
 pub const VERSION: u8 = 1;
@@ -232,55 +232,36 @@ pub enum FrameError {
     BadPayload,
 }
 
-/// Writes a frame in one pass: each byte of the packet updates the CRC and is
-/// COBS-encoded straight into the output (the AVR has no time for three).
+/// Little-endian field writer: the packet is built in the frame buffer one
+/// byte in, where COBS then encodes it in place (one buffer, so the
+/// firmware's stack frame stays small), after the CRC over it is appended.
 struct Writer<'a> {
     out: &'a mut [u8; MAX_FRAME],
-    /// Where the code byte of the current COBS block goes.
-    code_at: usize,
+    /// Where the next packet byte goes in `out`.
     at: usize,
-    crc: Crc32,
 }
+
+const _: () = assert!(MAX_PACKET <= cobs::MAX_ENCODED_PACKET && MAX_FRAME == MAX_PACKET + 2);
 
 impl<'a> Writer<'a> {
     fn new(out: &'a mut [u8; MAX_FRAME]) -> Self {
-        Self {
-            out,
-            code_at: 0,
-            at: 1,
-            crc: Crc32::new(),
-        }
+        Self { out, at: 1 }
     }
 
-    /// One byte into the COBS stream (frames are far below `MAX_FRAME`, so
-    /// the bounds never bite; out-of-range writes are dropped, not panics).
-    fn stuff(&mut self, byte: u8) {
-        if byte == 0 {
-            self.close_block();
-        } else {
-            if let Some(slot) = self.out.get_mut(self.at) {
-                *slot = byte;
-            }
-            self.at += 1;
-            if self.at - self.code_at == 0xFF {
-                self.close_block();
-            }
-        }
-    }
-
-    fn close_block(&mut self) {
-        if let Some(slot) = self.out.get_mut(self.code_at) {
-            *slot = (self.at - self.code_at) as u8;
-        }
-        self.code_at = self.at;
-        self.at += 1;
-    }
-
+    /// Appends `field`; payloads are far below `MAX_PAYLOAD`, so the bound
+    /// never bites, and bytes beyond it would be dropped, not a panic.
+    /// Index loops, out of line: the AVR build (`opt-level = "z"`) would
+    /// call an iterator's `next` for every byte.
+    #[inline(never)]
     fn put(&mut self, field: &[u8]) {
-        for &byte in field {
-            self.crc.update(byte);
-            self.stuff(byte);
+        let mut at = self.at;
+        let mut i = 0;
+        while i < field.len() && at <= MAX_PACKET - CRC_LEN {
+            self.out[at] = field[i];
+            at += 1;
+            i += 1;
         }
+        self.at = at;
     }
     fn u8(&mut self, v: u8) {
         self.put(&[v]);
@@ -302,18 +283,14 @@ impl<'a> Writer<'a> {
         }
     }
 
-    /// Appends the CRC, closes the last block and the frame; the length.
-    fn finish(mut self) -> usize {
-        for byte in self.crc.finish().to_le_bytes() {
-            self.stuff(byte);
-        }
-        if let Some(slot) = self.out.get_mut(self.code_at) {
-            *slot = (self.at - self.code_at) as u8;
-        }
-        if let Some(slot) = self.out.get_mut(self.at) {
-            *slot = 0;
-        }
-        (self.at + 1).min(MAX_FRAME)
+    /// Appends the CRC, encodes the packet and ends the frame; its length.
+    fn finish(self) -> usize {
+        let len = self.at - 1;
+        let crc = crc32(&self.out[1..=len]);
+        self.out[len + 1..=len + CRC_LEN].copy_from_slice(&crc.to_le_bytes());
+        let encoded = cobs::encode_in_place(self.out, len + CRC_LEN).unwrap_or(0);
+        self.out[encoded] = 0;
+        encoded + 1
     }
 }
 

@@ -8,6 +8,7 @@
 //! sequence numbers. The byte-level description, with an example, is
 //! `docs/protocol.md`.
 #![no_std]
+#![cfg_attr(target_arch = "avr", feature(asm_experimental_arch))]
 #![deny(missing_docs, unsafe_code)]
 
 pub mod bench;
