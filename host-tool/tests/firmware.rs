@@ -405,11 +405,13 @@ fn every_sample_is_read_at_500_hz_for_a_minute() {
     every_sample_is_read_for_a_minute_at(b"+", 500); // 200 → 500 Hz
 }
 
-#[test]
-fn at_1_mbaud_every_sample_of_500_hz_streams_in_binary() {
+/// Switches to 1 Mbaud, `rate_keys` steps the rate up from 200 Hz to
+/// `rate_hz`, then checks that 3 s of binary frames hold every sample.
+fn every_sample_streams_in_binary_at_1_mbaud(rate_keys: &[u8], rate_hz: usize) {
     use protocol::{Decoder, Message};
     let mut simulation = simulate(Faults::default(), 0.5);
-    simulation.send(b"+1");
+    simulation.send(rate_keys);
+    simulation.send(b"1");
     simulation.run_for(0.2, |_| {});
     assert!(simulation
         .output_text()
@@ -429,9 +431,19 @@ fn at_1_mbaud_every_sample_of_500_hz_streams_in_binary() {
         }
     });
     let stats = decoder.stats();
-    println!("3 s at 500 Hz, 1 Mbaud: {raw} raw frames, {stats:?}");
-    assert!(raw >= 1_495, "{raw}");
+    println!("3 s at {rate_hz} Hz, 1 Mbaud: {raw} raw frames, {stats:?}");
+    assert!(raw >= 3 * rate_hz - 5, "{raw}");
     assert_eq!((stats.dropped, stats.crc_errors), (0, 0), "{stats:?}");
+}
+
+#[test]
+fn at_1_mbaud_every_sample_of_500_hz_streams_in_binary() {
+    every_sample_streams_in_binary_at_1_mbaud(b"+", 500);
+}
+
+#[test]
+fn at_1_mbaud_every_sample_of_1_khz_streams_in_binary() {
+    every_sample_streams_in_binary_at_1_mbaud(b"++", 1000);
 }
 
 #[test]

@@ -170,14 +170,9 @@ fn TWI() {
             let next = index + 1;
             INDEX.store(next as u8, Ordering::Relaxed);
             if next >= BURST_LEN {
-                for byte in current
-                    .pulse_us
-                    .to_le_bytes()
-                    .into_iter()
-                    .chain(current.bytes)
-                {
-                    DONE.push(byte);
-                }
+                // Room for the entry was checked when the burst started.
+                DONE.push_slice(&current.pulse_us.to_le_bytes());
+                DONE.push_slice(&current.bytes);
                 finish(None);
             } else if next + 1 == BURST_LEN {
                 control(TWINT | TWEN | TWIE); // NACK the last byte
@@ -199,12 +194,9 @@ fn TWI() {
 
 /// The next finished sample: its pulse time and the 14 bytes.
 pub fn take_sample() -> Option<(u32, [u8; BURST_LEN])> {
-    if DONE.len() < ENTRY_LEN {
-        return None;
-    }
     let mut entry = [0u8; ENTRY_LEN];
-    for byte in &mut entry {
-        *byte = DONE.pop().unwrap_or(0);
+    if !DONE.pop_into(&mut entry) {
+        return None;
     }
     let mut bytes = [0u8; BURST_LEN];
     bytes.copy_from_slice(&entry[4..]);

@@ -66,6 +66,43 @@ impl<const N: usize> Ring<N> {
         true
     }
 
+    /// Producer side: adds as much of `bytes` as fits, publishing them at
+    /// once; returns how many were added.
+    pub fn push_slice(&self, bytes: &[u8]) -> usize {
+        let mut head = self.head.load(Ordering::Relaxed);
+        let count = bytes.len().min(self.free());
+        // Index loop: at opt-level "z" an iterator would cost a call a byte.
+        let mut i = 0;
+        while i < count {
+            // SAFETY: the `count` slots from `head` on are free, so outside
+            // the consumer's view until `head` moves past them below.
+            unsafe { (*self.data.get())[usize::from(head)] = bytes[i] };
+            head = head.wrapping_add(1) & Self::MASK;
+            i += 1;
+        }
+        self.head.store(head, Ordering::Release);
+        count
+    }
+
+    /// Consumer side: fills `out` with the oldest bytes if that many are
+    /// waiting, else takes nothing and returns false.
+    pub fn pop_into(&self, out: &mut [u8]) -> bool {
+        if self.len() < out.len() {
+            return false;
+        }
+        let mut tail = self.tail.load(Ordering::Relaxed);
+        let mut i = 0;
+        while i < out.len() {
+            // SAFETY: these slots were published by the producer's `head`
+            // store and stay untouched until `tail` moves past them below.
+            out[i] = unsafe { (*self.data.get())[usize::from(tail)] };
+            tail = tail.wrapping_add(1) & Self::MASK;
+            i += 1;
+        }
+        self.tail.store(tail, Ordering::Release);
+        true
+    }
+
     /// Consumer side: takes the oldest byte.
     pub fn pop(&self) -> Option<u8> {
         let tail = self.tail.load(Ordering::Relaxed);

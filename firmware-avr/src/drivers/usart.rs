@@ -81,7 +81,7 @@ impl Serial {
 
     /// Queues as much of `bytes` as fits; returns how many were queued.
     pub fn try_write(&mut self, bytes: &[u8]) -> usize {
-        let queued = bytes.iter().take_while(|&&b| TX.push(b)).count();
+        let queued = TX.push_slice(bytes);
         if queued > 0 {
             start_transmitting();
         }
