@@ -426,12 +426,13 @@ mod avr {
     /// arithmetic. It uses r12‥r17 (saved by the prologue), takes the
     /// magnitudes of the factors, multiplies them
     /// (`product_rows` into r26, r27, r30, r12‥r16, r17 holding zero), adds
-    /// the rounding term 2^(SHIFT−1), less one for a negative product, shifts
-    /// bytes 2‥7 right by SHIFT mod 8, and then saturates and applies the
-    /// sign (kept in bit 7 of r31).
+    /// the rounding term 2^(SHIFT−1), less one for a negative product, takes
+    /// the result bytes by shifting the bytes below them left by
+    /// 8 − SHIFT mod 8 (unrolled: a third of the cycles of shifting the
+    /// bytes above them right), and then saturates and applies the sign
+    /// (kept in bit 7 of r31).
     macro_rules! mul_shift_function {
-        ($name:ident, half: $half:literal, shift_bits: $bits:literal,
-         result: $result:literal, overflow: $overflow:literal) => {
+        ($name:ident, half: $half:literal, result: $result:expr) => {
             #[inline(never)]
             pub(super) fn $name(a: i32, b: i32) -> i32 {
                 let [a0, a1, a2, a3] = a.to_le_bytes();
@@ -463,14 +464,8 @@ mod avr {
                         "3:",
                         "add r26, r18\nadc r27, r19\nadc r30, r20\nadc r12, r21",
                         "adc r13, r1\nadc r14, r1\nadc r15, r1\nadc r16, r1",
-                        // bytes 2‥7 (r30, r12‥r16) >> SHIFT mod 8
-                        $bits,
-                        "4:",
-                        "lsr r16\nror r15\nror r14\nror r13\nror r12\nror r30",
-                        "dec r22\nbrne 4b",
-                        // anything above the four result bytes is an overflow
-                        $overflow,
-                        "brne 5f",
+                        // the product's bits SHIFT‥SHIFT+31 into r22‥r25, or
+                        // to 5 if any bit above them is set (an overflow)
                         $result,
                         "rjmp 6f",
                         "5:",
@@ -505,19 +500,31 @@ mod avr {
         };
     }
 
+    // Product bytes 0‥7 are r26, r27, r30, r12‥r16.
     mul_shift_function!(
         mul_shift_20,
         half: "ldi r18, 0x00\nldi r19, 0x00\nldi r20, 0x08\nldi r21, 0x00",
-        shift_bits: "ldi r22, 4",
-        result: "mov r22, r30\nmov r23, r12\nmov r24, r13\nmov r25, r14",
-        overflow: "mov r0, r15\nor r0, r16"
+        // bits 52‥63 are the top of byte 6 and byte 7; bytes 2‥6 << 4
+        result: concat!(
+            "mov r18, r15\nandi r18, 0xf0\nor r18, r16\nbrne 5f\n",
+            "lsl r30\nrol r12\nrol r13\nrol r14\nrol r15\n",
+            "lsl r30\nrol r12\nrol r13\nrol r14\nrol r15\n",
+            "lsl r30\nrol r12\nrol r13\nrol r14\nrol r15\n",
+            "lsl r30\nrol r12\nrol r13\nrol r14\nrol r15\n",
+            "movw r22, r12\nmovw r24, r14"
+        )
     );
     mul_shift_function!(
         mul_shift_29,
         half: "ldi r18, 0x00\nldi r19, 0x00\nldi r20, 0x00\nldi r21, 0x10",
-        shift_bits: "ldi r22, 5",
-        result: "movw r22, r12\nmovw r24, r14",
-        overflow: "tst r16"
+        // bits 61‥63 are the top of byte 7; bytes 3‥7 << 3
+        result: concat!(
+            "cpi r16, 0x20\nbrsh 5f\n",
+            "lsl r12\nrol r13\nrol r14\nrol r15\nrol r16\n",
+            "lsl r12\nrol r13\nrol r14\nrol r15\nrol r16\n",
+            "lsl r12\nrol r13\nrol r14\nrol r15\nrol r16\n",
+            "mov r22, r13\nmov r23, r14\nmov r24, r15\nmov r25, r16"
+        )
     );
 
     /// `⌊n / d⌋` for `n.high < d`: 32 steps of shift, compare and subtract

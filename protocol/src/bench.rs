@@ -168,14 +168,33 @@ pub fn decode_sample(body: &[u8; SAMPLE_LEN - 1]) -> (u32, [u8; fusion::RawSampl
     (t_us, burst)
 }
 
-/// A digest of the fixed-point primitives over `count` inputs (the edges of
-/// the `i32` range, then pseudo-random words of every magnitude): products
+/// A digest of the fixed-point primitives over `count` inputs (pairs of edge
+/// values, then pseudo-random words of every magnitude): products
 /// in both formats, quotients, square roots, `atan2`, `f32` conversions and
 /// seconds to microseconds, each folded into one word. On the AVR these run
 /// hand-written code; the chip's digest (firmware-avr's `arith-check`) must
 /// equal the host's, which runs the portable code.
 pub fn arithmetic_digest(count: u16) -> [u32; 7] {
-    const EDGES: [i32; 8] = [0, 1, -1, 2, i32::MAX, i32::MIN, i32::MIN + 1, 0x8000];
+    // The ends of the range and the powers of two where products of either
+    // format start to saturate, every pair of them.
+    const EDGES: [i32; 16] = [
+        0,
+        1,
+        -1,
+        2,
+        i32::MAX,
+        i32::MIN,
+        i32::MIN + 1,
+        0x8000,
+        1 << 21,
+        -(1 << 21),
+        1 << 26,
+        1 << 29,
+        -(1 << 29),
+        1 << 30,
+        -(1 << 30),
+        (1 << 30) + (1 << 29),
+    ];
     let mut state = 0x2545_f491u32;
     let mut random = move || {
         state ^= state << 13;
@@ -186,8 +205,9 @@ pub fn arithmetic_digest(count: u16) -> [u32; 7] {
     let mut digest = [0u32; 7];
     for i in 0..count {
         let (x, y) = (random(), random());
-        let (a, b) = match EDGES.get(usize::from(i)) {
-            Some(&edge) => (edge, EDGES[(usize::from(i) + 3) % EDGES.len()]),
+        let pair = usize::from(i);
+        let (a, b) = match EDGES.get(pair / EDGES.len()) {
+            Some(&edge) => (edge, EDGES[pair % EDGES.len()]),
             // Both magnitudes vary, so small words are covered as well as large.
             None => ((x as i32) >> (y >> 27), (y as i32) >> (x >> 27)),
         };
