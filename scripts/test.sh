@@ -2,8 +2,8 @@
 # Every test of imu-fusion, on a fresh machine too: installs what is missing,
 # checks formatting and lints, builds `fusion` for the AVR and a Cortex-M4F,
 # builds the firmware and the on-chip pipeline benchmark and prints their
-# sizes, checks that the fixed-point pipeline links no soft-float routine on
-# the AVR, then runs every cargo test: fusion
+# sizes, checks that neither the fixed-point pipeline nor the firmware links
+# a soft-float routine on the AVR, then runs every cargo test: fusion
 # unit and property tests, the mpu6050 driver against exact bus transactions,
 # host-tool tests on the fixtures and the BROAD trials, the firmware ELF in
 # simavr against the simulated MPU-6050, and the pipeline on the simulated
@@ -31,18 +31,20 @@ step "firmware (avr-none, release): lints, build, size"
 (cd firmware-avr && cargo clippy --quiet --release -- -D warnings && cargo build --quiet --release --bin firmware-avr)
 avr-size firmware-avr/target/avr-none/release/firmware-avr.elf
 
-step "fixed-point pipeline on the ATmega328P (pipeline-bench): size, no soft-float routine"
+step "fixed-point pipeline on the ATmega328P (pipeline-bench): size; no soft-float routine in it or the firmware"
 # The ELFs that --test chip_pipeline and --test chip_arithmetic run in simavr
 # against the host.
 (cd firmware-avr && cargo build --quiet --release --bin pipeline-bench --bin arith-check)
 bench_elf=firmware-avr/target/avr-none/release/pipeline-bench.elf
 avr-size "$bench_elf"
 soft_float='(__(add|sub|mul|div|neg)[sd]f3|__(fix|fixuns)[sd]f[sd]i|__float(un)?[sd]i[sd]f|__(eq|ne|lt|le|gt|ge|cmp|unord)[sd]f2|__extendsfdf2|__truncdfsf2|(atan2|atan|sqrt|sin|cos|exp|log)f?)$'
-if avr-nm "$bench_elf" | grep -E " [TtWU] $soft_float"; then
-  echo "error: the fixed-point pipeline links the floating-point routines above" >&2
-  exit 1
-fi
-echo "no soft-float routine in $bench_elf"
+for elf in "$bench_elf" firmware-avr/target/avr-none/release/firmware-avr.elf; do
+  if avr-nm "$elf" | grep -E " [TtWU] $soft_float"; then
+    echo "error: $elf links the floating-point routines above" >&2
+    exit 1
+  fi
+  echo "no soft-float routine in $elf"
+done
 
 step "cargo test"
 log=$(mktemp)

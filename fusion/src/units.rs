@@ -38,13 +38,13 @@ impl GyroRange {
         }
     }
 
-    /// Full-scale magnitude in °/s.
-    pub const fn full_scale_dps(self) -> f32 {
+    /// Full-scale magnitude in °/s (a whole number: no float on the chip).
+    pub const fn full_scale_dps(self) -> u16 {
         match self {
-            Self::Dps250 => 250.0,
-            Self::Dps500 => 500.0,
-            Self::Dps1000 => 1000.0,
-            Self::Dps2000 => 2000.0,
+            Self::Dps250 => 250,
+            Self::Dps500 => 500,
+            Self::Dps1000 => 1000,
+            Self::Dps2000 => 2000,
         }
     }
 
@@ -62,7 +62,7 @@ impl GyroRange {
     pub fn from_full_scale_dps(dps: u32) -> Option<Self> {
         Self::ALL
             .into_iter()
-            .find(|r| r.full_scale_dps() as u32 == dps)
+            .find(|r| u32::from(r.full_scale_dps()) == dps)
     }
 }
 
@@ -100,13 +100,13 @@ impl AccelRange {
         }
     }
 
-    /// Full-scale magnitude in g.
-    pub const fn full_scale_g(self) -> f32 {
+    /// Full-scale magnitude in g (a whole number: no float on the chip).
+    pub const fn full_scale_g(self) -> u8 {
         match self {
-            Self::G2 => 2.0,
-            Self::G4 => 4.0,
-            Self::G8 => 8.0,
-            Self::G16 => 16.0,
+            Self::G2 => 2,
+            Self::G4 => 4,
+            Self::G8 => 8,
+            Self::G16 => 16,
         }
     }
 
@@ -122,7 +122,9 @@ impl AccelRange {
 
     /// The range whose full scale is `g` (2, 4, 8 or 16).
     pub fn from_full_scale_g(g: u32) -> Option<Self> {
-        Self::ALL.into_iter().find(|r| r.full_scale_g() as u32 == g)
+        Self::ALL
+            .into_iter()
+            .find(|r| u32::from(r.full_scale_g()) == g)
     }
 }
 
@@ -146,11 +148,14 @@ mod tests {
     #[test]
     fn full_scale_times_sensitivity_fills_sixteen_bits() {
         for range in GyroRange::ALL {
-            let lsb = range.full_scale_dps() * range.lsb_per_dps();
+            let lsb = f32::from(range.full_scale_dps()) * range.lsb_per_dps();
             assert!((32_700.0..=32_800.0).contains(&lsb), "{range:?}: {lsb}");
         }
         for range in AccelRange::ALL {
-            assert_eq!(range.full_scale_g() * range.lsb_per_g(), 32_768.0);
+            assert_eq!(
+                f32::from(range.full_scale_g()) * range.lsb_per_g(),
+                32_768.0
+            );
         }
     }
 
