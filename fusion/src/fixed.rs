@@ -946,8 +946,18 @@ impl<const FRAC: u32> Scalar for Fixed<FRAC> {
     fn mul_into_fine(self, factor: I3F29) -> I3F29 {
         Fixed(mul_shift::<FRAC>(self.0, factor.0))
     }
-    /// Exact, rounded once, for any `i32` operands.
+    /// Exact, rounded once, for any `i32` operands. Over a power of two
+    /// 2^k with k ≤ FRAC, a shift where the result fits (the same value, at
+    /// a fraction of a quotient's cost), as for a raw reading over its
+    /// sensitivity.
     fn from_ratio(numerator: i32, denominator: i32) -> Self {
+        if denominator > 0 && denominator & (denominator - 1) == 0 {
+            if let Some(up) = FRAC.checked_sub(denominator.trailing_zeros()) {
+                if numerator.unsigned_abs() < 1 << (31 - up) {
+                    return Fixed(numerator << up);
+                }
+            }
+        }
         divide(numerator, FRAC, denominator)
     }
     fn div_int(self, divisor: i32) -> Self {
@@ -1113,6 +1123,17 @@ mod tests {
         assert_eq!(divide::<0>(5, 0, 0).raw(), i32::MAX);
         assert_eq!(divide::<0>(-5, 0, 0).raw(), i32::MIN);
         assert_eq!(divide::<0>(0, 20, 0).raw(), 0);
+    }
+
+    #[test]
+    fn ratios_over_powers_of_two_are_the_quotients() {
+        for a in test_words() {
+            for k in 0..31 {
+                let d = 1 << k;
+                assert_eq!(I12F20::from_ratio(a, d), divide(a, 20, d), "{a} / 2^{k}");
+                assert_eq!(I3F29::from_ratio(a, d), divide(a, 29, d), "{a} / 2^{k}");
+            }
+        }
     }
 
     #[test]

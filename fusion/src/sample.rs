@@ -113,17 +113,20 @@ impl RawSample {
     /// selected full scale).
     #[inline(never)]
     pub fn to_imu_sample<S: Scalar>(&self, t_us: u32, scale: SensorScale) -> ImuSample<S> {
-        // Whole-number ratios: a sensitivity of 16384 LSB/g is beyond the
-        // fixed-point formats, and 65.5 LSB/(°/s) is 655 per 10 °/s.
-        let gyro_lsb_per_ten_dps = scale.gyro.lsb_per_ten_dps();
+        // No quotient (see `Scalar::from_ratio` for fixed point): the
+        // accelerometer's sensitivity is a power of two (16384 LSB/g, beyond
+        // the fixed-point formats, is 2¹⁴), so its conversion is an exact
+        // shift, and the gyroscope's a shift and a product by a fine
+        // constant (see `GyroRange::dps_per_lsb`).
+        let (gyro_shift, gyro_factor) = scale.gyro.dps_per_lsb::<S>();
         let accel_lsb_per_g = scale.accel.lsb_per_g_int();
-        let convert = |lsb: [i16; 3], scale: i32, per_unit: i32| {
-            Vec3::from_array(lsb.map(|v| S::from_ratio(scale * i32::from(v), per_unit)))
+        let convert = |lsb: [i16; 3], denominator: i32| {
+            Vec3::from_array(lsb.map(|v| S::from_ratio(i32::from(v), denominator)))
         };
         ImuSample::new(
             t_us,
-            convert(self.gyro_lsb, 10, gyro_lsb_per_ten_dps),
-            convert(self.accel_lsb, 1, accel_lsb_per_g),
+            convert(self.gyro_lsb, 1 << gyro_shift).scale_fine(gyro_factor),
+            convert(self.accel_lsb, accel_lsb_per_g),
         )
     }
 }
@@ -156,7 +159,7 @@ mod tests {
         let default: ImuSample<f32> = raw.to_imu_sample(7, SensorScale::default());
         assert_eq!(default.t_us, 7);
         assert_eq!(default.accel_g, Vec3::new(1.0, -0.5, 0.25));
-        assert_eq!(default.gyro_dps.x, 1.0);
+        assert!((default.gyro_dps.x - 1.0).abs() < 1e-6);
         let wide: ImuSample<f32> = raw.to_imu_sample(
             0,
             SensorScale {
@@ -169,7 +172,7 @@ mod tests {
         // The same in fixed point, where 16384 LSB/g is beyond the format.
         let fixed: ImuSample<I12F20> = raw.to_imu_sample(7, SensorScale::default());
         assert_eq!(fixed.accel_g, Vec3::from_f32(1.0, -0.5, 0.25));
-        assert_eq!(fixed.gyro_dps.x, I12F20::ONE);
+        assert!((fixed.gyro_dps.x - I12F20::ONE).abs().raw() <= 4);
         assert!((fixed.gyro_dps.z.to_f32() - 1640.0 / 131.0).abs() < 1e-6);
     }
 

@@ -1,6 +1,8 @@
 //! MPU-6050 full-scale ranges and their sensitivities (thesis 2.2.1, 2.2.2;
 //! MPU-6000/6050 register map, GYRO_CONFIG 0x1B and ACCEL_CONFIG 0x1C).
 
+use crate::scalar::Scalar;
+
 /// Standard gravity, in m/s² per g.
 pub const STANDARD_GRAVITY_MPS2: f32 = 9.806_65;
 
@@ -27,8 +29,24 @@ impl GyroRange {
         self.lsb_per_ten_dps() as f32 / 10.0
     }
 
+    /// The conversion of a reading to °/s as `lsb · 2^−shift · factor`: a
+    /// product by a fine constant in place of a quotient (a third of the
+    /// cost on the AVR), exact to a few units of the fixed-point format's
+    /// last place. The shift puts the factor, `10 · 2^shift` over
+    /// [`lsb_per_ten_dps`](Self::lsb_per_ten_dps), just below 4, where the
+    /// fine format is finest.
+    #[inline]
+    pub fn dps_per_lsb<S: Scalar>(self) -> (u32, S::Fine) {
+        match self {
+            Self::Dps250 => (9, S::Fine::constant(5120.0 / 1310.0)),
+            Self::Dps500 => (8, S::Fine::constant(2560.0 / 655.0)),
+            Self::Dps1000 => (7, S::Fine::constant(1280.0 / 328.0)),
+            Self::Dps2000 => (6, S::Fine::constant(640.0 / 164.0)),
+        }
+    }
+
     /// Sensitivity in LSB per 10 °/s: ten times [`lsb_per_dps`](Self::lsb_per_dps),
-    /// a whole number, for an exact conversion in any arithmetic.
+    /// a whole number.
     pub const fn lsb_per_ten_dps(self) -> i32 {
         match self {
             Self::Dps250 => 1310,
@@ -90,7 +108,7 @@ impl AccelRange {
     }
 
     /// Sensitivity in LSB per g as a whole number (16384 is beyond the range
-    /// of the fixed-point formats).
+    /// of the fixed-point formats), a power of two.
     pub const fn lsb_per_g_int(self) -> i32 {
         match self {
             Self::G2 => 16384,
@@ -156,6 +174,16 @@ mod tests {
                 f32::from(range.full_scale_g()) * range.lsb_per_g(),
                 32_768.0
             );
+        }
+    }
+
+    #[test]
+    fn the_gyro_factor_is_ten_times_two_to_the_shift_over_the_sensitivity() {
+        for range in GyroRange::ALL {
+            let (shift, factor) = range.dps_per_lsb::<f32>();
+            let exact = 10.0 * f64::from(1u32 << shift) / f64::from(range.lsb_per_ten_dps());
+            assert!((3.5..4.0).contains(&exact), "{range:?}");
+            assert!((f64::from(factor) - exact).abs() < 1e-6, "{range:?}");
         }
     }
 
