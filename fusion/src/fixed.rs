@@ -815,7 +815,22 @@ fn shift_right(value: i32, shift: u8) -> i32 {
     value
 }
 
-/// atan2(y, x) in units of 2⁻²⁹ rad by CORDIC vectoring; zero for (0, 0).
+/// atan(t) in units of 2⁻²⁹ rad for |t| ≤ 1/16 (t in units of 2⁻²⁹), by
+/// its series to t⁵: the first term left out, t⁷/7, is below 6·10⁻¹⁰ rad,
+/// and the four rounded products and the quotient for t add about 2·10⁻⁹.
+fn small_atan(t: i32) -> i32 {
+    const THIRD: i32 = 178_956_971; // 1/3 in units of 2⁻²⁹
+    const FIFTH: i32 = 107_374_182; // 1/5
+    let t2 = mul_shift::<FINE_FRAC>(t, t);
+    let inner = THIRD - mul_shift::<FINE_FRAC>(t2, FIFTH);
+    mul_shift::<FINE_FRAC>(t, (1 << FINE_FRAC) - mul_shift::<FINE_FRAC>(t2, inner))
+}
+
+/// atan2(y, x) in units of 2⁻²⁹ rad; zero for (0, 0). Within 3.6° of the
+/// positive or negative x axis, where a tilt error and the roll and pitch of
+/// a board near level fall, the series of [`small_atan`] (a quotient and
+/// four products, about a sixth of the time on the AVR); elsewhere CORDIC
+/// vectoring.
 fn cordic_atan2(y: i32, x: i32) -> i64 {
     if x == 0 && y == 0 {
         return 0;
@@ -828,6 +843,9 @@ fn cordic_atan2(y: i32, x: i32) -> i64 {
         angle = if y >= 0 { PI_Q29 } else { -PI_Q29 };
         x = x.saturating_neg();
         y = y.saturating_neg();
+    }
+    if y.unsigned_abs() <= (x as u32) >> 4 {
+        return angle + i64::from(small_atan(divide::<FINE_FRAC>(y, FINE_FRAC, x).0));
     }
     // Scale so that the larger magnitude has 29 bits: the CORDIC gain (1.65)
     // then keeps every iterate inside an i32, with 29 bits of precision.
@@ -1188,6 +1206,27 @@ mod tests {
         }
         assert_eq!(I12F20::from_i32(-4).sqrt(), I12F20::ZERO);
         assert_eq!(I12F20::from_i32(9).sqrt(), I12F20::from_i32(3));
+    }
+
+    #[test]
+    fn atan2_near_the_x_axis_is_within_a_few_units() {
+        let mut worst = 0.0f64;
+        for magnitude in [16.0, 1e3, 1e6, 3e8, 2.1e9] {
+            for step in -3600..=3600 {
+                let theta = f64::from(step) * 1e-5 + PI * f64::from(u8::from(step % 2 == 0));
+                let (y, x) = (
+                    (magnitude * theta.sin()) as i32,
+                    (magnitude * theta.cos()) as i32,
+                );
+                let exact = f64::from(y).atan2(f64::from(x));
+                let got = cordic_atan2(y, x) as f64 / f64::from(1 << 29);
+                worst = worst.max((got - exact).abs());
+            }
+        }
+        assert!(
+            worst < 4e-9,
+            "worst atan2 error near the axis {worst:e} rad"
+        );
     }
 
     #[test]
