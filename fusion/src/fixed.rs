@@ -815,6 +815,26 @@ fn shift_right(value: i32, shift: u8) -> i32 {
     value
 }
 
+/// `value << shift` (`shift` < 32, bits beyond the word lost), whole bytes
+/// first, as [`shift_right`].
+fn shift_left(value: i32, shift: u8) -> i32 {
+    let mut value = value;
+    let mut shift = shift;
+    if shift >= 16 {
+        value <<= 16;
+        shift -= 16;
+    }
+    if shift >= 8 {
+        value <<= 8;
+        shift -= 8;
+    }
+    while shift > 0 {
+        value <<= 1;
+        shift -= 1;
+    }
+    value
+}
+
 /// atan(t) in units of 2⁻²⁹ rad for |t| ≤ 1/16 (t in units of 2⁻²⁹), by
 /// its series to t⁵: the first term left out, t⁷/7, is below 6·10⁻¹⁰ rad,
 /// and the four rounded products and the quotient for t add about 2·10⁻⁹.
@@ -971,8 +991,9 @@ impl<const FRAC: u32> Scalar for Fixed<FRAC> {
     fn from_ratio(numerator: i32, denominator: i32) -> Self {
         if denominator > 0 && denominator & (denominator - 1) == 0 {
             if let Some(up) = FRAC.checked_sub(denominator.trailing_zeros()) {
-                if numerator.unsigned_abs() < 1 << (31 - up) {
-                    return Fixed(numerator << up);
+                let shifted = shift_left(numerator, up as u8);
+                if shift_right(shifted, up as u8) == numerator {
+                    return Fixed(shifted); // it fits: no bit was lost
                 }
             }
         }
