@@ -109,18 +109,32 @@ impl ChipResult {
         }
     }
 
-    /// The result record.
+    /// The result record. Index loops: the chip's build (`opt-level = "z"`)
+    /// would call an iterator adapter for every word.
     pub fn encode(&self) -> [u8; RESULT_LEN] {
         let [q0, q1, q2, q3] = self.quaternion;
         let [e0, e1, e2] = self.euler_deg;
         let [d0, d1, d2] = self.displacement_m;
-        let signed = [q0, q1, q2, q3, e0, e1, e2, d0, d1, d2];
+        let words = [
+            self.update_cycles,
+            self.euler_cycles,
+            q0 as u32,
+            q1 as u32,
+            q2 as u32,
+            q3 as u32,
+            e0 as u32,
+            e1 as u32,
+            e2 as u32,
+            d0 as u32,
+            d1 as u32,
+            d2 as u32,
+        ];
         let mut out = [0u8; RESULT_LEN];
         out[0] = RESULT;
-        out[1..5].copy_from_slice(&self.update_cycles.to_le_bytes());
-        out[5..9].copy_from_slice(&self.euler_cycles.to_le_bytes());
-        for (chunk, word) in out[9..RESULT_LEN - 2].chunks_exact_mut(4).zip(signed) {
-            chunk.copy_from_slice(&word.to_le_bytes());
+        let mut i = 0;
+        while i < 4 * words.len() {
+            out[1 + i] = words[i / 4].to_le_bytes()[i % 4];
+            i += 1;
         }
         out[RESULT_LEN - 2] = self.direction;
         out[RESULT_LEN - 1] = self.calibrating;
