@@ -4,6 +4,7 @@
 
 mod common;
 
+use fusion::{EstimatorKind, Pipeline, PipelineConfig, RawSample, SensorScale};
 use host_tool::record::Recorder;
 use host_tool::sim::{default_elf, Faults, Simulation};
 use mcap::read::Options;
@@ -111,6 +112,59 @@ fn frames_become_foxglove_messages_with_monotonic_device_times() {
             .map(|k| q[k].as_f64().unwrap().powi(2))
             .sum();
         assert!((norm - 1.0).abs() < 1e-4);
+    }
+    // What the recorder fused equals a replay of the same raw samples
+    // through the host pipelines (Kalman, cf1, cf2, with the noise gate).
+    for (estimator, name) in [
+        (EstimatorKind::Kalman, "kalman"),
+        (EstimatorKind::Complementary1, "cf1"),
+        (EstimatorKind::Complementary2, "cf2"),
+    ] {
+        let mut pipeline: Pipeline<f32> = Pipeline::new(PipelineConfig {
+            estimator,
+            noise_gate: true,
+            ..PipelineConfig::default()
+        });
+        let replayed: Vec<_> = raw_frames
+            .iter()
+            .map(|raw| {
+                let sample = RawSample {
+                    accel_lsb: raw.accel_lsb,
+                    temperature_lsb: raw.temperature_lsb,
+                    gyro_lsb: raw.gyro_lsb,
+                };
+                pipeline.update(sample.to_imu_sample(raw.t_us, SensorScale::default()))
+            })
+            .filter(|out| !out.calibrating)
+            .collect();
+        let orientation = &topics[&format!("/host/orientation/{name}")];
+        assert_eq!(orientation.len(), replayed.len(), "{name}");
+        assert!(!replayed.is_empty());
+        let number = |value: &serde_json::Value| value.as_f64().unwrap() as f32;
+        for (message, out) in orientation.iter().zip(&replayed) {
+            let q = &json(message)["rotation"];
+            let recorded = ["w", "x", "y", "z"].map(|k| number(&q[k]));
+            let o = out.orientation;
+            assert_eq!(recorded, [o.w, o.x, o.y, o.z], "{name}");
+        }
+        if estimator == EstimatorKind::Kalman {
+            let fused = &topics["/host/fused"];
+            assert_eq!(fused.len(), replayed.len());
+            for (message, out) in fused.iter().zip(&replayed) {
+                let value = json(message);
+                let e = out.euler();
+                let angles = ["roll_deg", "pitch_deg", "yaw_deg"].map(|k| number(&value[k]));
+                assert_eq!(angles, [e.roll_deg, e.pitch_deg, e.yaw_deg]);
+                let displacement: Vec<f32> = (0..3)
+                    .map(|i| number(&value["displacement_m"][i]))
+                    .collect();
+                assert_eq!(displacement, out.displacement_m.to_array());
+                assert_eq!(
+                    value["direction"],
+                    u64::from(protocol::direction_code(out.direction))
+                );
+            }
+        }
     }
     let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
     let device = mcap::read::metadata(&bytes, &summary.metadata_indexes[0]).unwrap();
