@@ -1232,8 +1232,9 @@ mod tests {
     #[test]
     fn atan2_near_the_x_axis_is_within_a_few_units() {
         let mut worst = 0.0f64;
+        // Up to atan(1/16) = 0.0624 rad on both sides of both ends.
         for magnitude in [16.0, 1e3, 1e6, 3e8, 2.1e9] {
-            for step in -3600..=3600 {
+            for step in -6240..=6240 {
                 let theta = f64::from(step) * 1e-5 + PI * f64::from(u8::from(step % 2 == 0));
                 let (y, x) = (
                     (magnitude * theta.sin()) as i32,

@@ -7,6 +7,9 @@
 //! refuses any frame whose CRC fails, and counts lost frames from the
 //! sequence numbers. The byte-level description, with an example, is
 //! `docs/protocol.md`.
+//!
+//! The crate's only `unsafe` code is the AVR assembly of the CRC
+//! (`crc.rs`), compiled for the AVR alone.
 #![no_std]
 #![cfg_attr(target_arch = "avr", feature(asm_experimental_arch))]
 #![deny(missing_docs, unsafe_code)]
