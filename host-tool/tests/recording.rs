@@ -174,6 +174,76 @@ fn frames_become_foxglove_messages_with_monotonic_device_times() {
 }
 
 #[test]
+fn fused_frames_from_the_device_become_plottable_messages_and_transforms() {
+    use protocol::{Estimator, FusedFrame};
+    // The frames a board that fuses sends, through the wire format.
+    let frames: Vec<FusedFrame> = (0..50)
+        .map(|i| FusedFrame {
+            t_us: 1_000_000 + 5_000 * i,
+            estimator: Estimator::Kalman,
+            flags: protocol::flags::SUBTRACT_AVERAGE,
+            // A turn about z: (cos, 0, 0, sin) of i·0.01 rad.
+            quaternion_q30: {
+                let half = f64::from(i) * 0.005;
+                let scale = f64::from(1u32 << 30);
+                [
+                    (half.cos() * scale) as i32,
+                    0,
+                    0,
+                    (half.sin() * scale) as i32,
+                ]
+            },
+            euler_mdeg: [-1_500, 250, (i * 573) as i32],
+            velocity_um_s: [0, 1_000, -2],
+            displacement_um: [i as i32, 0, -7],
+            direction: 3,
+        })
+        .collect();
+    let mut wire = Vec::new();
+    for (sequence, frame) in frames.iter().enumerate() {
+        let mut out = [0u8; protocol::MAX_FRAME];
+        let len = Message::Fused(*frame).encode(sequence as u16, &mut out);
+        wire.extend_from_slice(&out[..len]);
+    }
+    let path = scratch("device-fused.mcap");
+    let mut recorder = Recorder::new(std::io::BufWriter::new(
+        std::fs::File::create(&path).unwrap(),
+    ))
+    .unwrap();
+    Decoder::new().feed(&wire, |frame| recorder.record(&frame.unwrap()).unwrap());
+    assert_eq!(recorder.finish().unwrap().fused, frames.len() as u64);
+    let bytes = std::fs::read(&path).unwrap();
+    let (topics, errors) = read_back(&bytes, enumset::EnumSet::empty());
+    assert_eq!(errors, 0);
+    let fused = &topics["/device/fused"];
+    let orientation = &topics["/device/orientation"];
+    assert_eq!(
+        (fused.len(), orientation.len()),
+        (frames.len(), frames.len())
+    );
+    assert_eq!(schema_name(orientation), "foxglove.FrameTransform");
+    for ((message, transform), frame) in fused.iter().zip(orientation).zip(&frames) {
+        let value = json(message);
+        assert_eq!(value["t_us"], frame.t_us);
+        assert_eq!(value["estimator"], Estimator::Kalman as u8);
+        assert_eq!(value["roll_deg"], -1.5);
+        assert_eq!(value["yaw_deg"], f64::from(frame.euler_mdeg[2]) / 1000.0);
+        assert_eq!(value["velocity_mps"][1], 0.001);
+        assert_eq!(value["displacement_m"][2], -7e-6);
+        assert_eq!(value["direction"], 3);
+        let t = json(transform);
+        assert_eq!(t["child_frame_id"], "imu_device");
+        let q = frame.quaternion_q30.map(|c| c as f32 / (1u32 << 30) as f32);
+        let recorded = ["w", "x", "y", "z"].map(|k| t["rotation"][k].as_f64().unwrap() as f32);
+        assert_eq!(recorded, q);
+        assert_eq!(message.log_time, transform.log_time);
+    }
+    assert!(fused
+        .windows(2)
+        .all(|w| w[1].log_time - w[0].log_time == 5_000_000));
+}
+
+#[test]
 fn corrupted_bytes_are_never_recorded_and_losses_are_counted_exactly() {
     let stream = binary_stream(1.0);
     // Split into frames; damage every 7th one (a flipped bit or a lost byte)
