@@ -52,17 +52,23 @@ fn main() -> ! {
         let _ = serial.read_exact(&mut kind);
         match kind[0] {
             bench::SAMPLE => sample(&mut pipeline, &mut serial, &counter),
-            bench::STATUS_REQUEST => {
-                let [s0, s1] = (stack::static_bytes() as u16).to_le_bytes();
-                let [p0, p1] = (stack::peak_stack_bytes() as u16).to_le_bytes();
-                serial.write_blocking(&[bench::STATUS, s0, s1, p0, p1]);
-            }
+            bench::STATUS_REQUEST => send_status(&mut serial),
             _ => {} // not a record start (or a second configuration): skip it
         }
     }
 }
 
+/// Answers a status request with the RAM figures.
+#[inline(never)]
+fn send_status(serial: &mut Serial) {
+    let [s0, s1] = (stack::static_bytes() as u16).to_le_bytes();
+    let [p0, p1] = (stack::peak_stack_bytes() as u16).to_le_bytes();
+    serial.write_blocking(&[bench::STATUS, s0, s1, p0, p1]);
+}
+
 /// Skips bytes up to a configure record and returns its configuration.
+/// Out of line, like the other steps, to keep `main`'s frame small.
+#[inline(never)]
 fn await_configuration(serial: &mut Serial) -> PipelineConfig {
     loop {
         let mut kind = [0u8];
