@@ -1,0 +1,81 @@
+//! One `Pipeline<I12F20>::update` per estimator, bracketed by two marker
+//! functions, for `scripts/profile-avr.sh` to step through in simavr under
+//! avr-gdb instruction by instruction and count where the cycles go. Each
+//! estimator is warmed up on synthetic readings (a slow turn with some
+//! noise) before its profiled sample, so that the pipeline is fusing, not
+//! calibrating. It sends nothing; it only runs.
+#![no_std]
+#![no_main]
+
+/// The firmware's drivers this binary uses.
+#[path = "../drivers"]
+#[allow(dead_code)] // the product firmware uses the rest of them
+mod drivers {
+    pub mod halt;
+}
+
+use core::hint::black_box;
+use fusion::{EstimatorKind, Pipeline, PipelineConfig, RawSample, SensorScale, I12F20};
+
+/// The estimators in profile order: `profile-avr.sh` skips to the one asked
+/// for by counting `profile_start` calls.
+const ESTIMATORS: [EstimatorKind; 5] = [
+    EstimatorKind::GyroIntegration,
+    EstimatorKind::Accelerometer,
+    EstimatorKind::Complementary1,
+    EstimatorKind::Complementary2,
+    EstimatorKind::Kalman,
+];
+
+/// Samples before the profiled one.
+const WARM_UP: u16 = 40;
+
+/// Marks the start of a profiled update (a breakpoint for the debugger).
+/// The two markers differ, or the linker would fold them into one.
+#[inline(never)]
+#[no_mangle]
+pub extern "C" fn profile_start() {
+    black_box(0u8);
+}
+
+/// Marks its end.
+#[inline(never)]
+#[no_mangle]
+pub extern "C" fn profile_end() {
+    black_box(1u8);
+}
+
+#[avr_device::entry]
+fn main() -> ! {
+    for estimator in ESTIMATORS {
+        profile(estimator);
+    }
+    drivers::halt::halt()
+}
+
+/// Warms a pipeline with `estimator` up and profiles one more sample.
+#[inline(never)]
+fn profile(estimator: EstimatorKind) {
+    let config = PipelineConfig {
+        estimator,
+        subtract_average: false,
+        ..PipelineConfig::default()
+    };
+    let mut pipeline: Pipeline<I12F20> = Pipeline::new(config);
+    for i in 0..=WARM_UP {
+        let wobble = (i % 7) as i16;
+        let raw = RawSample {
+            accel_lsb: [300 + 7 * wobble, -200 - 3 * wobble, 16_100],
+            temperature_lsb: 0,
+            gyro_lsb: [1_300 + wobble, -600, 200 - wobble],
+        };
+        let sample = raw.to_imu_sample(u32::from(i) * 5_000, SensorScale::default());
+        if i == WARM_UP {
+            profile_start();
+            black_box(pipeline.update(black_box(sample)));
+            profile_end();
+        } else {
+            black_box(pipeline.update(black_box(sample)));
+        }
+    }
+}

@@ -1,0 +1,119 @@
+#!/usr/bin/env bash
+# Where one fused sample spends its instructions on the ATmega328P: runs
+# firmware-avr's pipeline-profile in simavr, steps one Pipeline::update
+# instruction by instruction under avr-gdb, and prints the instructions
+# executed in each function (itself, not its callees) and who calls the
+# arithmetic routines how often. Instructions, not cycles: for cycles per
+# sample use the benchmark (README, "Fusion on the chip").
+#
+#   scripts/profile-avr.sh [gyro|accel|cf1|cf2|kalman]   (default kalman)
+#
+# About a minute and a half per run (gdb steps some 80,000 instructions).
+# Needs what scripts/setup.sh installs, and gdb-avr, which it installs.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+estimator=${1:-kalman}
+case "$estimator" in
+  gyro) index=0 ;; accel) index=1 ;; cf1) index=2 ;; cf2) index=3 ;; kalman) index=4 ;;
+  *) echo "profile-avr: unknown estimator '$estimator' (gyro, accel, cf1, cf2, kalman)" >&2; exit 2 ;;
+esac
+
+bash scripts/setup.sh
+if ! command -v avr-gdb >/dev/null 2>&1; then
+  echo "profile-avr: installing gdb-avr"
+  SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO=sudo
+  $SUDO apt-get install -y -qq --no-install-recommends gdb-avr >/dev/null
+fi
+
+(cd firmware-avr && cargo build --quiet --release --bin pipeline-profile)
+elf=firmware-avr/target/avr-none/release/pipeline-profile.elf
+work=$(mktemp -d)
+trap 'kill "$simavr_pid" 2>/dev/null || true; rm -rf "$work"' EXIT
+
+simavr -g -m atmega328p -f 16000000 "$elf" >"$work/simavr.log" 2>&1 &
+simavr_pid=$!
+sleep 1
+
+# Skip the profile_start calls of the estimators before this one, then log
+# every program counter up to profile_end.
+end=$(avr-nm "$elf" | awk '$3 == "profile_end" { print $1 }')
+cat >"$work/gdb" <<EOF
+set pagination off
+set confirm off
+target remote :1234
+break profile_start
+ignore 1 $index
+continue
+delete
+set logging file $work/pcs.txt
+set logging overwrite on
+set logging redirect on
+set logging enabled on
+set \$n = 0
+while \$n < 1000000 && \$pc != 0x$end
+  stepi
+  printf "%x\n", \$pc
+  set \$n = \$n + 1
+end
+set logging enabled off
+kill
+EOF
+echo "profile-avr: stepping one $estimator update in simavr (about a minute and a half)"
+avr-gdb -batch -x "$work/gdb" "$elf" >"$work/gdb.log" 2>&1 || { echo "profile-avr: avr-gdb failed:" >&2; tail -5 "$work/gdb.log" >&2; exit 1; }
+# Rust's symbol names, demangled by the host's c++filt where it has one.
+if command -v c++filt >/dev/null 2>&1; then
+  avr-nm -n -S "$elf" | c++filt >"$work/symbols.txt"
+else
+  avr-nm -n -S "$elf" >"$work/symbols.txt"
+fi
+python3 - "$work/symbols.txt" "$work/pcs.txt" "$estimator" <<'EOF'
+import bisect, collections, re, sys
+
+symbols_path, pcs_path, estimator = sys.argv[1:]
+symbols = []
+for line in open(symbols_path):
+    parts = line.split(None, 3)
+    if len(parts) == 4 and parts[2] in "tTW" and re.fullmatch(r"[0-9a-f]+", parts[1]):
+        symbols.append((int(parts[0], 16), int(parts[1], 16), parts[3].strip()))
+symbols.sort()
+starts = [s[0] for s in symbols]
+
+def readable(name):
+    """A demangled name without crate hashes, paths and format parameters."""
+    name = re.sub(r"\[[0-9a-f]+\]", "", name)
+    name = name.replace("fixed::Fixed<20: u32>", "I12F20").replace("fixed::Fixed<29: u32>", "I3F29")
+    name = re.sub(r"\b(fusion|core|protocol)::([a-z_0-9]+::(?!<))*", "", name)
+    return name
+
+def function(pc):
+    i = bisect.bisect_right(starts, pc) - 1
+    if i >= 0 and pc < symbols[i][0] + symbols[i][1]:
+        return readable(symbols[i][2])
+    return "?"
+
+own = collections.Counter()
+calls = collections.Counter()
+entry = {s[0]: readable(s[2]) for s in symbols}
+arithmetic = re.compile(r"mul_shift|divide_rounded|rounded_sqrt|memcpy|memset|shift_right")
+previous = None
+total = 0
+for line in open(pcs_path):
+    line = line.strip()
+    if not re.fullmatch(r"[0-9a-f]+", line):
+        continue
+    pc = int(line, 16)
+    total += 1
+    own[function(pc)] += 1
+    if pc in entry and previous is not None and arithmetic.search(entry[pc]):
+        calls[(entry[pc], function(previous))] += 1
+    previous = pc
+
+print(f"\none {estimator} update: {total} instructions executed\n")
+print(f"{'instructions':>12}  {'share':>6}  function (own instructions, not callees')")
+for name, count in own.most_common(25):
+    print(f"{count:12}  {100 * count / total:5.1f}%  {name}")
+print(f"\n{'calls':>12}  routine  <-  caller")
+for (routine, caller), count in calls.most_common(25):
+    print(f"{count:12}  {routine}  <-  {caller}")
+EOF
