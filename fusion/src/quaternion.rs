@@ -99,6 +99,12 @@ impl<S: Scalar> Quaternion<S> {
         if !near_unit {
             return self.normalized();
         }
+        // Within 2⁻²⁴ of unit, as most products of unit quaternions come
+        // out, the step would move each component by a unit or two of the
+        // fine format: it is left for when the error has grown.
+        if error.abs() <= S::Fine::constant(1.0 / 16_777_216.0) {
+            return self;
+        }
         let factor = S::Fine::ONE + error.half();
         Self::new(
             self.w * factor,
