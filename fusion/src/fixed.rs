@@ -580,14 +580,20 @@ mod avr {
     /// `(⌊√n⌋, n − ⌊√n⌋²)` for `n` < 2⁶², digit by digit: for each byte of
     /// `n` from the top, four steps that bring two bits into the remainder
     /// and try the next root bit (about 1,700 cycles in all, against 6,300
-    /// for LLVM's code).
+    /// for LLVM's code). Leading zero bytes are skipped: with the root and
+    /// the remainder still zero, they would leave both so.
     #[inline(always)]
     pub(super) fn sqrt_remainder(n: Wide) -> (u32, u64) {
         let mut remainder = [0u8; 5];
         let mut root = [0u8; 4];
         let [h3, h2, h1, h0] = n.high.to_be_bytes();
         let [l3, l2, l1, l0] = n.low.to_be_bytes();
-        for byte in [h3, h2, h1, h0, l3, l2, l1, l0] {
+        let bytes = [h3, h2, h1, h0, l3, l2, l1, l0];
+        let mut first = 0;
+        while first < bytes.len() && bytes[first] == 0 {
+            first += 1;
+        }
+        for &byte in &bytes[first..] {
             let [e0, e1, e2, e3, e4] = &mut remainder;
             let [r0, r1, r2, r3] = &mut root;
             // SAFETY: register-only arithmetic and branches to local labels.
