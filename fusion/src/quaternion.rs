@@ -91,7 +91,8 @@ impl<S: Scalar> Quaternion<S> {
     /// 1/32 of it, as after a small rotation: one Newton step,
     /// `q · (3 − |q|²)/2`, which squares the error and takes neither a square
     /// root nor a division (a tenth of [`normalized`](Self::normalized)'s
-    /// cost on the AVR). Farther off, [`normalized`](Self::normalized).
+    /// cost on the AVR). Farther off, [`normalized`](Self::normalized);
+    /// within 2⁻²⁴, the quaternion as it is.
     pub fn renormalized(self) -> Self {
         let error = S::Fine::ONE - self.norm_squared();
         // Written so that a NaN error (f32) takes the exact path too.
