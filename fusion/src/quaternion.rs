@@ -304,6 +304,39 @@ impl From<nalgebra::UnitQuaternion<f32>> for Quaternion<f32> {
     }
 }
 
+#[cfg(test)]
+mod renormalization_tests {
+    use super::*;
+    use crate::fixed::{I12F20, I3F29};
+
+    fn scaled(factor: f64) -> Quaternion<I12F20> {
+        let c = |v: f64| I3F29::from_raw((v * factor * f64::from(1u32 << 29)).round() as i32);
+        Quaternion::new(c(0.6), c(0.0), c(0.8), c(0.0))
+    }
+
+    fn error(q: Quaternion<I12F20>) -> f64 {
+        (1.0 - f64::from(q.norm_squared().to_f32())).abs()
+    }
+
+    #[test]
+    fn a_unit_or_two_off_is_left_and_more_is_brought_back() {
+        let nearly = scaled(1.0 + 1e-8);
+        assert_eq!(nearly.renormalized(), nearly);
+        for factor in [1.0 + 1e-6, 1.0 - 1e-4, 1.02] {
+            let q = scaled(factor);
+            let renormalized = q.renormalized();
+            assert!(
+                error(renormalized) < 1e-7,
+                "{factor}: {}",
+                error(renormalized)
+            );
+            assert!(error(renormalized) < error(q));
+        }
+        // Beyond 1/32 off, the full normalization.
+        assert!(error(scaled(1.5).renormalized()) < 1e-7);
+    }
+}
+
 #[cfg(all(test, feature = "nalgebra"))]
 mod tests {
     use super::*;
