@@ -150,22 +150,24 @@ impl<S: Scalar> AngleBiasKalman<S> {
             return S::ZERO;
         }
         let beta = attenuation;
-        let (k0, k1, bias_weight) = if beta == S::ONE {
+        // K R′ Kᵀ on the bias: k1² (S/β) = k1 · P₁₀ · w.
+        let (k0, k1, bias_noise) = if beta == S::ONE {
             // Not gated: R′ = R, so the weight is 1 (and the work is a third).
-            (p00 / s, p10 / s, S::ONE)
+            let k1 = p10 / s;
+            (p00 / s, k1, k1 * p10)
         } else {
             let relative_r = r_measure * beta / (s - p00 * beta); // R / R′
             let bias_weight = relative_r * relative_r;
-            (p00 / s * beta, p10 / s * beta * bias_weight, bias_weight) // 2.10, for R′
+            let k1 = p10 / s * beta * bias_weight;
+            (p00 / s * beta, k1, k1 * p10 * bias_weight) // 2.10, for R′
         };
         let angle_correction = k0 * innovation_deg; // 2.11
         self.angle_deg += angle_correction;
         self.bias_dps += k1 * innovation_deg;
         let keep = S::ONE - k0;
-        // K R′ Kᵀ on the bias: k1² (S/β) = k1 · P₁₀ · w.
         self.covariance = [
             [keep * p00, keep * p01],
-            [keep * p10, p11 - k1 * (p01 + p10) + k1 * p10 * bias_weight],
+            [keep * p10, p11 - k1 * (p01 + p10) + bias_noise],
         ];
         angle_correction
     }
