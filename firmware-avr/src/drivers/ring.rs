@@ -54,16 +54,7 @@ impl<const N: usize> Ring<N> {
 
     /// Producer side: adds `byte`, or returns false when full.
     pub fn push(&self, byte: u8) -> bool {
-        let head = self.head.load(Ordering::Relaxed);
-        let next = head.wrapping_add(1) & Self::MASK;
-        if next == self.tail.load(Ordering::Acquire) {
-            return false;
-        }
-        // SAFETY: slot `head` is outside the consumer's view until `head`
-        // moves past it below.
-        unsafe { (*self.data.get())[usize::from(head)] = byte };
-        self.head.store(next, Ordering::Release);
-        true
+        self.push_slice(&[byte]) == 1
     }
 
     /// Producer side: adds as much of `bytes` as fits, publishing them at
