@@ -425,16 +425,15 @@ impl<S: Scalar, const MEDIAN_N: usize> Pipeline<S, MEDIAN_N> {
             if moved {
                 self.calibration_restarts = self.calibration_restarts.saturating_add(1);
                 self.recalibrate();
-                let tilt = Quaternion::from_accelerometer(sample.accel_g).unwrap_or_default();
-                return self.output(sample.t_us, tilt, Vec3::ZERO, true);
+            } else {
+                self.calibration = calibration;
+                let include_accel = self.config.calibrate_accel;
+                let rest_accel_g = self.calibration.map(|c| {
+                    let mean = ImuSample::new(0, Vec3::ZERO, c.mean_accel_g);
+                    c.apply(mean, include_accel).accel_g
+                });
+                self.phase = Phase::Starting { rest_accel_g };
             }
-            self.calibration = calibration;
-            let include_accel = self.config.calibrate_accel;
-            let rest_accel_g = self.calibration.map(|c| {
-                let mean = ImuSample::new(0, Vec3::ZERO, c.mean_accel_g);
-                c.apply(mean, include_accel).accel_g
-            });
-            self.phase = Phase::Starting { rest_accel_g };
         }
         let tilt = Quaternion::from_accelerometer(sample.accel_g).unwrap_or_default();
         self.output(sample.t_us, tilt, Vec3::ZERO, true)
