@@ -29,7 +29,8 @@ fi
 (cd firmware-avr && cargo build --quiet --release --bin pipeline-profile)
 elf=firmware-avr/target/avr-none/release/pipeline-profile.elf
 work=$(mktemp -d)
-trap 'kill "$simavr_pid" 2>/dev/null || true; rm -rf "$work"' EXIT
+simavr_pid=""
+trap '[ -n "$simavr_pid" ] && kill "$simavr_pid" 2>/dev/null; rm -rf "$work"' EXIT
 
 simavr -g -m atmega328p -f 16000000 "$elf" >"$work/simavr.log" 2>&1 &
 simavr_pid=$!

@@ -70,12 +70,13 @@ fn profile(estimator: EstimatorKind) {
             gyro_lsb: [1_300 + wobble, -600, 200 - wobble],
         };
         let sample = raw.to_imu_sample(u32::from(i) * 5_000, SensorScale::default());
-        if i == WARM_UP {
+        let profiled = i == WARM_UP;
+        if profiled {
             profile_start();
-            black_box(pipeline.update(black_box(sample)));
+        }
+        black_box(pipeline.update(black_box(sample)));
+        if profiled {
             profile_end();
-        } else {
-            black_box(pipeline.update(black_box(sample)));
         }
     }
 }
