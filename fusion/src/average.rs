@@ -1,36 +1,39 @@
-//! Average smoothing (thesis 3.1, mode 4): the mean of the current and the
-//! previous reading.
+//! Average smoothing (thesis 3.1, mode 4): each channel is the mean of the
+//! current and the previous reading; the gyroscope's keeps its half LSB (in
+//! 2⁻⁸ LSB), the accelerometer's is rounded down.
 
-use crate::scalar::Scalar;
-use crate::vector::Vec3;
-
-/// Remembers the previous reading of one three-axis signal.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct AverageSmoother<S> {
-    previous: Option<Vec3<S>>,
+/// The previous reading of six channels (gyroscope xyz, accelerometer xyz).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Average2 {
+    previous: [i16; 6],
+    started: bool,
 }
 
-impl<S: Scalar> AverageSmoother<S> {
-    /// A smoother with no history; its first output is its first input.
-    pub fn new() -> Self {
-        Self { previous: None }
-    }
-
-    /// Returns (current + previous) / 2 and remembers the raw `current`.
+impl Average2 {
+    /// Records `reading` and replaces it by the mean of it and the previous
+    /// one (the reading itself at the start), the gyroscope's in
+    /// `gyro_q8` (2⁻⁸ LSB).
     #[inline(never)]
-    pub fn smooth(&mut self, current: Vec3<S>) -> Vec3<S> {
-        let smoothed = match self.previous {
-            Some(previous) => (current + previous).map(Scalar::half),
-            None => current,
-        };
-        self.record(current);
-        smoothed
+    pub fn smooth(&mut self, reading: &mut [i16; 6], gyro_q8: &mut [i32; 3]) {
+        if !self.started {
+            self.record(reading);
+        }
+        for i in 0..6 {
+            let sum = i32::from(self.previous[i]) + i32::from(reading[i]);
+            self.previous[i] = reading[i];
+            reading[i] = (sum >> 1) as i16;
+            if i < 3 {
+                gyro_q8[i] = sum << 7;
+            }
+        }
     }
 
-    /// Remembers `current` without smoothing it: keeps the history while the
-    /// smoothing is off, so that turning it on is seamless.
-    pub fn record(&mut self, current: Vec3<S>) {
-        self.previous = Some(current);
+    /// Records `reading` without smoothing (while smoothing is off, so that
+    /// switching it on is seamless).
+    #[inline(never)]
+    pub fn record(&mut self, reading: &[i16; 6]) {
+        self.previous = *reading;
+        self.started = true;
     }
 }
 
@@ -39,19 +42,18 @@ mod tests {
     use super::*;
 
     #[test]
-    fn output_is_the_mean_of_the_last_two_inputs() {
-        let mut smoother = AverageSmoother::new();
+    fn means_the_current_and_the_previous_reading() {
+        let mut average = Average2::default();
+        let mut smooth = |v: i16| {
+            let (mut reading, mut gyro) = ([v; 6], [0; 3]);
+            average.smooth(&mut reading, &mut gyro);
+            (reading, gyro)
+        };
+        assert_eq!(smooth(3), ([3; 6], [3 << 8; 3]));
+        assert_eq!(smooth(4), ([3; 6], [7 << 7; 3]));
         assert_eq!(
-            smoother.smooth(Vec3::new(2.0f32, 0.0, -4.0)),
-            Vec3::new(2.0, 0.0, -4.0)
-        );
-        assert_eq!(
-            smoother.smooth(Vec3::new(4.0, 1.0, 0.0)),
-            Vec3::new(3.0, 0.5, -2.0)
-        );
-        assert_eq!(
-            smoother.smooth(Vec3::new(4.0, 1.0, 0.0)),
-            Vec3::new(4.0, 1.0, 0.0)
+            smooth(i16::MAX),
+            ([16385; 6], [(i32::from(i16::MAX) + 4) << 7; 3])
         );
     }
 }

@@ -1,152 +1,145 @@
-//! Average subtraction (thesis 3.1, mode 2): the gyroscope bias and the
-//! accelerometer offsets are the means over a stationary window, subtracted from
-//! every later sample.
+//! Average subtraction (thesis 3.1, mode 2): the gyroscope's bias is the
+//! mean over a stationary window, subtracted from every later reading; the
+//! accelerometer's offsets too when the device is known to lie level.
+//!
+//! In integers: the window sums readings in LSB (deviations from its first
+//! gyroscope reading, so that the squares for the variance stay small),
+//! and the bias is kept to 2⁻⁸ LSB: half a unit of a ±250 °/s reading would
+//! drift 0.2° a minute.
 
-use crate::sample::ImuSample;
-use crate::scalar::Scalar;
-use crate::vector::Vec3;
+use crate::fixed::product::mul;
 
-/// Biases found by a stationary calibration.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Calibration<S> {
-    /// Mean gyroscope reading at rest, °/s (the zero-rate offset).
-    pub gyro_bias_dps: Vec3<S>,
-    /// Mean accelerometer reading at rest minus the ideal reading (±1 g on the
-    /// axis that points up, 0 on the others), g.
-    pub accel_offset_g: Vec3<S>,
-    /// Largest per-axis standard deviation of the gyroscope over the window,
-    /// °/s. A large value means the device moved while it was calibrated.
-    pub gyro_noise_dps: S,
-    /// Mean accelerometer reading over the window, g: the rest direction of
-    /// gravity, far less noisy than any single reading.
-    pub mean_accel_g: Vec3<S>,
+/// What a stationary window found, in LSB.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Calibration {
+    /// Mean gyroscope reading, the zero-rate offset, in 2⁻⁸ LSB.
+    pub gyro_bias_q8: [i32; 3],
+    /// Mean accelerometer reading: the rest direction of gravity, far less
+    /// noisy than any single reading.
+    pub accel_mean: [i16; 3],
+    /// The mean accelerometer reading minus the ideal one (±1 g on the axis
+    /// closest to up, 0 on the others): what a level device reads too much.
+    pub accel_offset: [i16; 3],
+    /// The largest variance of a gyroscope axis over the window, LSB². A
+    /// large value means the device moved while it was calibrated.
+    pub gyro_variance: u32,
 }
 
-impl<S: Scalar> Calibration<S> {
-    /// Subtracts the gyroscope bias, and the accelerometer offsets when
-    /// `include_accel` is set.
-    #[inline(never)]
-    pub fn apply(&self, sample: ImuSample<S>, include_accel: bool) -> ImuSample<S> {
-        let accel_g = if include_accel {
-            sample.accel_g - self.accel_offset_g
-        } else {
-            sample.accel_g
-        };
-        ImuSample::new(sample.t_us, sample.gyro_dps - self.gyro_bias_dps, accel_g)
-    }
+/// The sums of a window being recorded.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct CalibrationWindow {
+    count: u16,
+    elapsed_us: u32,
+    first_gyro: [i16; 3],
+    gyro_deviations: [i32; 3],
+    gyro_squares: [u32; 3],
+    accel_sums: [i32; 3],
 }
 
-/// Running means (and gyroscope variances) over a stationary window, computed
-/// incrementally so that no sum can overflow however long the window is.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct CalibrationAccumulator<S> {
-    count: u32,
-    mean_gyro_dps: Vec3<S>,
-    mean_accel_g: Vec3<S>,
-    gyro_sum_sq_dev: Vec3<S>,
-}
-
-impl<S: Scalar> CalibrationAccumulator<S> {
-    /// An empty accumulator.
-    pub fn new() -> Self {
-        Self {
-            count: 0,
-            mean_gyro_dps: Vec3::ZERO,
-            mean_accel_g: Vec3::ZERO,
-            gyro_sum_sq_dev: Vec3::ZERO,
-        }
-    }
-
-    /// Number of samples taken so far.
-    pub fn count(&self) -> u32 {
+impl CalibrationWindow {
+    /// Readings added so far.
+    pub fn count(&self) -> u16 {
         self.count
     }
 
-    /// Adds one stationary sample (Welford's running mean and variance).
-    #[inline(never)]
-    pub fn add(&mut self, sample: &ImuSample<S>) {
-        self.count = self.count.saturating_add(1);
-        let n = self.count.min(i32::MAX as u32) as i32;
-        let delta_gyro = sample.gyro_dps - self.mean_gyro_dps;
-        self.mean_gyro_dps = self.mean_gyro_dps + delta_gyro.div_int(n);
-        let delta_after = sample.gyro_dps - self.mean_gyro_dps;
-        self.gyro_sum_sq_dev = self.gyro_sum_sq_dev + delta_gyro.mul_components(delta_after);
-        self.mean_accel_g = self.mean_accel_g + (sample.accel_g - self.mean_accel_g).div_int(n);
+    /// Time covered so far, µs.
+    pub fn elapsed_us(&self) -> u32 {
+        self.elapsed_us
     }
 
-    /// The calibration, or `None` if no sample was added.
+    /// Whether the window can take another reading (it holds at most
+    /// 65 535).
+    pub fn is_full(&self) -> bool {
+        self.count == u16::MAX
+    }
+
+    /// Adds one reading, `dt_us` after the previous one.
     #[inline(never)]
-    pub fn finish(&self) -> Option<Calibration<S>> {
+    pub fn add(&mut self, gyro: &[i16; 3], accel: &[i16; 3], dt_us: u16) {
         if self.count == 0 {
+            self.first_gyro = *gyro;
+        }
+        self.count = self.count.saturating_add(1);
+        self.elapsed_us = self.elapsed_us.saturating_add(u32::from(dt_us));
+        for i in 0..3 {
+            let deviation =
+                (i32::from(gyro[i]) - i32::from(self.first_gyro[i])).clamp(-32767, 32767) as i16;
+            self.gyro_deviations[i] += i32::from(deviation);
+            self.gyro_squares[i] =
+                self.gyro_squares[i].saturating_add(mul(deviation, deviation) as u32);
+            self.accel_sums[i] += i32::from(accel[i]);
+        }
+    }
+
+    /// The calibration, with the ideal accelerometer reading `lsb_per_g`
+    /// on the axis closest to up; `None` for an empty window.
+    #[inline(never)]
+    pub fn finish(&self, lsb_per_g: u16) -> Option<Calibration> {
+        let n = i32::from(self.count);
+        if n == 0 {
             return None;
         }
-        let mean = self.mean_accel_g;
-        let expected = ideal_rest_reading(mean);
-        let n = self.count.min(i32::MAX as u32) as i32;
-        let variance = self.gyro_sum_sq_dev.div_int(n);
-        let largest_variance = variance.x.max(variance.y).max(variance.z);
-        Some(Calibration {
-            gyro_bias_dps: self.mean_gyro_dps,
-            accel_offset_g: mean - expected,
-            gyro_noise_dps: largest_variance.sqrt(),
-            mean_accel_g: mean,
-        })
+        let mut calibration = Calibration::default();
+        for i in 0..3 {
+            let sum = self.gyro_deviations[i];
+            // Σd·256/n exactly to the rounding toward zero, in 32 bits.
+            let mean_deviation_q8 = (sum / n) * 256 + (sum % n) * 256 / n;
+            calibration.gyro_bias_q8[i] = (i32::from(self.first_gyro[i]) << 8) + mean_deviation_q8;
+            let mean_square = self.gyro_squares[i] / self.count as u32;
+            let mean = (sum / n).unsigned_abs();
+            let variance = mean_square.saturating_sub(mean.saturating_mul(mean));
+            calibration.gyro_variance = calibration.gyro_variance.max(variance);
+            let accel = self.accel_sums[i];
+            calibration.accel_mean[i] = ((accel + accel.signum() * n / 2) / n) as i16;
+        }
+        let ideal = ideal_rest_reading(calibration.accel_mean, lsb_per_g);
+        calibration.accel_offset =
+            [0, 1, 2].map(|i| calibration.accel_mean[i].saturating_sub(ideal[i]));
+        Some(calibration)
     }
 }
 
-/// The reading an ideal accelerometer gives at rest in the orientation closest
-/// to `mean_accel_g`: ±1 g on the axis with the largest magnitude, 0 elsewhere.
-fn ideal_rest_reading<S: Scalar>(mean_accel_g: Vec3<S>) -> Vec3<S> {
-    let [x, y, z] = mean_accel_g.to_array();
-    let signed_one = |v: S| if v < S::ZERO { -S::ONE } else { S::ONE };
-    if x.abs() >= y.abs() && x.abs() >= z.abs() {
-        Vec3::new(signed_one(x), S::ZERO, S::ZERO)
-    } else if y.abs() >= z.abs() {
-        Vec3::new(S::ZERO, signed_one(y), S::ZERO)
+/// The reading an ideal accelerometer gives at rest in the orientation
+/// closest to `mean`: ±1 g on the axis with the largest magnitude, 0
+/// elsewhere.
+fn ideal_rest_reading(mean: [i16; 3], lsb_per_g: u16) -> [i16; 3] {
+    let [x, y, z] = mean.map(|c| i32::from(c).abs());
+    let axis = if x >= y && x >= z {
+        0
+    } else if y >= z {
+        1
     } else {
-        Vec3::new(S::ZERO, S::ZERO, signed_one(z))
-    }
+        2
+    };
+    let one_g = lsb_per_g.min(i16::MAX as u16) as i16;
+    let mut ideal = [0; 3];
+    ideal[axis] = if mean[axis] < 0 { -one_g } else { one_g };
+    ideal
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn sample(gyro: [f32; 3], accel: [f32; 3]) -> ImuSample<f32> {
-        ImuSample::new(0, Vec3::from_array(gyro), Vec3::from_array(accel))
-    }
-
     #[test]
     fn means_become_biases_and_gravity_stays_on_the_up_axis() {
-        let mut acc = CalibrationAccumulator::new();
-        acc.add(&sample([1.0, -2.0, 0.5], [0.02, -0.01, 1.03]));
-        acc.add(&sample([3.0, -4.0, 0.5], [0.04, -0.03, 1.01]));
-        let cal = acc.finish().unwrap();
-        assert_eq!(cal.gyro_bias_dps, Vec3::new(2.0, -3.0, 0.5));
-        let offset = cal.accel_offset_g;
-        assert!((offset.x - 0.03).abs() < 1e-6);
-        assert!((offset.y + 0.02).abs() < 1e-6);
-        assert!((offset.z - 0.02).abs() < 1e-6);
-        assert!((cal.gyro_noise_dps - 1.0).abs() < 1e-6);
-        assert!((cal.mean_accel_g - Vec3::new(0.03, -0.02, 1.02)).norm() < 1e-6);
-
-        let corrected = cal.apply(sample([2.0, -3.0, 0.5], [0.03, -0.02, 1.02]), true);
-        assert_eq!(corrected.gyro_dps, Vec3::ZERO);
-        assert!((corrected.accel_g - Vec3::new(0.0, 0.0, 1.0)).norm() < 1e-6);
-        let gyro_only = cal.apply(sample([0.0; 3], [0.0, 0.0, 1.0]), false);
-        assert_eq!(gyro_only.accel_g, Vec3::new(0.0, 0.0, 1.0));
+        let mut window = CalibrationWindow::default();
+        window.add(&[100, -200, 5], &[300, -150, 16900], 5000);
+        window.add(&[103, -203, 5], &[302, -152, 16902], 5000);
+        let c = window.finish(16384).unwrap();
+        assert_eq!(c.gyro_bias_q8, [101 * 256 + 128, -201 * 256 - 128, 5 * 256]);
+        assert_eq!(c.accel_mean, [301, -151, 16901]);
+        assert_eq!(c.accel_offset, [301, -151, 517]);
+        // Deviations 0, 3 on x: variance 2.25, in whole LSB².
+        assert_eq!(c.gyro_variance, 3);
+        assert_eq!(window.elapsed_us(), 10_000);
     }
 
     #[test]
-    fn upside_down_rest_expects_minus_one_g() {
-        let mut acc = CalibrationAccumulator::new();
-        acc.add(&sample([0.0; 3], [0.0, 0.0, -0.98]));
-        let cal = acc.finish().unwrap();
-        assert!((cal.accel_offset_g.z - 0.02).abs() < 1e-6);
-    }
-
-    #[test]
-    fn empty_window_gives_no_calibration() {
-        assert!(CalibrationAccumulator::<f32>::new().finish().is_none());
+    fn upside_down_rest_expects_minus_one_g_and_an_empty_window_nothing() {
+        let mut window = CalibrationWindow::default();
+        window.add(&[0; 3], &[0, 0, -16000], 0);
+        assert_eq!(window.finish(16384).unwrap().accel_offset, [0, 0, 384]);
+        assert!(CalibrationWindow::default().finish(16384).is_none());
     }
 }

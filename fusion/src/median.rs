@@ -1,111 +1,93 @@
-//! Median filter (thesis 2.4.2): each axis is replaced by the median of its last
-//! `N` readings; for an even count, the mean of the two middle values.
+//! Median filter (thesis 2.4.2): each channel is the median of its last
+//! three readings, which removes a single-sample spike whatever its size.
+//! On the raw LSB, where it is exact: the median commutes with subtracting
+//! the calibration's constant bias.
 
-use crate::scalar::Scalar;
-use crate::vector::Vec3;
-use heapless::HistoryBuf;
-
-/// The thesis's window length.
-pub const DEFAULT_MEDIAN_WINDOW: usize = 3;
-
-/// A per-axis running median over the last `N` readings of a three-axis signal.
-#[derive(Clone, Debug)]
-pub struct MedianFilter<S, const N: usize = DEFAULT_MEDIAN_WINDOW> {
-    window: HistoryBuf<Vec3<S>, N>,
+/// The median of the last three readings of six channels.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Median3 {
+    /// The previous two readings, the older first.
+    history: [[i16; 6]; 2],
+    /// How many of them there are.
+    count: u8,
 }
 
-impl<S: Scalar, const N: usize> Default for MedianFilter<S, N> {
-    fn default() -> Self {
-        Self::new()
-    }
-}
-
-impl<S: Scalar, const N: usize> MedianFilter<S, N> {
-    /// An empty filter. Until `N` readings have arrived, the median is taken
-    /// over those there are.
-    pub fn new() -> Self {
-        Self {
-            window: HistoryBuf::new(),
+impl Median3 {
+    /// Records `reading` and replaces it by the median of it and the
+    /// previous two (of fewer at the start: the reading itself, then the
+    /// mean of two).
+    #[inline(never)]
+    pub fn filter(&mut self, reading: &mut [i16; 6]) {
+        let current = *reading;
+        let [older, previous] = &self.history;
+        match self.count {
+            0 => {}
+            1 => {
+                for i in 0..6 {
+                    reading[i] = ((i32::from(previous[i]) + i32::from(current[i])) >> 1) as i16;
+                }
+            }
+            _ => {
+                for i in 0..6 {
+                    reading[i] = median_of_three(older[i], previous[i], current[i]);
+                }
+            }
         }
+        self.record(&current);
     }
 
-    /// Adds `reading` and returns the per-axis median of the window.
-    pub fn filter(&mut self, reading: Vec3<S>) -> Vec3<S> {
-        self.record(reading);
-        let values = self.window.as_slice();
-        Vec3::new(
-            median_of::<S, N>(values, Axis::X),
-            median_of::<S, N>(values, Axis::Y),
-            median_of::<S, N>(values, Axis::Z),
-        )
-    }
-
-    /// Adds `reading` without taking the median: keeps the window full while
-    /// the filter is off, so that turning it on is seamless.
-    pub fn record(&mut self, reading: Vec3<S>) {
-        self.window.write(reading);
+    /// Records `reading` without filtering (while the filter is off, so
+    /// that switching it on is seamless).
+    #[inline(never)]
+    pub fn record(&mut self, reading: &[i16; 6]) {
+        self.history[0] = self.history[1];
+        self.history[1] = *reading;
+        self.count = (self.count + 1).min(2);
     }
 }
 
-/// One component of a [`Vec3`].
-#[derive(Clone, Copy)]
-enum Axis {
-    X,
-    Y,
-    Z,
-}
-
-/// Median of one component over `values` (non-empty, at most `N` long). One
-/// function for the three axes, out of line: three inlined copies of the sort
-/// took 1.7 KB of AVR flash.
-#[inline(never)]
-fn median_of<S: Scalar, const N: usize>(values: &[Vec3<S>], axis: Axis) -> S {
-    let component = |v: &Vec3<S>| match axis {
-        Axis::X => v.x,
-        Axis::Y => v.y,
-        Axis::Z => v.z,
-    };
-    let mut sorted: heapless::Vec<S, N> = values.iter().map(component).collect();
-    // Insertion sort: N is a handful of samples.
-    for i in 1..sorted.len() {
-        let mut j = i;
-        while j > 0 && sorted[j - 1] > sorted[j] {
-            sorted.swap(j - 1, j);
-            j -= 1;
-        }
-    }
-    let len = sorted.len();
-    match len {
-        0 => S::ZERO,
-        _ if len % 2 == 1 => sorted[len / 2],
-        _ => (sorted[len / 2 - 1] + sorted[len / 2]).half(),
-    }
+/// The middle one of `a`, `b`, `c`.
+fn median_of_three(a: i16, b: i16, c: i16) -> i16 {
+    a.min(b).max(a.max(b).min(c))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn x(v: f32) -> Vec3<f32> {
-        Vec3::new(v, -v, 0.0)
+    fn x(v: i16) -> [i16; 6] {
+        [v, -v, 0, v, v, v]
     }
 
     #[test]
     fn a_single_spike_is_removed() {
-        let mut median: MedianFilter<f32> = MedianFilter::new();
-        assert_eq!(median.filter(x(1.0)), x(1.0));
-        assert_eq!(median.filter(x(3.0)), x(2.0)); // two values: their mean
-        assert_eq!(median.filter(x(100.0)), x(3.0));
-        assert_eq!(median.filter(x(2.0)), x(3.0));
-        assert_eq!(median.filter(x(2.5)), x(2.5));
+        let mut median = Median3::default();
+        let mut filter = |v: [i16; 6]| {
+            let mut v = v;
+            median.filter(&mut v);
+            v
+        };
+        assert_eq!(filter(x(10)), x(10));
+        assert_eq!(filter(x(30)), x(20)); // two values: their mean
+        assert_eq!(filter(x(1000)), x(30));
+        assert_eq!(filter(x(20)), x(30));
+        assert_eq!(filter(x(25)), x(25));
     }
 
     #[test]
-    fn even_windows_average_the_middle_pair() {
-        let mut median: MedianFilter<f32, 4> = MedianFilter::new();
-        for v in [4.0, 1.0, 3.0, 2.0] {
-            median.filter(x(v));
+    fn every_order_gives_the_middle() {
+        for [a, b, c] in [
+            [1, 2, 3],
+            [1, 3, 2],
+            [2, 1, 3],
+            [2, 3, 1],
+            [3, 1, 2],
+            [3, 2, 1],
+            [5, 5, 1],
+        ] {
+            let mut sorted = [a, b, c];
+            sorted.sort();
+            assert_eq!(median_of_three(a, b, c), sorted[1]);
         }
-        assert_eq!(median.filter(x(10.0)), x(2.5)); // window 1, 3, 2, 10
     }
 }

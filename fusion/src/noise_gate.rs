@@ -1,40 +1,23 @@
-//! Noise reduction, the thesis's "optimization" mode (3.1 mode 3, Listing 3.3):
-//! an update whose magnitude ε = √(x² + y² + z²) is not above a threshold is
-//! treated as noise, not motion.
+//! Noise reduction, the thesis's "optimization" (3.1 mode 3, Listing 3.3):
+//! a calibrated gyroscope reading whose magnitude is not above ε is noise,
+//! and is taken as zero. In whole LSB, the same decision in both
+//! arithmetics.
 
-use crate::scalar::Scalar;
-use crate::vector::Vec3;
+use crate::fixed::product::{mul, saturate_i16};
 
-/// A threshold on the magnitude of a three-axis reading.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct NoiseGate<S> {
-    threshold_squared: S,
-}
-
-impl<S: Scalar> NoiseGate<S> {
-    /// A gate that passes readings whose magnitude exceeds `threshold` (in the
-    /// unit of the readings it will see). A negative threshold acts as zero.
-    pub fn new(threshold: S) -> Self {
-        let threshold = threshold.max(S::ZERO);
-        Self {
-            threshold_squared: threshold * threshold,
-        }
-    }
-
-    /// Whether `reading` is real motion: √(x² + y² + z²) > threshold. Compared
-    /// squared, as Listing 3.3 does, so no square root is taken.
-    pub fn passes(&self, reading: Vec3<S>) -> bool {
-        reading.norm_squared() > self.threshold_squared
-    }
-
-    /// `reading` when it passes, zero when it is noise.
-    #[inline(never)]
-    pub fn apply(&self, reading: Vec3<S>) -> Vec3<S> {
-        if self.passes(reading) {
-            reading
-        } else {
-            Vec3::ZERO
-        }
+/// `rate_q8` (2⁻⁸ LSB) set to zero if its magnitude in whole LSB is not
+/// above the threshold whose square is `threshold_squared` (LSB²).
+#[inline(never)]
+pub fn gate(rate_q8: &mut [i32; 3], threshold_squared: u32) {
+    let square = |c: i32| {
+        let lsb = saturate_i16((c + 128) >> 8);
+        mul(lsb, lsb) as u32
+    };
+    let squared = square(rate_q8[0])
+        .saturating_add(square(rate_q8[1]))
+        .saturating_add(square(rate_q8[2]));
+    if squared <= threshold_squared {
+        *rate_q8 = [0; 3];
     }
 }
 
@@ -44,9 +27,13 @@ mod tests {
 
     #[test]
     fn readings_at_or_below_the_threshold_are_noise() {
-        let gate = NoiseGate::new(0.5f32);
-        assert_eq!(gate.apply(Vec3::new(0.3, 0.4, 0.0)), Vec3::ZERO); // exactly 0.5
-        assert!(gate.passes(Vec3::new(0.3, 0.4, 0.01)));
-        assert!(!NoiseGate::new(-1.0f32).passes(Vec3::ZERO));
+        let gated = |v: [i32; 3], threshold_squared| {
+            let mut q8 = v.map(|c| c << 8);
+            gate(&mut q8, threshold_squared);
+            q8
+        };
+        assert_eq!(gated([3, 4, 0], 25), [0; 3]); // exactly 5 LSB
+        assert_eq!(gated([3, 4, 1], 25), [3 << 8, 4 << 8, 1 << 8]);
+        assert_eq!(gated([0; 3], 0), [0; 3]);
     }
 }

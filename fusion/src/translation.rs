@@ -1,103 +1,382 @@
-//! Velocity and displacement by integrating linear acceleration (thesis 3.2.2),
-//! with the zero-velocity rule of Listing 3.3.
+//! Velocity and displacement (thesis 3.2.2): the accelerometer in world
+//! axes, gravity separated by the low-pass of equation 2.18 and the
+//! remainder, the linear acceleration (2.3.3), integrated twice, with the
+//! zero-velocity rule of Listing 3.3.
+//!
+//! The world frame translation works in follows the gyroscope alone: it is
+//! the estimated orientation minus the accelerometer corrections the
+//! estimator made since the device last rested. A correction made while
+//! the device moves comes from linear acceleration as often as from a real
+//! tilt; turning the frame by it would leak gravity into the linear
+//! acceleration (a degree of it is 0.17 m/s², centimetres after a second).
+//! So the corrections are summed into an offset Γ (a small rotation about
+//! the world's horizontal axes), the accelerometer is turned back by it,
+//! a ← a_w − Γ × a_w, and Γ decays with the gravity estimate wherever that
+//! adapts, which is at rest and after [`PipelineConfig::gravity_hold_ms`]
+//! of motion. The gravity estimate is held while the device moves: the
+//! low-pass would otherwise absorb part of the motion.
+//!
+//! Until the low-pass has seen about 1/α readings its weight is 2⁻ᵏ for the
+//! readings from 2ᵏ to 2ᵏ⁺¹ − 1 (whenever that is larger than α): a
+//! running average, so that the first noisy reading leaves no lasting
+//! offset in the linear acceleration.
 
-use crate::noise_gate::NoiseGate;
-use crate::scalar::Scalar;
-use crate::vector::Vec3;
+use crate::attitude::Attitude;
+use crate::config::PipelineConfig;
+use crate::direction::Direction;
+use crate::fixed::product::{mul, mul_hi, mul_hi_signed, round_shift, saturate_i16};
+use crate::numeric::{Fixed, Float};
+use core::fmt::Debug;
 
-/// Tuning of [`Translation`], in `f32` physical units.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TranslationSettings {
-    /// ε of Listing 3.3 as a magnitude, m/s²: linear acceleration whose norm is
-    /// not above it counts as rest. (The listing compares the squared norm with
-    /// EPSILON, so this is √EPSILON.) Default 0.25 m/s², about eight times the
-    /// MPU-6050's per-axis noise at 44 Hz bandwidth.
-    pub rest_threshold_mps2: f32,
-    /// How long the acceleration must stay under the threshold before the
-    /// velocity is reset, s. Listing 3.3 resets at once (0 s); a short hold
-    /// keeps a move's mid-point, where acceleration crosses zero, from being
-    /// taken for rest. Default 0.15 s.
-    pub rest_hold_s: f32,
+/// Standard gravity, m/s² per g.
+pub const STANDARD_GRAVITY_MPS2: f32 = 9.806_65;
+
+/// The operations of translation.
+pub trait Motion: Attitude {
+    /// A velocity in world axes. Fixed: `[i32; 3]` in the accelerometer's
+    /// own unit, 2¹⁰ LSB·µs (6.1·10⁻⁷ m/s at ±2 g, a range of ±1300 m/s),
+    /// so that a step takes one product and byte moves.
+    type Velocity: Copy + Debug + Default + PartialEq;
+    /// A displacement in world axes. Fixed: `[i32; 3]` in one velocity unit
+    /// times 2²⁰ µs (6.4·10⁻⁷ m at ±2 g, ±1400 m).
+    type Displacement: Copy + Debug + Default + PartialEq;
+    /// The rest threshold.
+    type Threshold: Copy + Debug + PartialEq;
+
+    /// The rest threshold of `mm_s2` mm/s² for `accel_lsb_per_g`.
+    fn threshold(mm_s2: u16, accel_lsb_per_g: u16) -> Self::Threshold;
+    /// `world −= Γ × world` for the frame's offset Γ.
+    fn turn_back(world: &mut Self::World, offset: &Self::Correction);
+    /// `value += (target − value) · gain`.
+    fn low_pass(value: &mut Self::World, target: &Self::World, gain: Self::Gain);
+    /// `accel −= gravity`.
+    fn remove(accel: &mut Self::World, gravity: &Self::World);
+    /// Whether `linear`'s magnitude is at most `threshold`.
+    fn at_most(linear: &Self::World, threshold: &Self::Threshold) -> bool;
+    /// `velocity += linear · dt`, for an accelerometer of `accel_lsb_per_g`.
+    fn accelerate(
+        velocity: &mut Self::Velocity,
+        linear: &Self::World,
+        dt_us: u16,
+        accel_lsb_per_g: u16,
+    );
+    /// `displacement += velocity · dt`.
+    fn advance(displacement: &mut Self::Displacement, velocity: &Self::Velocity, dt_us: u16);
+    /// The dominant axis of `velocity` with its sign (ties go to x, then
+    /// y); `None` for no velocity at all.
+    fn dominant(velocity: &Self::Velocity) -> Option<Direction>;
+    /// In `f32` m/s, for an accelerometer of `accel_lsb_per_g`.
+    fn velocity_f32(velocity: &Self::Velocity, accel_lsb_per_g: u16) -> [f32; 3];
+    /// In `f32` m, for an accelerometer of `accel_lsb_per_g`.
+    fn displacement_f32(displacement: &Self::Displacement, accel_lsb_per_g: u16) -> [f32; 3];
 }
 
-impl Default for TranslationSettings {
-    fn default() -> Self {
+/// Translation's constants, derived from the configuration.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TranslationGains<N: Motion> {
+    gravity: N::Gain,
+    /// The first k whose 2⁻ᵏ is not above the gravity gain.
+    warm_up_shift: u8,
+    hold_us: u32,
+    rest_threshold: N::Threshold,
+    rest_hold_us: u32,
+    lsb_per_g: u16,
+}
+
+impl<N: Motion> TranslationGains<N> {
+    /// The gains of `config`.
+    pub fn new(config: &PipelineConfig) -> Self {
+        let samples =
+            (u32::from(config.gravity_time_constant_ms) * u32::from(config.rate_hz) / 1000).max(1);
         Self {
-            rest_threshold_mps2: 0.25,
-            rest_hold_s: 0.15,
+            gravity: N::gain(1, samples),
+            warm_up_shift: (32 - samples.leading_zeros()) as u8,
+            hold_us: u32::from(config.gravity_hold_ms) * 1000,
+            rest_threshold: N::threshold(
+                config.translation.rest_threshold_mm_s2,
+                config.scale.accel_lsb_per_g,
+            ),
+            rest_hold_us: u32::from(config.translation.rest_hold_ms) * 1000,
+            lsb_per_g: config.scale.accel_lsb_per_g,
         }
+    }
+
+    /// The accelerometer's sensitivity, LSB per g (the unit of velocity and
+    /// displacement in fixed point).
+    pub fn lsb_per_g(&self) -> u16 {
+        self.lsb_per_g
     }
 }
 
-/// Integrates linear acceleration into velocity and displacement.
-#[derive(Clone, Copy, Debug)]
-pub struct Translation<S> {
-    rest_gate: NoiseGate<S>,
-    rest_hold_s: S,
+/// Velocity and displacement, and what they are computed from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Translation<N: Motion> {
+    /// The gravity estimate, LSB in world axes (none before the first reading).
+    gravity: Option<N::World>,
+    /// Readings the gravity estimate has seen, up to 2^warm_up_shift.
+    readings: u16,
+    /// The frame's offset from the estimated orientation.
+    offset: N::Correction,
+    velocity: N::Velocity,
+    displacement: N::Displacement,
     /// Whether the latest acceleration was under the rest threshold.
     below_threshold: bool,
-    /// How long it has been under the threshold, s (saturates at the hold).
-    still_s: S,
-    velocity_mps: Vec3<S>,
-    displacement_m: Vec3<S>,
+    /// How long it has been under the threshold, µs (saturates at the hold).
+    still_us: u32,
+    /// How long the device has been moving, µs.
+    moving_us: u32,
 }
 
-impl<S: Scalar> Translation<S> {
-    /// At rest at the origin.
-    #[inline(never)]
-    pub fn new(settings: &TranslationSettings) -> Self {
-        let rest_hold_s = S::from_f32(settings.rest_hold_s).max(S::ZERO);
+impl<N: Motion> Default for Translation<N> {
+    fn default() -> Self {
         Self {
-            rest_gate: NoiseGate::new(S::from_f32(settings.rest_threshold_mps2)),
-            rest_hold_s,
+            gravity: None,
+            readings: 0,
+            offset: N::Correction::default(),
+            velocity: N::Velocity::default(),
+            displacement: N::Displacement::default(),
             below_threshold: true,
-            still_s: rest_hold_s,
-            velocity_mps: Vec3::ZERO,
-            displacement_m: Vec3::ZERO,
+            still_us: u32::MAX,
+            moving_us: 0,
         }
     }
+}
 
-    /// One step: v ← v + a·Δt, d ← d + v·Δt. With `zero_velocity_rule` (the
-    /// thesis's optimization mode), the velocity is set to zero instead while
-    /// the device is at rest (see [`TranslationSettings`]).
+impl<N: Motion> Translation<N> {
+    /// One sample: the accelerometer in world axes `world`, the estimator's
+    /// correction this sample, the time step; with `zero_velocity_rule`
+    /// (the thesis's optimization mode) the velocity is set to zero while
+    /// the device is at rest.
     #[inline(never)]
-    pub fn update(&mut self, linear_mps2: Vec3<S>, dt_s: S::Fine, zero_velocity_rule: bool) {
-        self.below_threshold = !self.rest_gate.passes(linear_mps2);
-        if !self.below_threshold {
-            self.still_s = S::ZERO;
-        } else if self.still_s < self.rest_hold_s {
-            self.still_s += S::from_fine(dt_s);
+    pub fn update(
+        &mut self,
+        gains: &TranslationGains<N>,
+        world: &N::World,
+        correction: Option<&N::Correction>,
+        dt_us: u16,
+        zero_velocity_rule: bool,
+    ) {
+        let mut accel = *world;
+        if let Some(correction) = correction {
+            N::add_correction(&mut self.offset, correction);
         }
-        if zero_velocity_rule && self.is_at_rest() {
-            self.velocity_mps = Vec3::ZERO;
+        let offset = !N::is_zero(&self.offset);
+        if offset {
+            N::turn_back(&mut accel, &self.offset);
+        }
+        let moving = !self.is_at_rest(gains);
+        self.moving_us = if moving {
+            self.moving_us.saturating_add(u32::from(dt_us))
         } else {
-            self.velocity_mps = self.velocity_mps + linear_mps2.scale_fine(dt_s);
+            0
+        };
+        let hold = moving && self.moving_us < gains.hold_us;
+        match &mut self.gravity {
+            None => self.gravity = Some(accel),
+            Some(_) if hold => {}
+            Some(gravity) => {
+                // The n-th update weighs 1/(n + 1), in powers of two.
+                self.readings = self.readings.saturating_add(1);
+                let shift = 15 - self.readings.saturating_add(1).leading_zeros() as u8;
+                let gain = if shift < gains.warm_up_shift {
+                    N::half_power(shift)
+                } else {
+                    gains.gravity
+                };
+                if offset {
+                    N::decay(&mut self.offset, gain);
+                }
+                N::low_pass(gravity, &accel, gain);
+            }
         }
-        self.displacement_m = self.displacement_m + self.velocity_mps.scale_fine(dt_s);
+        if let Some(gravity) = &self.gravity {
+            N::remove(&mut accel, gravity);
+        }
+        self.below_threshold = N::at_most(&accel, &gains.rest_threshold);
+        if !self.below_threshold {
+            self.still_us = 0;
+        } else if self.still_us < gains.rest_hold_us {
+            self.still_us = self.still_us.saturating_add(u32::from(dt_us));
+        }
+        if zero_velocity_rule && self.is_at_rest(gains) {
+            self.velocity = N::Velocity::default();
+        } else {
+            N::accelerate(&mut self.velocity, &accel, dt_us, gains.lsb_per_g);
+        }
+        N::advance(&mut self.displacement, &self.velocity, dt_us);
     }
 
     /// Whether the acceleration has stayed under the rest threshold for the
     /// hold time.
-    pub fn is_at_rest(&self) -> bool {
-        self.below_threshold && self.still_s >= self.rest_hold_s
+    pub fn is_at_rest(&self, gains: &TranslationGains<N>) -> bool {
+        self.below_threshold && self.still_us >= gains.rest_hold_us
     }
 
-    /// Velocity, m/s.
-    pub fn velocity_mps(&self) -> Vec3<S> {
-        self.velocity_mps
+    /// Velocity in world axes.
+    pub fn velocity(&self) -> &N::Velocity {
+        &self.velocity
     }
 
-    /// Displacement from the start or the last reset, m.
-    pub fn displacement_m(&self) -> Vec3<S> {
-        self.displacement_m
+    /// Displacement from the start or the last reset, in world axes.
+    pub fn displacement(&self) -> &N::Displacement {
+        &self.displacement
+    }
+}
+
+/// m/s per fixed-point velocity unit, times LSB per g: 2¹⁰ · 9.806 65 · 10⁻⁶.
+const VELOCITY_UNIT: f32 = 1024.0 * STANDARD_GRAVITY_MPS2 * 1e-6;
+/// m per fixed-point displacement unit, times LSB per g: a velocity unit
+/// times 2²⁰ µs.
+const DISPLACEMENT_UNIT: f32 = VELOCITY_UNIT * 1_048_576.0 * 1e-6;
+
+impl Motion for Fixed {
+    type Velocity = [i32; 3];
+    type Displacement = [i32; 3];
+    type Threshold = u32;
+
+    fn threshold(mm_s2: u16, accel_lsb_per_g: u16) -> u32 {
+        // In 2⁻⁴ LSB: mm/s² / 9806.65 · LSB per g · 16 (9807 within 4·10⁻⁵),
+        // squared.
+        let sixteenths = (u32::from(mm_s2) * 16)
+            .saturating_mul(u32::from(accel_lsb_per_g))
+            .saturating_add(4903)
+            / 9807;
+        sixteenths.saturating_mul(sixteenths)
     }
 
-    /// Back to rest at the origin.
-    pub fn reset(&mut self) {
-        self.below_threshold = true;
-        self.still_s = self.rest_hold_s;
-        self.velocity_mps = Vec3::ZERO;
-        self.displacement_m = Vec3::ZERO;
+    #[inline(never)]
+    fn turn_back(world: &mut [i32; 3], offset: &[i32; 2]) {
+        // Γ in 2⁻³⁰ rad times a reading in whole LSB, over 2¹⁶, is in 2⁻¹⁴
+        // LSB: the offset keeps its resolution, the reading's sub-LSB part
+        // is below the offset's effect on it.
+        let [gx, gy] = *offset;
+        let lsb = |c: i32| saturate_i16(round_shift::<14>(c));
+        let [ax, ay, az] = [lsb(world[0]), lsb(world[1]), lsb(world[2])];
+        world[0] -= mul_hi_signed(gy, az);
+        world[1] += mul_hi_signed(gx, az);
+        world[2] += mul_hi_signed(gy, ax) - mul_hi_signed(gx, ay);
+    }
+
+    #[inline(never)]
+    fn low_pass(value: &mut [i32; 3], target: &[i32; 3], gain: crate::fixed::gain::Gain) {
+        for i in 0..3 {
+            // World readings are below 2³⁰: differences fit.
+            value[i] += gain.of(target[i] - value[i]);
+        }
+    }
+
+    fn remove(accel: &mut [i32; 3], gravity: &[i32; 3]) {
+        for i in 0..3 {
+            accel[i] -= gravity[i];
+        }
+    }
+
+    #[inline(never)]
+    fn at_most(linear: &[i32; 3], threshold: &u32) -> bool {
+        // In 2⁻⁴ LSB (beyond ±2048 LSB an axis saturates, which still
+        // compares right); each square is below 2³⁰, their sum below 2³².
+        let square = |c: i32| {
+            let sixteenths = saturate_i16(round_shift::<10>(c));
+            mul(sixteenths, sixteenths) as u32
+        };
+        square(linear[0]) + square(linear[1]) + square(linear[2]) <= *threshold
+    }
+
+    #[inline(never)]
+    fn accelerate(velocity: &mut [i32; 3], linear: &[i32; 3], dt_us: u16, _accel_lsb_per_g: u16) {
+        // (LSB in 2⁻¹⁴) · µs / 2¹⁶ is LSB·µs/4, and 2⁻⁸ of that is the unit.
+        for i in 0..3 {
+            velocity[i] = velocity[i].saturating_add(round_shift::<8>(mul_hi(linear[i], dt_us)));
+        }
+    }
+
+    #[inline(never)]
+    fn advance(displacement: &mut [i32; 3], velocity: &[i32; 3], dt_us: u16) {
+        // velocity · µs / 2¹⁶ / 2⁴: velocity units times 2²⁰ µs.
+        for i in 0..3 {
+            displacement[i] =
+                displacement[i].saturating_add(round_shift::<4>(mul_hi(velocity[i], dt_us)));
+        }
+    }
+
+    fn dominant(velocity: &[i32; 3]) -> Option<Direction> {
+        let abs = [
+            velocity[0].unsigned_abs(),
+            velocity[1].unsigned_abs(),
+            velocity[2].unsigned_abs(),
+        ];
+        (abs[0] | abs[1] | abs[2] != 0)
+            .then(|| Direction::dominant(abs, [velocity[0] < 0, velocity[1] < 0, velocity[2] < 0]))
+    }
+
+    fn velocity_f32(velocity: &[i32; 3], accel_lsb_per_g: u16) -> [f32; 3] {
+        let unit = VELOCITY_UNIT / f32::from(accel_lsb_per_g.max(1));
+        velocity.map(|c| c as f32 * unit)
+    }
+
+    fn displacement_f32(displacement: &[i32; 3], accel_lsb_per_g: u16) -> [f32; 3] {
+        let unit = DISPLACEMENT_UNIT / f32::from(accel_lsb_per_g.max(1));
+        displacement.map(|c| c as f32 * unit)
+    }
+}
+
+impl Motion for Float {
+    type Velocity = [f32; 3];
+    type Displacement = [f32; 3];
+    type Threshold = f32;
+
+    fn threshold(mm_s2: u16, accel_lsb_per_g: u16) -> f32 {
+        let lsb = f32::from(mm_s2) / 1000.0 / STANDARD_GRAVITY_MPS2 * f32::from(accel_lsb_per_g);
+        lsb * lsb
+    }
+
+    fn turn_back(world: &mut [f32; 3], offset: &[f32; 2]) {
+        let [gx, gy] = *offset;
+        let [ax, ay, az] = *world;
+        *world = [ax - gy * az, ay + gx * az, az - gx * ay + gy * ax];
+    }
+
+    fn low_pass(value: &mut [f32; 3], target: &[f32; 3], gain: f32) {
+        for i in 0..3 {
+            value[i] += (target[i] - value[i]) * gain;
+        }
+    }
+
+    fn remove(accel: &mut [f32; 3], gravity: &[f32; 3]) {
+        for i in 0..3 {
+            accel[i] -= gravity[i];
+        }
+    }
+
+    fn at_most(linear: &[f32; 3], threshold: &f32) -> bool {
+        linear.iter().map(|c| c * c).sum::<f32>() <= *threshold
+    }
+
+    fn accelerate(velocity: &mut [f32; 3], linear: &[f32; 3], dt_us: u16, accel_lsb_per_g: u16) {
+        let factor =
+            STANDARD_GRAVITY_MPS2 / f32::from(accel_lsb_per_g.max(1)) * 1e-6 * f32::from(dt_us);
+        for i in 0..3 {
+            velocity[i] += linear[i] * factor;
+        }
+    }
+
+    fn advance(displacement: &mut [f32; 3], velocity: &[f32; 3], dt_us: u16) {
+        for i in 0..3 {
+            displacement[i] += velocity[i] * f32::from(dt_us) * 1e-6;
+        }
+    }
+
+    fn dominant(velocity: &[f32; 3]) -> Option<Direction> {
+        (velocity.iter().any(|&c| c != 0.0))
+            .then(|| Direction::dominant(velocity.map(f32::abs), velocity.map(|c| c < 0.0)))
+    }
+
+    fn velocity_f32(velocity: &[f32; 3], _accel_lsb_per_g: u16) -> [f32; 3] {
+        *velocity
+    }
+
+    fn displacement_f32(displacement: &[f32; 3], _accel_lsb_per_g: u16) -> [f32; 3] {
+        *displacement
     }
 }
 
@@ -105,46 +384,76 @@ impl<S: Scalar> Translation<S> {
 mod tests {
     use super::*;
 
-    fn immediate() -> TranslationSettings {
-        TranslationSettings {
-            rest_threshold_mps2: 0.5,
-            rest_hold_s: 0.0,
+    fn config() -> PipelineConfig {
+        PipelineConfig {
+            rate_hz: 100,
+            ..PipelineConfig::default()
+        }
+    }
+
+    fn push<N: Motion>(
+        t: &mut Translation<N>,
+        gains: &TranslationGains<N>,
+        world: N::World,
+        steps: usize,
+    ) {
+        for _ in 0..steps {
+            t.update(gains, &world, None, 10_000, true);
         }
     }
 
     #[test]
-    fn constant_acceleration_integrates_twice() {
-        let mut t = Translation::new(&immediate());
-        for _ in 0..100 {
-            t.update(Vec3::new(1.0f32, 0.0, 0.0), 0.01, true);
+    fn a_push_integrates_twice_in_both_arithmetics() {
+        // At rest 3 s, then 1 m/s² along x for 0.5 s: v = 0.5 m/s, d ≈ 0.1275 m
+        // (Euler steps), less the 1 % of the push's first reading that the
+        // gravity low-pass takes before it knows the device moves.
+        let g = 16384.0;
+        let push_lsb = g / STANDARD_GRAVITY_MPS2;
+        let fixed_world = |v: [f32; 3]| v.map(|c| (c * 16384.0).round() as i32);
+        let mut fixed = Translation::<Fixed>::default();
+        let fixed_gains = TranslationGains::new(&config());
+        push(&mut fixed, &fixed_gains, fixed_world([0.0, 0.0, g]), 300);
+        push(
+            &mut fixed,
+            &fixed_gains,
+            fixed_world([push_lsb, 0.0, g]),
+            50,
+        );
+        let mut float = Translation::<Float>::default();
+        let float_gains = TranslationGains::new(&config());
+        push(&mut float, &float_gains, [0.0, 0.0, g], 300);
+        push(&mut float, &float_gains, [push_lsb, 0.0, g], 50);
+        for (v, d) in [
+            (
+                Fixed::velocity_f32(fixed.velocity(), 16384),
+                Fixed::displacement_f32(fixed.displacement(), 16384),
+            ),
+            (*float.velocity(), *float.displacement()),
+        ] {
+            assert!((v[0] - 0.5 * 0.99).abs() < 1e-3, "{v:?}");
+            assert!((d[0] - 0.1275 * 0.99).abs() < 2e-3, "{d:?}");
+            assert!(v[1].abs() < 1e-4 && v[2].abs() < 1e-4);
         }
-        // Euler integration: v = 1 m/s, d = Σ v_k Δt = 0.01² · (1 + … + 100) = 0.505 m.
-        assert!((t.velocity_mps().x - 1.0).abs() < 1e-5);
-        assert!((t.displacement_m().x - 0.505).abs() < 1e-4);
     }
 
     #[test]
-    fn listing_3_3_resets_velocity_below_epsilon_and_freezes_displacement() {
-        let mut t = Translation::new(&immediate());
-        t.update(Vec3::new(2.0f32, 0.0, 0.0), 0.1, true);
-        let d = t.displacement_m();
-        t.update(Vec3::new(0.3, 0.3, 0.0), 0.1, true); // |a| = 0.42 < 0.5
-        assert_eq!(t.velocity_mps(), Vec3::ZERO);
-        assert_eq!(t.displacement_m(), d);
-        t.update(Vec3::new(0.3, 0.3, 0.0), 0.1, false);
-        assert!(t.velocity_mps().x > 0.0);
+    fn the_frame_offset_turns_the_reading_back() {
+        // An offset of 0.01 rad about x turns 1 g on z into 0.01 g on y.
+        let mut back = [0.0, 0.0, 1.0];
+        Float::turn_back(&mut back, &[0.01, 0.0]);
+        assert!((back[1] - 0.01).abs() < 1e-6);
+        let mut fixed = [0, 0, 16384 << 14];
+        Fixed::turn_back(&mut fixed, &[(0.01 * (1u32 << 30) as f32) as i32, 0]);
+        assert!(
+            (fixed[1] as f32 / (16384 << 14) as f32 - 0.01).abs() < 1e-4,
+            "{fixed:?}"
+        );
     }
 
     #[test]
-    fn the_hold_keeps_brief_zero_crossings_from_resetting() {
-        let mut t = Translation::new(&TranslationSettings::default());
-        t.update(Vec3::new(1.0f32, 0.0, 0.0), 0.05, true);
-        t.update(Vec3::ZERO, 0.05, true);
-        assert!((t.velocity_mps().x - 0.05).abs() < 1e-6);
-        for _ in 0..3 {
-            t.update(Vec3::ZERO, 0.05, true);
-        }
-        assert!(t.is_at_rest());
-        assert_eq!(t.velocity_mps(), Vec3::ZERO);
+    fn thresholds_are_in_lsb() {
+        // 250 mm/s² at 16 384 LSB/g: 417.7 LSB, 6683 sixteenths.
+        assert_eq!(Fixed::threshold(250, 16384), 6683 * 6683);
+        assert!((Float::threshold(250, 16384) - 417.68 * 417.68).abs() < 10.0);
     }
 }

@@ -1,30 +1,46 @@
-//! Benchmark of the fixed-point pipeline on the ATmega328P: CPU cycles of
-//! `Pipeline::update` (with the conversion from LSB) and of the Euler angles,
-//! per estimator and smoothing setting, counted by Timer1 at 16 MHz on the
-//! chip simavr simulates (`firmware-avr`'s `pipeline-bench` ELF; build it with
-//! `cd firmware-avr && cargo build --release --bin pipeline-bench`).
+//! Benchmark of the fixed-point pipeline on the ATmega328P, and the check of
+//! its budgets: CPU cycles of `Pipeline::update` (every stage of a reading,
+//! translation and direction included) and of the output a display line or
+//! frame needs (the orientation and its Euler angles), per estimator and
+//! smoothing setting, counted by Timer1 at 16 MHz on the chip simavr
+//! simulates (`firmware-avr`'s `pipeline-bench` ELF); the flash the
+//! pipeline's code takes in that ELF (the sizes of its `fusion` symbols,
+//! from `avr-nm`), the ELF's whole flash, and the pipeline's state in RAM.
 //!
 //! `cargo run -p host-tool --release --example avr_pipeline_bench [FIXTURE.csv [SAMPLES]]`
 //! (default: all of `fixtures/rotations.csv`; SAMPLES limits each run to its
-//! first rows, 5 s of which calibrate).
-//!
-//! Every answer is also checked against the host's pipeline, bit for bit.
+//! first rows). It exits with an error if any figure is over its budget
+//! (issue "The fusion pipeline redesigned for the 8-bit core") or if any
+//! answer differs from the host's pipeline, bit for bit.
 
-use fusion::{Pipeline, SensorScale, I12F20};
+use fusion::{EstimatorKind, Fixed, Pipeline};
 use host_tool::fixture;
 use host_tool::sim::chip_pipeline::{default_elf, host_result, ChipPipeline};
 use protocol::bench::pipeline_config;
-use protocol::{flags, Estimator};
-use std::path::PathBuf;
-use std::process::ExitCode;
+use protocol::flags;
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
 
 /// CPU cycles per sample at 1 kHz on a 16 MHz Uno.
-const CYCLES_AT_1_KHZ: f64 = 16_000.0;
+const CYCLES_AT_1_KHZ: u32 = 16_000;
+/// Budget of the calibrating samples, cycles.
+const CALIBRATING_BUDGET: u32 = 1_500;
+/// Budget of the output (orientation and Euler angles), cycles.
+const OUTPUT_BUDGET: u32 = 3_000;
+/// Budget of the pipeline's code, bytes.
+const PIPELINE_FLASH_BUDGET: u32 = 12 * 1024;
+/// Budget of the whole benchmark binary, bytes.
+const BENCH_FLASH_BUDGET: u32 = 16 * 1024;
+/// Budget of the pipeline's state, bytes.
+const STATE_BUDGET: u16 = 160;
 
-/// Mean and largest of some cycle counts.
-fn summary(cycles: &[u32]) -> (f64, u32) {
-    let mean = cycles.iter().map(|&c| f64::from(c)).sum::<f64>() / cycles.len().max(1) as f64;
-    (mean, cycles.iter().copied().max().unwrap_or(0))
+/// One benchmark run: what it is called, the estimator, the flags, and the
+/// budget of a fused sample in cycles.
+struct Run {
+    name: &'static str,
+    estimator: EstimatorKind,
+    flags: u8,
+    budget: u32,
 }
 
 fn main() -> ExitCode {
@@ -40,56 +56,81 @@ fn main() -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
-    let rows: Vec<_> = match fixture::read(&path) {
-        Ok(fixture) => fixture.rows.into_iter().take(limit).collect(),
+    let fixture = match fixture::read(&path) {
+        Ok(fixture) => fixture,
         Err(e) => {
             eprintln!("error: {}: {e}", path.display());
             return ExitCode::FAILURE;
         }
     };
-    let all = flags::SUBTRACT_AVERAGE | flags::MEDIAN | flags::AVERAGE | flags::NOISE_GATE;
+    let rate_hz = fixture.rate_hz();
+    let scale = fixture.sensor_scale();
+    let rows: Vec<_> = fixture.rows.iter().take(limit).collect();
+    let average = flags::SUBTRACT_AVERAGE;
+    let all = average | flags::MEDIAN | flags::AVERAGE | flags::NOISE_GATE;
     let runs = [
-        (
-            "gyro integration",
-            Estimator::GyroIntegration,
-            flags::SUBTRACT_AVERAGE,
-        ),
-        (
-            "accelerometer",
-            Estimator::Accelerometer,
-            flags::SUBTRACT_AVERAGE,
-        ),
-        (
-            "complementary 1st",
-            Estimator::Complementary1,
-            flags::SUBTRACT_AVERAGE,
-        ),
-        (
-            "complementary 2nd",
-            Estimator::Complementary2,
-            flags::SUBTRACT_AVERAGE,
-        ),
-        ("Kalman", Estimator::Kalman, flags::SUBTRACT_AVERAGE),
-        ("Kalman, all filters", Estimator::Kalman, all),
+        Run {
+            name: "gyro integration",
+            estimator: EstimatorKind::GyroIntegration,
+            flags: 0,
+            budget: 4_000,
+        },
+        Run {
+            name: "average subtraction",
+            estimator: EstimatorKind::GyroIntegration,
+            flags: average,
+            budget: 4_000,
+        },
+        Run {
+            name: "accelerometer",
+            estimator: EstimatorKind::Accelerometer,
+            flags: average,
+            budget: 4_000,
+        },
+        Run {
+            name: "complementary 1st",
+            estimator: EstimatorKind::Complementary1,
+            flags: average,
+            budget: 5_000,
+        },
+        Run {
+            name: "complementary 2nd",
+            estimator: EstimatorKind::Complementary2,
+            flags: average,
+            budget: 5_000,
+        },
+        Run {
+            name: "Kalman",
+            estimator: EstimatorKind::Kalman,
+            flags: average,
+            budget: 6_000,
+        },
+        Run {
+            name: "Kalman, all filters",
+            estimator: EstimatorKind::Kalman,
+            flags: all,
+            budget: 7_000,
+        },
     ];
     println!(
-        "fixed-point Pipeline<I12F20> on the ATmega328P (simavr, 16 MHz), {} samples of {}",
+        "fixed-point pipeline on the ATmega328P (simavr, 16 MHz), {} samples of {} at {rate_hz} Hz",
         rows.len(),
         path.display()
     );
     println!(
-        "cycles counted by Timer1 at clk/1 around each call, the counter's own cost taken off\n"
+        "cycles counted by Timer1 at clk/1 around each call, the counter's own cost taken off;"
     );
+    println!("a sample is translation and direction included, the output its orientation and Euler angles\n");
     println!(
-        "{:<20} {:>12} {:>12} {:>12} {:>12} {:>9} {:>10}",
-        "estimator", "calibrating", "fusing", "fusing max", "euler", "µs/sample", "of 1 kHz"
+        "{:<22} {:>9} {:>9} {:>9} {:>9} {:>8} {:>9} {:>8}",
+        "mode", "mean", "worst", "budget", "of 1 kHz", "calib.", "output", "state"
     );
+    let mut failures = Vec::new();
     let mut mismatches = 0;
-    let mut peak_stack = 0;
-    let mut static_ram = 0;
-    for (name, estimator, flag_bits) in runs {
+    let mut ram = None;
+    for run in &runs {
         let mut chip = match ChipPipeline::new(&default_elf()).and_then(|mut chip| {
-            chip.configure(estimator, flag_bits)?;
+            chip.configure(run.estimator, run.flags, rate_hz)?;
             Ok(chip)
         }) {
             Ok(chip) => chip,
@@ -98,15 +139,26 @@ fn main() -> ExitCode {
                 return ExitCode::FAILURE;
             }
         };
-        let mut host: Pipeline<I12F20> = Pipeline::new(pipeline_config(estimator, flag_bits));
-        let (mut calibrating, mut fusing, mut euler) = (Vec::new(), Vec::new(), Vec::new());
+        let config = fusion::PipelineConfig {
+            scale,
+            ..pipeline_config(run.estimator, run.flags, rate_hz)
+        };
+        if config.scale != fusion::SensorScale::default() {
+            eprintln!(
+                "error: the benchmark reads at ±250 °/s and ±2 g; {} needs wider ranges",
+                path.display()
+            );
+            return ExitCode::FAILURE;
+        }
+        let mut host: Pipeline<Fixed> = Pipeline::new(config);
+        let (mut calibrating, mut fusing, mut output) = (Vec::new(), Vec::new(), Vec::new());
         for row in &rows {
             let t_us = row.t_us();
-            let burst = row.to_raw(SensorScale::default()).to_burst();
+            let burst = row.to_raw(scale).to_burst();
             let result = match chip.sample(t_us, &burst) {
                 Ok(result) => result,
                 Err(e) => {
-                    eprintln!("error: {name}: {e}");
+                    eprintln!("error: {}: {e}", run.name);
                     return ExitCode::FAILURE;
                 }
             };
@@ -117,28 +169,132 @@ fn main() -> ExitCode {
             } else {
                 fusing.push(result.update_cycles);
             }
-            euler.push(result.euler_cycles);
+            output.push(result.output_cycles);
         }
-        let (calibrating_mean, _) = summary(&calibrating);
-        let (fusing_mean, fusing_max) = summary(&fusing);
-        let (euler_mean, _) = summary(&euler);
+        let mean = fusing.iter().map(|&c| f64::from(c)).sum::<f64>() / fusing.len().max(1) as f64;
+        let worst = fusing.iter().copied().max().unwrap_or(0);
+        let calibrating_worst = calibrating.iter().copied().max().unwrap_or(0);
+        let output_worst = output.iter().copied().max().unwrap_or(0);
+        let use_of_ram = chip.ram_use();
         println!(
-            "{name:<20} {calibrating_mean:>12.0} {fusing_mean:>12.0} {fusing_max:>12} {euler_mean:>12.0} {:>9.0} {:>9.0}%",
-            fusing_mean / 16.0,
-            100.0 * fusing_mean / CYCLES_AT_1_KHZ
+            "{:<22} {mean:>9.0} {worst:>9} {:>9} {:>8.0}% {calibrating_worst:>8} {output_worst:>9} {:>7} B",
+            run.name,
+            run.budget,
+            100.0 * f64::from(worst) / f64::from(CYCLES_AT_1_KHZ),
+            use_of_ram.as_ref().map_or(0, |r| r.pipeline_bytes),
         );
-        if let Ok(ram) = chip.ram_use() {
-            static_ram = ram.static_bytes;
-            peak_stack = peak_stack.max(ram.peak_stack_bytes);
+        if fusing.is_empty() {
+            failures.push(format!("{}: no sample was fused", run.name));
+        }
+        if worst > run.budget {
+            failures.push(format!(
+                "{}: {worst} cycles a sample, budget {}",
+                run.name, run.budget
+            ));
+        }
+        if calibrating_worst > CALIBRATING_BUDGET {
+            failures.push(format!(
+                "{}: calibrating took {calibrating_worst} cycles, budget {CALIBRATING_BUDGET}",
+                run.name
+            ));
+        }
+        if output_worst > OUTPUT_BUDGET {
+            failures.push(format!(
+                "{}: the output took {output_worst} cycles, budget {OUTPUT_BUDGET}",
+                run.name
+            ));
+        }
+        if let Ok(r) = use_of_ram {
+            ram = Some(r);
         }
     }
-    println!(
-        "\nRAM of the benchmark binary: {static_ram} B static, {peak_stack} B peak stack (of 2048)"
-    );
-    if mismatches > 0 {
-        eprintln!("error: {mismatches} samples differ from the host's pipeline");
-        return ExitCode::FAILURE;
+    let elf = default_elf();
+    match flash(&elf) {
+        Ok((pipeline, whole)) => {
+            println!("\nflash: the pipeline's code {pipeline} B (budget {PIPELINE_FLASH_BUDGET}), pipeline-bench {whole} B (budget {BENCH_FLASH_BUDGET})");
+            if pipeline > PIPELINE_FLASH_BUDGET {
+                failures.push(format!(
+                    "the pipeline's code is {pipeline} B, budget {PIPELINE_FLASH_BUDGET}"
+                ));
+            }
+            if whole > BENCH_FLASH_BUDGET {
+                failures.push(format!(
+                    "pipeline-bench is {whole} B, budget {BENCH_FLASH_BUDGET}"
+                ));
+            }
+        }
+        Err(e) => failures.push(e),
     }
-    println!("every answer equals the host's pipeline, bit for bit");
-    ExitCode::SUCCESS
+    if let Some(ram) = ram {
+        println!(
+            "RAM: the pipeline's state {} B (budget {STATE_BUDGET}); pipeline-bench {} B static, {} B peak stack (of 2048)",
+            ram.pipeline_bytes, ram.static_bytes, ram.peak_stack_bytes
+        );
+        if ram.pipeline_bytes > STATE_BUDGET {
+            failures.push(format!(
+                "the pipeline's state is {} B, budget {STATE_BUDGET}",
+                ram.pipeline_bytes
+            ));
+        }
+    }
+    if mismatches > 0 {
+        failures.push(format!(
+            "{mismatches} samples differ from the host's pipeline"
+        ));
+    } else {
+        println!("every answer equals the host's pipeline, bit for bit");
+    }
+    if failures.is_empty() {
+        println!("every figure is within its budget");
+        ExitCode::SUCCESS
+    } else {
+        for failure in &failures {
+            eprintln!("error: {failure}");
+        }
+        ExitCode::FAILURE
+    }
+}
+
+/// The flash of `elf`'s `fusion` code (its symbols' sizes) and of the whole
+/// of it (text and data), bytes.
+fn flash(elf: &Path) -> Result<(u32, u32), String> {
+    let run = |program: &str, args: &[&str]| {
+        Command::new(program)
+            .args(args)
+            .arg(elf)
+            .output()
+            .map_err(|e| format!("cannot run {program}: {e}"))
+            .and_then(|out| {
+                if out.status.success() {
+                    Ok(String::from_utf8_lossy(&out.stdout).into_owned())
+                } else {
+                    Err(format!(
+                        "{program} failed: {}",
+                        String::from_utf8_lossy(&out.stderr)
+                    ))
+                }
+            })
+    };
+    let symbols = run("avr-nm", &["--size-sort", "-S"])?;
+    let pipeline = symbols
+        .lines()
+        .filter_map(|line| {
+            let mut parts = line.split_whitespace();
+            let (_address, size, kind, name) =
+                (parts.next()?, parts.next()?, parts.next()?, parts.next()?);
+            // Rust's v0 mangling names the crate as `6fusion`.
+            let code = matches!(kind, "t" | "T" | "w" | "W");
+            (code && name.contains("6fusion")).then(|| u32::from_str_radix(size, 16).ok())?
+        })
+        .sum();
+    let sizes = run("avr-size", &[])?;
+    let whole = sizes
+        .lines()
+        .nth(1)
+        .and_then(|line| {
+            let mut columns = line.split_whitespace().map(|c| c.parse::<u32>().ok());
+            Some(columns.next()?? + columns.next()??)
+        })
+        .ok_or("cannot read avr-size's output")?;
+    Ok((pipeline, whole))
 }

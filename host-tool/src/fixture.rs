@@ -11,7 +11,8 @@
 //! (East-North-Up, w first; `nan` where unknown), `px py pz` m, `valid` 1 where
 //! the sample is scored.
 
-use fusion::{ImuSample, Quaternion, RawSample, Scalar, SensorScale, Vec3};
+use fusion::{Quaternion, SensorScale};
+use mpu6050::{AccelRange, GyroRange, RawSample};
 use std::fmt::{self, Write as _};
 use std::path::Path;
 
@@ -33,13 +34,6 @@ pub struct FixtureRow {
 }
 
 impl FixtureRow {
-    /// The row as a `fusion` sample, its time in whole microseconds (wrapping
-    /// at 2³², as the firmware's clock does).
-    pub fn to_sample<S: Scalar>(&self) -> ImuSample<S> {
-        let v = |a: [f64; 3]| Vec3::from_f32(a[0] as f32, a[1] as f32, a[2] as f32);
-        ImuSample::new(self.t_us(), v(self.gyro_dps), v(self.accel_g))
-    }
-
     /// The row's time in whole microseconds, wrapping at 2³² as the
     /// firmware's clock does.
     pub fn t_us(&self) -> u32 {
@@ -52,7 +46,7 @@ impl FixtureRow {
     }
 
     /// The true orientation as a `fusion` quaternion.
-    pub fn truth_quaternion(&self) -> Option<Quaternion<f32>> {
+    pub fn truth_quaternion(&self) -> Option<Quaternion> {
         self.truth_orientation
             .map(|[w, x, y, z]| Quaternion::new(w as f32, x as f32, y as f32, z as f32))
     }
@@ -68,9 +62,9 @@ pub fn raw_reading(gyro_dps: [f64; 3], accel_g: [f64; 3], scale: SensorScale) ->
             .clamp(-32768.0, 32767.0) as i16
     };
     RawSample {
-        accel_lsb: accel_g.map(|g| lsb(g, scale.accel.lsb_per_g())),
+        accel_lsb: accel_g.map(|g| lsb(g, f32::from(scale.accel_lsb_per_g))),
         temperature_lsb: -1200,
-        gyro_lsb: gyro_dps.map(|dps| lsb(dps, scale.gyro.lsb_per_dps())),
+        gyro_lsb: gyro_dps.map(|dps| lsb(dps, scale.gyro_lsb_per_dps())),
     }
 }
 
@@ -332,6 +326,48 @@ fn parse_row(content: &str, cols: &Columns, line: usize) -> Result<FixtureRow, F
 }
 
 impl Fixture {
+    /// The rate the rows arrive at, Hz: metadata `rate_hz`, or else the
+    /// mean interval between the rows (200 for fewer than two rows).
+    pub fn rate_hz(&self) -> u16 {
+        if let Some(rate) = self
+            .metadata_value("rate_hz")
+            .and_then(|v| v.trim().parse::<f64>().ok())
+        {
+            return rate.round().clamp(1.0, f64::from(u16::MAX)) as u16;
+        }
+        match (self.rows.first(), self.rows.last()) {
+            (Some(first), Some(last)) if self.rows.len() > 1 && last.t_s > first.t_s => {
+                let interval = (last.t_s - first.t_s) / (self.rows.len() - 1) as f64;
+                (1.0 / interval).round().clamp(1.0, f64::from(u16::MAX)) as u16
+            }
+            _ => 200,
+        }
+    }
+
+    /// The sensitivities the rows are read at, as an MPU-6050 set to the
+    /// smallest full scales that hold them (with 5 % to spare): ±250 °/s and
+    /// ±2 g for the simulated fixtures, wider for the real recordings.
+    pub fn sensor_scale(&self) -> SensorScale {
+        let largest = |values: fn(&FixtureRow) -> [f64; 3]| {
+            self.rows
+                .iter()
+                .flat_map(&values)
+                .filter(|v| v.is_finite())
+                .fold(0.0f64, |m, v| m.max(v.abs()))
+        };
+        let gyro = largest(|row| row.gyro_dps) * 1.05;
+        let accel = largest(|row| row.accel_g) * 1.05;
+        let gyro_range = GyroRange::ALL
+            .into_iter()
+            .find(|r| f64::from(r.full_scale_dps()) >= gyro)
+            .unwrap_or(GyroRange::Dps2000);
+        let accel_range = AccelRange::ALL
+            .into_iter()
+            .find(|r| f64::from(r.full_scale_g()) >= accel)
+            .unwrap_or(AccelRange::G16);
+        mpu6050::range::scale(gyro_range, accel_range)
+    }
+
     /// The value of metadata `key`, if present.
     pub fn metadata_value(&self, key: &str) -> Option<&str> {
         self.metadata
@@ -414,7 +450,24 @@ mod tests {
         assert_eq!(f.rows[0].truth_orientation, Some([1.0, 0.0, 0.0, 0.0]));
         assert_eq!(f.rows[1].truth_orientation, None);
         assert!(!f.rows[0].valid && f.rows[1].valid);
-        assert_eq!(f.rows[1].to_sample::<f32>().t_us, 10_000);
+        assert_eq!(f.rows[1].t_us(), 10_000);
+        assert_eq!(f.rate_hz(), 100);
+        assert_eq!(f.sensor_scale(), fusion::SensorScale::default());
+    }
+
+    #[test]
+    fn the_scale_fits_the_largest_reading_and_the_rate_the_rows() {
+        let f = parse(
+            "t,gx,gy,gz,ax,ay,az
+0,0,300,0,0,0,1
+0.004,0,0,-1200,0,-5,1
+",
+        )
+        .unwrap();
+        let scale = f.sensor_scale();
+        assert_eq!(scale.gyro_lsb_per_ten_dps, 164); // ±2000 °/s
+        assert_eq!(scale.accel_lsb_per_g, 4096); // ±8 g
+        assert_eq!(f.rate_hz(), 250);
     }
 
     #[test]

@@ -36,7 +36,8 @@
 //! the same on every platform.
 
 use crate::fixture::{Fixture, FixtureRow};
-use fusion::units::{AccelRange, GyroRange, STANDARD_GRAVITY_MPS2};
+use fusion::translation::STANDARD_GRAVITY_MPS2;
+use mpu6050::{AccelRange, GyroRange};
 use std::f64::consts::PI;
 use std::fmt;
 

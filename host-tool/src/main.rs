@@ -33,13 +33,15 @@ enum Command {
         /// Noise gate (thesis "optimization" mode).
         #[arg(long)]
         gate: bool,
-        /// Length of the leading stationary calibration window, s.
-        #[arg(long, default_value_t = 5.0)]
-        calib: f32,
-        /// Calibrate the gyro only: for a device that rests tilted while it
-        /// calibrates (the accelerometer offsets assume it lies level).
+        /// Length of the leading stationary calibration window, s (up to 65).
+        #[arg(long, default_value_t = 5.0, value_parser = parse_calibration_s)]
+        calib: f64,
+        /// The device lies level while it calibrates: subtract the
+        /// accelerometer's offsets too (the thesis's stationary test). By
+        /// default only the gyroscope's bias is, so that a device resting
+        /// tilted reads its real tilt.
         #[arg(long)]
-        no_accel_calib: bool,
+        level: bool,
         /// Arithmetic: fixed (what the firmware runs, bit for bit) or f32.
         #[arg(long, default_value = "fixed")]
         numeric: Numeric,
@@ -106,12 +108,12 @@ enum Command {
     Report {
         /// Input fixture.
         input: PathBuf,
-        /// Length of the leading stationary calibration window, s.
-        #[arg(long, default_value_t = 5.0)]
-        calib: f32,
-        /// Calibrate the gyro only (see `replay --no-accel-calib`).
+        /// Length of the leading stationary calibration window, s (up to 65).
+        #[arg(long, default_value_t = 5.0, value_parser = parse_calibration_s)]
+        calib: f64,
+        /// The device lies level while it calibrates (see `replay --level`).
         #[arg(long)]
-        no_accel_calib: bool,
+        level: bool,
         /// Run every mode with the noise gate (the thesis's optimization mode,
         /// which also resets the velocity at rest).
         #[arg(long)]
@@ -138,7 +140,7 @@ fn run(command: Command) -> Result<(), String> {
             average,
             gate,
             calib,
-            no_accel_calib,
+            level,
             numeric,
             out,
         } => {
@@ -148,8 +150,8 @@ fn run(command: Command) -> Result<(), String> {
                 median,
                 average,
                 gate,
-                calibration_s: calib,
-                calibrate_accel: !no_accel_calib,
+                calibration_ms: (calib * 1000.0).round() as u16,
+                assume_level: level,
                 numeric,
             };
             let outputs = replay::run(&fixture, &options);
@@ -165,9 +167,9 @@ fn run(command: Command) -> Result<(), String> {
                 outputs.len(),
                 mode.name(),
                 numeric.name(),
-                e.roll_deg,
-                e.pitch_deg,
-                e.yaw_deg,
+                e.roll,
+                e.pitch,
+                e.yaw,
                 d.x,
                 d.y,
                 d.z,
@@ -248,7 +250,7 @@ fn run(command: Command) -> Result<(), String> {
         Command::Report {
             input,
             calib,
-            no_accel_calib,
+            level,
             gate,
         } => {
             let fixture = read_fixture(&input)?;
@@ -259,13 +261,13 @@ fn run(command: Command) -> Result<(), String> {
             );
             for mode in Mode::ALL {
                 let options = ReplayOptions {
-                    calibration_s: calib,
-                    calibrate_accel: !no_accel_calib,
+                    calibration_ms: (calib * 1000.0).round() as u16,
+                    assume_level: level,
                     gate,
                     ..ReplayOptions::new(mode)
                 };
                 let outputs = replay::run(&fixture, &options);
-                let drift = metrics::stationary_drift(&fixture, &outputs, calib as f64);
+                let drift = metrics::stationary_drift(&fixture, &outputs, calib);
                 let rmse = metrics::inclination_rmse(&fixture, &outputs);
                 let cell = |v: Option<f64>, digits: usize| {
                     v.map_or_else(|| "-".to_string(), |v| format!("{v:.digits$}"))
@@ -459,6 +461,16 @@ fn record(
 }
 
 /// `FROM,TO` in seconds.
+/// A calibration window in seconds: 0 to 65 (the pipeline counts it in ms).
+fn parse_calibration_s(text: &str) -> Result<f64, String> {
+    let seconds: f64 = text.parse().map_err(|e| format!("{e}"))?;
+    if (0.0..=65.0).contains(&seconds) {
+        Ok(seconds)
+    } else {
+        Err(format!("{seconds} s is not between 0 and 65 s"))
+    }
+}
+
 fn parse_span(text: &str) -> Result<(f64, f64), String> {
     let (from, to) = text.split_once(',').ok_or("expected FROM,TO")?;
     let number = |s: &str| s.trim().parse::<f64>().map_err(|e| format!("{s:?}: {e}"));

@@ -1,7 +1,7 @@
 //! The thesis's error measures (Chapter 4) and the BROAD benchmark's.
 
 use crate::fixture::Fixture;
-use fusion::scalar::wrap_degrees;
+use fusion::wrap_degrees;
 use fusion::PipelineOutput;
 
 /// Drift over the thesis's stationary window: |value(start + 61 s) −
@@ -37,7 +37,7 @@ pub fn index_at(fixture: &Fixture, t_s: f64) -> Option<usize> {
 /// `None` if the fixture is shorter than that.
 pub fn stationary_drift(
     fixture: &Fixture,
-    outputs: &[PipelineOutput<f32>],
+    outputs: &[PipelineOutput],
     start_s: f64,
 ) -> Option<StationaryDrift> {
     let first = outputs.get(index_at(fixture, start_s + 1.0)?)?;
@@ -45,9 +45,9 @@ pub fn stationary_drift(
     let (a, b) = (first.euler(), last.euler());
     let angle = |x: f32, y: f32| wrap_degrees(y - x).abs() as f64;
     Some(StationaryDrift {
-        roll_deg: angle(a.roll_deg, b.roll_deg),
-        pitch_deg: angle(a.pitch_deg, b.pitch_deg),
-        yaw_deg: angle(a.yaw_deg, b.yaw_deg),
+        roll_deg: angle(a.roll, b.roll),
+        pitch_deg: angle(a.pitch, b.pitch),
+        yaw_deg: angle(a.yaw, b.yaw),
         displacement_m: (last.displacement_m - first.displacement_m).norm() as f64,
         velocity_mps: (last.velocity_mps - first.velocity_mps).norm() as f64,
     })
@@ -55,7 +55,7 @@ pub fn stationary_drift(
 
 /// Inclination RMSE, degrees (BROAD's metric): over the rows that are valid,
 /// have ground truth and are past calibration. `None` if there are none.
-pub fn inclination_rmse(fixture: &Fixture, outputs: &[PipelineOutput<f32>]) -> Option<f64> {
+pub fn inclination_rmse(fixture: &Fixture, outputs: &[PipelineOutput]) -> Option<f64> {
     let (sum, count) = fixture
         .rows
         .iter()

@@ -8,9 +8,10 @@
 //! frame. The file is flushed (its chunk closed) about once a second, so a
 //! recorder that is killed loses at most that much.
 
-use fusion::units::{temperature_c, AccelRange, GyroRange};
-use fusion::{EstimatorKind, Pipeline, PipelineConfig, Quaternion, SensorScale};
+use fusion::{EstimatorKind, Float, Pipeline, PipelineConfig, Quaternion, Reading};
 use mcap::records::{MessageHeader, Metadata};
+use mpu6050::range::temperature_c;
+use mpu6050::{AccelRange, GyroRange};
 use protocol::{Decoded, DeviceInfo, EventKind, Message};
 use serde_json::{json, Value};
 use std::collections::BTreeMap;
@@ -20,12 +21,23 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 /// How often the file is made readable up to the present.
 pub const FLUSH_PERIOD: Duration = Duration::from_secs(1);
 
-/// The estimators the host runs on the raw samples, and their topic names.
-const HOST_ESTIMATORS: [(EstimatorKind, &str); 3] = [
-    (EstimatorKind::Kalman, "kalman"),
-    (EstimatorKind::Complementary1, "cf1"),
-    (EstimatorKind::Complementary2, "cf2"),
+/// The estimators the host runs on the raw samples (their names name the
+/// topics and frames).
+const HOST_ESTIMATORS: [EstimatorKind; 3] = [
+    EstimatorKind::Kalman,
+    EstimatorKind::Complementary1,
+    EstimatorKind::Complementary2,
 ];
+
+/// The configuration of the host's pipeline for `estimator` on a device
+/// at `config`'s rate and scale: average subtraction and the noise gate on.
+pub fn host_pipeline_config(estimator: EstimatorKind, config: PipelineConfig) -> PipelineConfig {
+    PipelineConfig {
+        estimator,
+        noise_gate: true,
+        ..config
+    }
+}
 
 /// Counts of what was recorded.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -91,8 +103,9 @@ pub struct Recorder<W: Write + Seek> {
     writer: mcap::Writer<W>,
     channels: Channels,
     clock: ClockAnchor,
-    scale: SensorScale,
-    host_pipelines: Vec<Pipeline<f32>>,
+    /// The device's rate and sensitivities, as its information says.
+    device: PipelineConfig,
+    host_pipelines: Vec<Pipeline<Float>>,
     sequence: u32,
     counts: Counts,
     last_flush: Instant,
@@ -225,7 +238,8 @@ impl<W: Write + Seek> Recorder<W> {
             device_orientation: channel(transform_schema, "/device/orientation")?,
             host_orientation: {
                 let mut ids = [0u16; HOST_ESTIMATORS.len()];
-                for (id, (_, name)) in ids.iter_mut().zip(HOST_ESTIMATORS) {
+                for (id, estimator) in ids.iter_mut().zip(HOST_ESTIMATORS) {
+                    let name = estimator.name();
                     *id = channel(transform_schema, &format!("/host/orientation/{name}"))?;
                 }
                 ids
@@ -234,22 +248,13 @@ impl<W: Write + Seek> Recorder<W> {
             events: channel(event_schema, "/events")?,
             log: channel(log, "/log")?,
         };
-        let host_pipelines = HOST_ESTIMATORS
-            .iter()
-            .map(|&(estimator, _)| {
-                Pipeline::new(PipelineConfig {
-                    estimator,
-                    noise_gate: true,
-                    ..PipelineConfig::default()
-                })
-            })
-            .collect();
+        let device = PipelineConfig::default();
         Ok(Self {
             writer,
             channels,
             clock: ClockAnchor::default(),
-            scale: SensorScale::default(),
-            host_pipelines,
+            device,
+            host_pipelines: Self::host_pipelines(device),
             sequence: 0,
             counts: Counts::default(),
             last_flush: Instant::now(),
@@ -279,9 +284,17 @@ impl<W: Write + Seek> Recorder<W> {
         Ok(())
     }
 
+    /// The host's pipelines for a device at `device`'s rate and scale.
+    fn host_pipelines(device: PipelineConfig) -> Vec<Pipeline<Float>> {
+        HOST_ESTIMATORS
+            .iter()
+            .map(|&estimator| Pipeline::new(host_pipeline_config(estimator, device)))
+            .collect()
+    }
+
     /// A transform from `world` to `child_frame` (each source has its own
     /// child frame: Foxglove keeps one transform per frame pair).
-    fn transform(log_time: u64, child_frame: &str, q: Quaternion<f32>) -> Value {
+    fn transform(log_time: u64, child_frame: &str, q: Quaternion) -> Value {
         json!({
             "timestamp": timestamp(log_time),
             "parent_frame_id": "world",
@@ -308,7 +321,7 @@ impl<W: Write + Seek> Recorder<W> {
                 let message = json!({
                     "timestamp": timestamp(log_time),
                     "t_us": fused.t_us,
-                    "estimator": fused.estimator as u8,
+                    "estimator": fused.estimator.code(),
                     "roll_deg": fused.euler_mdeg[0] as f64 / 1000.0,
                     "pitch_deg": fused.euler_mdeg[1] as f64 / 1000.0,
                     "yaw_deg": fused.euler_mdeg[2] as f64 / 1000.0,
@@ -346,35 +359,44 @@ impl<W: Write + Seek> Recorder<W> {
 
     fn record_raw(&mut self, raw: protocol::RawFrame, host_now: u64) -> Result<(), RecordError> {
         let log_time = self.clock.log_time_ns(raw.t_us, host_now);
-        let sample = fusion::RawSample {
-            accel_lsb: raw.accel_lsb,
-            temperature_lsb: raw.temperature_lsb,
-            gyro_lsb: raw.gyro_lsb,
-        };
-        let imu: fusion::ImuSample<f32> = sample.to_imu_sample(raw.t_us, self.scale);
+        let scale = self.device.scale;
+        let accel_g = raw
+            .accel_lsb
+            .map(|a| f32::from(a) / f32::from(scale.accel_lsb_per_g));
+        let gyro_dps = raw
+            .gyro_lsb
+            .map(|g| f32::from(g) / scale.gyro_lsb_per_dps());
         let message = json!({
             "timestamp": timestamp(log_time),
             "t_us": raw.t_us,
             "accel_lsb": raw.accel_lsb,
             "gyro_lsb": raw.gyro_lsb,
             "temperature_lsb": raw.temperature_lsb,
-            "accel_g": imu.accel_g.to_array(),
-            "gyro_dps": imu.gyro_dps.to_array(),
+            "accel_g": accel_g,
+            "gyro_dps": gyro_dps,
             "temperature_c": temperature_c(raw.temperature_lsb),
         });
         self.write(self.channels.raw, log_time, &message)?;
         self.counts.raw += 1;
+        let reading = Reading {
+            t_us: raw.t_us,
+            gyro: raw.gyro_lsb,
+            accel: raw.accel_lsb,
+        };
         let outputs: Vec<_> = self
             .host_pipelines
             .iter_mut()
-            .map(|p| p.update(imu))
+            .map(|p| {
+                p.update(reading);
+                p.output()
+            })
             .collect();
         let channels = self.channels.host_orientation;
         for (index, (out, channel)) in outputs.iter().zip(channels).enumerate() {
             if out.calibrating {
                 continue;
             }
-            let child = format!("imu_{}", HOST_ESTIMATORS[index].1);
+            let child = format!("imu_{}", HOST_ESTIMATORS[index].name());
             self.write(
                 channel,
                 log_time,
@@ -385,13 +407,13 @@ impl<W: Write + Seek> Recorder<W> {
                 let message = json!({
                     "timestamp": timestamp(log_time),
                     "t_us": raw.t_us,
-                    "estimator": protocol::Estimator::from(HOST_ESTIMATORS[index].0) as u8,
-                    "roll_deg": e.roll_deg,
-                    "pitch_deg": e.pitch_deg,
-                    "yaw_deg": e.yaw_deg,
+                    "estimator": HOST_ESTIMATORS[index].code(),
+                    "roll_deg": e.roll,
+                    "pitch_deg": e.pitch,
+                    "yaw_deg": e.yaw,
                     "velocity_mps": out.velocity_mps.to_array(),
                     "displacement_m": out.displacement_m.to_array(),
-                    "direction": protocol::direction_code(out.direction),
+                    "direction": out.direction.code(),
                     "flags": protocol::flags::SUBTRACT_AVERAGE | protocol::flags::NOISE_GATE,
                 });
                 self.write(self.channels.host_fused, log_time, &message)?;
@@ -405,7 +427,15 @@ impl<W: Write + Seek> Recorder<W> {
             GyroRange::from_full_scale_dps(u32::from(info.gyro_full_scale_dps)),
             AccelRange::from_full_scale_g(u32::from(info.accel_full_scale_g)),
         ) {
-            self.scale = SensorScale { gyro, accel };
+            let device = PipelineConfig {
+                scale: mpu6050::range::scale(gyro, accel),
+                rate_hz: info.sample_rate_hz.max(1),
+                ..self.device
+            };
+            if device != self.device {
+                self.device = device;
+                self.host_pipelines = Self::host_pipelines(device);
+            }
         }
         let [major, minor, patch] = info.firmware_version;
         let entries = [

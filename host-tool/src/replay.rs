@@ -2,7 +2,8 @@
 //! per input row.
 
 use crate::fixture::Fixture;
-use fusion::{EstimatorKind, Pipeline, PipelineConfig, PipelineOutput, Scalar, I12F20};
+use fusion::pipeline::Fusion;
+use fusion::{EstimatorKind, Fixed, Float, Pipeline, PipelineConfig, PipelineOutput};
 use std::fmt::Write as _;
 use std::io;
 use std::path::Path;
@@ -36,15 +37,13 @@ impl Mode {
         Mode::Accelerometer,
     ];
 
-    /// The command-line name.
+    /// The command-line name: the thesis's `raw` and `avgsub` for gyro
+    /// integration, the estimator's name for the rest.
     pub fn name(self) -> &'static str {
         match self {
             Mode::Raw => "raw",
             Mode::AverageSubtraction => "avgsub",
-            Mode::Accelerometer => "accel",
-            Mode::Complementary1 => "cf1",
-            Mode::Complementary2 => "cf2",
-            Mode::Kalman => "kalman",
+            mode => mode.estimator().name(),
         }
     }
 
@@ -123,11 +122,11 @@ pub struct ReplayOptions {
     pub average: bool,
     /// Noise gate on.
     pub gate: bool,
-    /// Calibration window, s.
-    pub calibration_s: f32,
-    /// Subtract the accelerometer offsets too (assumes the device rests level
-    /// while it calibrates).
-    pub calibrate_accel: bool,
+    /// Calibration window, ms.
+    pub calibration_ms: u16,
+    /// The device lies level while it calibrates: subtract the
+    /// accelerometer's offsets too.
+    pub assume_level: bool,
     /// The arithmetic.
     pub numeric: Numeric,
 }
@@ -140,22 +139,25 @@ impl ReplayOptions {
             median: false,
             average: false,
             gate: false,
-            calibration_s: PipelineConfig::default().calibration_s,
-            calibrate_accel: true,
+            calibration_ms: PipelineConfig::default().calibration_ms,
+            assume_level: false,
             numeric: Numeric::default(),
         }
     }
 
-    /// The pipeline configuration these options select.
-    pub fn config(&self) -> PipelineConfig {
+    /// The pipeline configuration these options select for `fixture`
+    /// (its rate and the sensor ranges it is read at).
+    pub fn config(&self, fixture: &Fixture) -> PipelineConfig {
         PipelineConfig {
             estimator: self.mode.estimator(),
             subtract_average: self.mode.subtracts_average(),
-            calibration_s: self.calibration_s,
-            calibrate_accel: self.calibrate_accel,
+            calibration_ms: self.calibration_ms,
+            assume_level: self.assume_level,
             median: self.median,
             average: self.average,
             noise_gate: self.gate,
+            rate_hz: fixture.rate_hz(),
+            scale: fixture.sensor_scale(),
             ..PipelineConfig::default()
         }
     }
@@ -163,8 +165,8 @@ impl ReplayOptions {
 
 /// Runs the pipeline over every row; one output per row, in `f32` whatever
 /// the arithmetic.
-pub fn run(fixture: &Fixture, options: &ReplayOptions) -> Vec<PipelineOutput<f32>> {
-    run_with_config(fixture, options.config(), options.numeric)
+pub fn run(fixture: &Fixture, options: &ReplayOptions) -> Vec<PipelineOutput> {
+    run_with_config(fixture, options.config(fixture), options.numeric)
 }
 
 /// Runs the pipeline with an explicit configuration.
@@ -172,23 +174,24 @@ pub fn run_with_config(
     fixture: &Fixture,
     config: PipelineConfig,
     numeric: Numeric,
-) -> Vec<PipelineOutput<f32>> {
+) -> Vec<PipelineOutput> {
     match numeric {
-        Numeric::Fixed => run_in::<I12F20>(fixture, config)
-            .iter()
-            .map(PipelineOutput::to_f32)
-            .collect(),
-        Numeric::F32 => run_in::<f32>(fixture, config),
+        Numeric::Fixed => run_in::<Fixed>(fixture, config),
+        Numeric::F32 => run_in::<Float>(fixture, config),
     }
 }
 
-/// Runs the pipeline in the arithmetic `S`, outputs as it computes them.
-pub fn run_in<S: Scalar>(fixture: &Fixture, config: PipelineConfig) -> Vec<PipelineOutput<S>> {
-    let mut pipeline: Pipeline<S> = Pipeline::new(config);
+/// Runs the pipeline in the arithmetic `N`: each row read as the sensor
+/// would at the configuration's scale.
+pub fn run_in<N: Fusion>(fixture: &Fixture, config: PipelineConfig) -> Vec<PipelineOutput> {
+    let mut pipeline: Pipeline<N> = Pipeline::new(config);
     fixture
         .rows
         .iter()
-        .map(|row| pipeline.update(row.to_sample()))
+        .map(|row| {
+            pipeline.update(row.to_raw(config.scale).reading(row.t_us()));
+            pipeline.output()
+        })
         .collect()
 }
 
@@ -196,7 +199,7 @@ pub fn run_in<S: Scalar>(fixture: &Fixture, config: PipelineConfig) -> Vec<Pipel
 pub const OUTPUT_HEADER: &str = "t,roll,pitch,yaw,qw,qx,qy,qz,vx,vy,vz,dx,dy,dz,dir";
 
 /// The replay CSV: the input's times beside the outputs.
-pub fn to_csv(fixture: &Fixture, outputs: &[PipelineOutput<f32>]) -> String {
+pub fn to_csv(fixture: &Fixture, outputs: &[PipelineOutput]) -> String {
     let mut out = String::with_capacity(outputs.len() * 120);
     out.push_str(OUTPUT_HEADER);
     out.push('\n');
@@ -208,9 +211,9 @@ pub fn to_csv(fixture: &Fixture, outputs: &[PipelineOutput<f32>]) -> String {
             out,
             "{:.6},{:.4},{:.4},{:.4},{:.6},{:.6},{:.6},{:.6},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{}",
             row.t_s,
-            e.roll_deg,
-            e.pitch_deg,
-            e.yaw_deg,
+            e.roll,
+            e.pitch,
+            e.yaw,
             q.w,
             q.x,
             q.y,

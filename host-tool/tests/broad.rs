@@ -43,13 +43,10 @@ const MODES: [Mode; 4] = [
     Mode::Kalman,
 ];
 
-fn config(mode: Mode) -> PipelineConfig {
-    PipelineConfig {
-        // The trials begin with over 30 s at rest, but not level: calibrate the
-        // gyroscope only.
-        calibrate_accel: false,
-        ..ReplayOptions::new(mode).config()
-    }
+/// The trials begin with over 30 s at rest, but not level: the default
+/// calibration (the gyroscope only) suits them.
+fn config(mode: Mode, recording: &host_tool::fixture::Fixture) -> PipelineConfig {
+    ReplayOptions::new(mode).config(recording)
 }
 
 #[test]
@@ -88,7 +85,8 @@ fn score(numeric: Numeric) -> Vec<String> {
         let rmse: Vec<f64> = MODES
             .iter()
             .map(|&mode| {
-                let outputs = replay::run_with_config(&recording, config(mode), numeric);
+                let outputs =
+                    replay::run_with_config(&recording, config(mode, &recording), numeric);
                 inclination_rmse(&recording, &outputs).expect("trials have scored rows")
             })
             .collect();

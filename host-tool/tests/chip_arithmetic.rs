@@ -1,5 +1,5 @@
 //! The fixed-point primitives give the same results on the ATmega328P, where
-//! products, quotients and square roots run hand-written AVR code, as on the
+//! the products and the division of `atan2` run hand-written AVR code, as on the
 //! host: simavr runs `firmware-avr`'s `arith-check` ELF (the release build;
 //! scripts/test.sh builds it), which prints `protocol::bench::arithmetic_digest`.
 

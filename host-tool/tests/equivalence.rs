@@ -13,7 +13,7 @@
 
 mod common;
 
-use fusion::{PipelineOutput, Quaternion, I12F20};
+use fusion::{Fixed, Float, Quaternion};
 use host_tool::fixture::Fixture;
 use host_tool::replay::{self, Mode, ReplayOptions};
 
@@ -33,19 +33,16 @@ struct Difference {
 }
 
 fn compare(fixture: &Fixture, options: &ReplayOptions) -> Difference {
-    let config = options.config();
-    let fixed: Vec<PipelineOutput<f32>> = replay::run_in::<I12F20>(fixture, config)
-        .iter()
-        .map(PipelineOutput::to_f32)
-        .collect();
-    let float = replay::run_in::<f32>(fixture, config);
+    let config = options.config(fixture);
+    let fixed = replay::run_in::<Fixed>(fixture, config);
+    let float = replay::run_in::<Float>(fixture, config);
     let mut difference = Difference {
         angle_deg: 0.0,
         displacement_m: 0.0,
         largest_displacement_m: 0.0,
         direction_mismatches: 0,
     };
-    let angle = |a: Quaternion<f32>, b: Quaternion<f32>| {
+    let angle = |a: Quaternion, b: Quaternion| {
         if options.mode == Mode::Accelerometer {
             a.inclination_error_deg(b)
         } else {
@@ -71,8 +68,8 @@ fn compare(fixture: &Fixture, options: &ReplayOptions) -> Difference {
 fn fixed_point_matches_f32_on_every_fixture_and_mode() {
     let mut failures = Vec::new();
     println!(
-        "{:<16} {:<7} {:>5} {:>10} {:>10} {:>6}",
-        "fixture", "mode", "gate", "angle °", "displ. mm", "dir ≠"
+        "{:<16} {:<7} {:>5} {:>10} {:>10} {:>6} {:>9}",
+        "fixture", "mode", "gate", "angle °", "displ. mm", "dir ≠", "f32 m"
     );
     for name in common::FIXTURES {
         let fixture = common::load(name);
@@ -84,13 +81,14 @@ fn fixed_point_matches_f32_on_every_fixture_and_mode() {
                 };
                 let d = compare(&fixture, &options);
                 println!(
-                    "{:<16} {:<7} {:>5} {:>10.5} {:>10.4} {:>6}",
+                    "{:<16} {:<7} {:>5} {:>10.5} {:>10.4} {:>6} {:>9.3}",
                     name,
                     mode.name(),
                     gate,
                     d.angle_deg,
                     d.displacement_m * 1e3,
-                    d.direction_mismatches
+                    d.direction_mismatches,
+                    d.largest_displacement_m
                 );
                 let displacement_compared = gate && mode != Mode::Raw;
                 let displacement_bound =

@@ -120,7 +120,7 @@ fn printed_readings_are_exactly_the_samples_the_sensor_served() {
     assert!(lines.len() >= 50);
     for line in lines {
         let n = number(&line, "n") as usize;
-        let raw = fusion::RawSample::from_burst(&served[n - 1].bytes);
+        let raw = mpu6050::RawSample::from_burst(&served[n - 1].bytes);
         let printed = ["ax", "ay", "az", "gx", "gy", "gz"].map(|k| number(&line, k) as i16);
         assert_eq!(printed[..3], raw.accel_lsb, "sample {n}");
         assert_eq!(printed[3..], raw.gyro_lsb, "sample {n}");
@@ -337,7 +337,7 @@ fn binary_mode_sends_every_sample_as_a_checked_frame() {
     let served = sensor.served();
     // Align on the first frame's sample (the newest ones may still be queued).
     let as_raw = |s: &host_tool::sim::ServedSample| {
-        let r = fusion::RawSample::from_burst(&s.bytes);
+        let r = mpu6050::RawSample::from_burst(&s.bytes);
         (r.accel_lsb, r.temperature_lsb, r.gyro_lsb)
     };
     let first = served
@@ -346,7 +346,7 @@ fn binary_mode_sends_every_sample_as_a_checked_frame() {
         .expect("the first frame is a served sample");
     assert!(served.len() - first >= raws.len() && served.len() - first - raws.len() <= 8);
     for (raw, sample) in raws.iter().zip(&served[first..]) {
-        let expected = fusion::RawSample::from_burst(&sample.bytes);
+        let expected = mpu6050::RawSample::from_burst(&sample.bytes);
         assert_eq!(
             (raw.accel_lsb, raw.temperature_lsb, raw.gyro_lsb),
             (

@@ -1,10 +1,11 @@
 //! The committed fixtures are what their committed scripts generate, and
-//! every mode and smoothing combination runs on each without a NaN.
+//! every mode and smoothing combination runs on each without a NaN in the
+//! `f32` pipeline (the fixed-point one has no NaN to produce).
 
 mod common;
 
 use host_tool::generate::{generate, parse_script};
-use host_tool::replay::{self, Mode, ReplayOptions};
+use host_tool::replay::{self, Mode, Numeric, ReplayOptions};
 
 #[test]
 fn committed_fixtures_are_reproduced_by_their_scripts() {
@@ -43,14 +44,15 @@ fn every_mode_and_smoothing_gives_finite_output_on_every_fixture() {
                     median: flags & 1 != 0,
                     average: flags & 2 != 0,
                     gate: flags & 4 != 0,
+                    numeric: Numeric::F32,
                     ..ReplayOptions::new(mode)
                 };
                 for out in replay::run(&fixture, &options) {
                     let e = out.euler();
                     let values = [
-                        e.roll_deg,
-                        e.pitch_deg,
-                        e.yaw_deg,
+                        e.roll,
+                        e.pitch,
+                        e.yaw,
                         out.velocity_mps.x,
                         out.displacement_m.z,
                         out.orientation.w,

@@ -16,11 +16,20 @@ const ESTIMATORS: [Mode; 4] = [
     Mode::Kalman,
 ];
 
-fn run(fixture: &Fixture, mode: Mode) -> Vec<PipelineOutput<f32>> {
-    replay::run(fixture, &ReplayOptions::new(mode))
+/// The fixtures start level, as the thesis's board did, and say so: the
+/// calibration subtracts the accelerometer's offsets too.
+fn options(mode: Mode) -> ReplayOptions {
+    ReplayOptions {
+        assume_level: true,
+        ..ReplayOptions::new(mode)
+    }
 }
 
-fn truth_at(fixture: &Fixture, i: usize) -> Quaternion<f32> {
+fn run(fixture: &Fixture, mode: Mode) -> Vec<PipelineOutput> {
+    replay::run(fixture, &options(mode))
+}
+
+fn truth_at(fixture: &Fixture, i: usize) -> Quaternion {
     fixture.rows[i]
         .truth_quaternion()
         .expect("generated fixtures carry truth")
@@ -69,7 +78,7 @@ fn random_rotation_keeps_the_inclination_within_one_and_a_half_degrees() {
 /// Largest change of orientation between consecutive outputs after
 /// calibration (which ends with a step: its outputs are the uncalibrated
 /// accelerometer's tilt), degrees.
-fn largest_step(out: &[PipelineOutput<f32>]) -> f32 {
+fn largest_step(out: &[PipelineOutput]) -> f32 {
     out.windows(2)
         .filter(|w| !w[0].calibrating)
         .map(|w| w[0].orientation.angle_to_deg(w[1].orientation))
@@ -77,7 +86,7 @@ fn largest_step(out: &[PipelineOutput<f32>]) -> f32 {
 }
 
 /// Largest orientation error against the truth after calibration, degrees.
-fn largest_error(fixture: &Fixture, out: &[PipelineOutput<f32>]) -> f32 {
+fn largest_error(fixture: &Fixture, out: &[PipelineOutput]) -> f32 {
     out.iter()
         .enumerate()
         .filter(|(_, o)| !o.calibrating)
@@ -85,11 +94,11 @@ fn largest_error(fixture: &Fixture, out: &[PipelineOutput<f32>]) -> f32 {
         .fold(0.0, f32::max)
 }
 
-fn all_finite(out: &[PipelineOutput<f32>]) -> bool {
+fn all_finite(out: &[PipelineOutput]) -> bool {
     out.iter().all(|o| {
         let e = o.euler();
         let q = o.orientation;
-        [e.roll_deg, e.pitch_deg, e.yaw_deg, q.w, q.x, q.y, q.z]
+        [e.roll, e.pitch, e.yaw, q.w, q.x, q.y, q.z]
             .iter()
             .all(|v| v.is_finite())
     })
@@ -113,17 +122,14 @@ fn pitch_through_ninety_degrees_has_no_jump_and_no_nan() {
         println!(
             "{:<7} largest step {step:.3}°, largest error {error:.3}°, pitched 120°: roll {:.1} pitch {:.1} yaw {:.1}",
             mode.name(),
-            e.roll_deg,
-            e.pitch_deg,
-            e.yaw_deg
+            e.roll,
+            e.pitch,
+            e.yaw
         );
         assert!(step < 1.0, "{}: a {step}° jump", mode.name());
         assert!(error < 2.0, "{}: {error}° off the truth", mode.name());
-        assert!((e.pitch_deg - 60.0).abs() < 2.0 && (e.roll_deg.abs() - 180.0).abs() < 2.0);
-        let max_pitch = out
-            .iter()
-            .map(|o| o.euler().pitch_deg)
-            .fold(f32::MIN, f32::max);
+        assert!((e.pitch - 60.0).abs() < 2.0 && (e.roll.abs() - 180.0).abs() < 2.0);
+        let max_pitch = out.iter().map(|o| o.euler().pitch).fold(f32::MIN, f32::max);
         assert!(max_pitch > 85.0);
     }
     // The accelerometer alone cannot tell 60° from 120° of pitch (both read
@@ -143,9 +149,7 @@ fn roll_through_one_eighty_degrees_wraps_without_a_jump() {
         let largest_roll_change = out
             .windows(2)
             .filter(|w| !w[0].calibrating)
-            .map(|w| {
-                fusion::scalar::wrap_degrees(w[1].euler().roll_deg - w[0].euler().roll_deg).abs()
-            })
+            .map(|w| fusion::wrap_degrees(w[1].euler().roll - w[0].euler().roll).abs())
             .fold(0.0, f32::max);
         println!("{:<7} largest step {step:.3}°, largest error {error:.3}°, roll change {largest_roll_change:.3}°", mode.name());
         assert!(step < 1.0 && largest_roll_change < 1.0, "{}", mode.name());
@@ -193,7 +197,7 @@ fn direction_names_every_move_within_three_tenths_of_a_second() {
     for mode in [Mode::Kalman, Mode::Complementary1, Mode::Complementary2] {
         let options = ReplayOptions {
             gate: true,
-            ..ReplayOptions::new(mode)
+            ..options(mode)
         };
         let out = replay::run(&fixture, &options);
         for &(start, end, expected) in &found {

@@ -4,7 +4,7 @@
 
 mod common;
 
-use fusion::{EstimatorKind, Pipeline, PipelineConfig, RawSample, SensorScale};
+use fusion::{EstimatorKind, Float, Pipeline, PipelineConfig, Reading};
 use host_tool::record::Recorder;
 use host_tool::sim::{default_elf, Faults, Simulation};
 use mcap::read::Options;
@@ -120,20 +120,17 @@ fn frames_become_foxglove_messages_with_monotonic_device_times() {
         (EstimatorKind::Complementary1, "cf1"),
         (EstimatorKind::Complementary2, "cf2"),
     ] {
-        let mut pipeline: Pipeline<f32> = Pipeline::new(PipelineConfig {
-            estimator,
-            noise_gate: true,
-            ..PipelineConfig::default()
-        });
+        let config = host_tool::record::host_pipeline_config(estimator, PipelineConfig::default());
+        let mut pipeline: Pipeline<Float> = Pipeline::new(config);
         let replayed: Vec<_> = raw_frames
             .iter()
             .map(|raw| {
-                let sample = RawSample {
-                    accel_lsb: raw.accel_lsb,
-                    temperature_lsb: raw.temperature_lsb,
-                    gyro_lsb: raw.gyro_lsb,
-                };
-                pipeline.update(sample.to_imu_sample(raw.t_us, SensorScale::default()))
+                pipeline.update(Reading {
+                    t_us: raw.t_us,
+                    gyro: raw.gyro_lsb,
+                    accel: raw.accel_lsb,
+                });
+                pipeline.output()
             })
             .filter(|out| !out.calibrating)
             .collect();
@@ -154,15 +151,12 @@ fn frames_become_foxglove_messages_with_monotonic_device_times() {
                 let value = json(message);
                 let e = out.euler();
                 let angles = ["roll_deg", "pitch_deg", "yaw_deg"].map(|k| number(&value[k]));
-                assert_eq!(angles, [e.roll_deg, e.pitch_deg, e.yaw_deg]);
+                assert_eq!(angles, [e.roll, e.pitch, e.yaw]);
                 let displacement: Vec<f32> = (0..3)
                     .map(|i| number(&value["displacement_m"][i]))
                     .collect();
                 assert_eq!(displacement, out.displacement_m.to_array());
-                assert_eq!(
-                    value["direction"],
-                    u64::from(protocol::direction_code(out.direction))
-                );
+                assert_eq!(value["direction"], u64::from(out.direction.code()));
             }
         }
     }
@@ -175,12 +169,12 @@ fn frames_become_foxglove_messages_with_monotonic_device_times() {
 
 #[test]
 fn fused_frames_from_the_device_become_plottable_messages_and_transforms() {
-    use protocol::{Estimator, FusedFrame};
+    use protocol::FusedFrame;
     // The frames a board that fuses sends, through the wire format.
     let frames: Vec<FusedFrame> = (0..50)
         .map(|i| FusedFrame {
             t_us: 1_000_000 + 5_000 * i,
-            estimator: Estimator::Kalman,
+            estimator: EstimatorKind::Kalman,
             flags: protocol::flags::SUBTRACT_AVERAGE,
             // A turn about z: (cos, 0, 0, sin) of i·0.01 rad.
             quaternion_q30: {
@@ -225,7 +219,7 @@ fn fused_frames_from_the_device_become_plottable_messages_and_transforms() {
     for ((message, transform), frame) in fused.iter().zip(orientation).zip(&frames) {
         let value = json(message);
         assert_eq!(value["t_us"], frame.t_us);
-        assert_eq!(value["estimator"], Estimator::Kalman as u8);
+        assert_eq!(value["estimator"], EstimatorKind::Kalman.code());
         assert_eq!(value["roll_deg"], -1.5);
         assert_eq!(value["yaw_deg"], f64::from(frame.euler_mdeg[2]) / 1000.0);
         assert_eq!(value["velocity_mps"][1], 0.001);

@@ -9,13 +9,20 @@ use host_tool::replay::{self, Mode, ReplayOptions};
 
 fn drift(name: &str, mode: Mode, gate: bool) -> StationaryDrift {
     let fixture = common::load(name);
+    // The thesis's test lies flat: its calibration takes the accelerometer's
+    // offsets too.
     let options = ReplayOptions {
         gate,
+        assume_level: true,
         ..ReplayOptions::new(mode)
     };
     let outputs = replay::run(&fixture, &options);
-    stationary_drift(&fixture, &outputs, options.calibration_s as f64)
-        .expect("fixture is long enough")
+    stationary_drift(
+        &fixture,
+        &outputs,
+        f64::from(options.calibration_ms) / 1000.0,
+    )
+    .expect("fixture is long enough")
 }
 
 #[test]

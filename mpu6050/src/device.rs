@@ -1,10 +1,10 @@
 //! The driver itself.
 
 use crate::register as reg;
+use crate::sample::RawSample;
 use crate::types::{Config, Error, Identity};
 use embedded_hal::delay::DelayNs;
 use embedded_hal::i2c::I2c;
-use fusion::RawSample;
 
 /// An MPU-6050 on an I2C bus.
 #[derive(Debug)]

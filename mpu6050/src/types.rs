@@ -1,7 +1,7 @@
 //! The driver's value types and errors.
 
+use crate::range::{scale, AccelRange, GyroRange};
 use embedded_hal::i2c::{Error as I2cError, ErrorKind, NoAcknowledgeSource};
-use fusion::units::{AccelRange, GyroRange};
 use fusion::SensorScale;
 
 /// Digital low-pass filter setting (CONFIG DLPF_CFG). Bandwidths are the
@@ -89,12 +89,10 @@ impl Config {
         1_000_000 / self.sample_rate_hz()
     }
 
-    /// The full scales, for converting samples.
+    /// The sensitivities of the configured full scales, as the fusion
+    /// pipeline takes them.
     pub fn scale(&self) -> SensorScale {
-        SensorScale {
-            gyro: self.gyro_range,
-            accel: self.accel_range,
-        }
+        scale(self.gyro_range, self.accel_range)
     }
 }
 

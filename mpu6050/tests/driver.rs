@@ -3,8 +3,8 @@
 use embedded_hal::i2c::{ErrorKind, NoAcknowledgeSource};
 use embedded_hal_mock::eh1::delay::{CheckedDelay, NoopDelay, Transaction as DelayTransaction};
 use embedded_hal_mock::eh1::i2c::{Mock, Transaction};
-use fusion::units::{AccelRange, GyroRange};
 use mpu6050::register::ADDRESS_AD0_LOW as ADDR;
+use mpu6050::{AccelRange, GyroRange};
 use mpu6050::{Config, Dlpf, Error, Identity, Mpu6050};
 
 fn write(register: u8, value: u8) -> Transaction {
@@ -90,9 +90,15 @@ fn a_sample_is_one_fourteen_byte_burst() {
     assert_eq!(raw.accel_lsb, [16384, -16384, 16]);
     assert_eq!(raw.temperature_lsb, -340);
     assert_eq!(raw.gyro_lsb, [131, -131, i16::MAX]);
-    let sample: fusion::ImuSample<f32> = raw.to_imu_sample(0, Config::default().scale());
-    assert_eq!(sample.accel_g.x, 1.0);
-    assert_eq!(sample.gyro_dps.y, -1.0);
+    let scale = Config::default().scale();
+    assert_eq!(
+        i32::from(raw.accel_lsb[0]),
+        i32::from(scale.accel_lsb_per_g)
+    );
+    assert_eq!(
+        i32::from(raw.gyro_lsb[1]) * 10,
+        -i32::from(scale.gyro_lsb_per_ten_dps)
+    );
     bus.done();
 }
 

@@ -1,21 +1,27 @@
 //! The records of the on-chip pipeline check (`firmware-avr`'s
-//! `pipeline-bench` binary): the host configures a `Pipeline<I12F20>` on the
-//! chip, sends raw samples one at a time, and gets back what the chip
+//! `pipeline-bench` binary): the host configures a fixed-point pipeline on
+//! the chip, sends readings one at a time, and gets back what the chip
 //! computed and how many CPU cycles it took. The host waits for each answer
-//! before it sends the next sample, so nothing is lost and no framing is
+//! before it sends the next reading, so nothing is lost and no framing is
 //! needed beyond a leading type byte. Little-endian.
 //!
 //! | record | bytes |
 //! |---|---|
-//! | configure (host → chip; the first one after boot counts) | `0xC1`, estimator code ([`Estimator`]), [`flags`] |
+//! | configure (host → chip; the first one after boot counts) | `0xC1`, estimator code ([`EstimatorKind::code`]), [`flags`], rate u16 (Hz) |
 //! | ready (chip → host) | `0xC2` |
 //! | sample (host → chip) | `0x5A`, `t_us` u32, the sensor's 14-byte burst |
 //! | result (chip → host) | `0xA5`, then [`ChipResult`]'s fields in order |
 //! | status request (host → chip) | `0x57` |
-//! | status (chip → host) | `0x58`, static RAM u16, peak stack u16 (bytes) |
+//! | status (chip → host) | `0x58`, static RAM u16, peak stack u16, pipeline state u16 (bytes) |
 
-use crate::frame::{flags, Estimator};
-use fusion::{EulerAngles, PipelineConfig, PipelineOutput, Scalar, Vec3, I12F20, I3F29};
+use crate::frame::flags;
+use fusion::attitude::Attitude;
+use fusion::fixed::angle::{atan2, turns_to_millidegrees};
+use fusion::fixed::gain::Factor;
+use fusion::fixed::product::{mul, mul_hi, mul_hi_signed, mul_su, round_carrying, umul};
+use fusion::fixed::root::{inverse_sqrt, sqrt};
+use fusion::{EstimatorKind, Fixed, Pipeline, PipelineConfig};
+use mpu6050::RawSample;
 
 /// Type byte: configure a new pipeline.
 pub const CONFIGURE: u8 = 0xC1;
@@ -31,21 +37,23 @@ pub const STATUS_REQUEST: u8 = 0x57;
 pub const STATUS: u8 = 0x58;
 
 /// Length of a configure record.
-pub const CONFIGURE_LEN: usize = 3;
+pub const CONFIGURE_LEN: usize = 5;
 /// Length of a sample record.
-pub const SAMPLE_LEN: usize = 1 + 4 + fusion::RawSample::BURST_LEN;
+pub const SAMPLE_LEN: usize = 1 + 4 + RawSample::BURST_LEN;
 /// Length of a result record.
 pub const RESULT_LEN: usize = 1 + 4 + 4 + 4 * 4 + 3 * 4 * 2 + 1 + 1;
 /// Length of a status record.
-pub const STATUS_LEN: usize = 5;
+pub const STATUS_LEN: usize = 7;
 
 /// The pipeline configuration a configure record asks for: the default one
-/// with the given estimator and the [`flags`] bits for average subtraction,
-/// median, average smoothing and noise gate.
-pub fn pipeline_config(estimator: Estimator, flag_bits: u8) -> PipelineConfig {
+/// with the given estimator, rate and the [`flags`] bits for average
+/// subtraction, a level device, median, average smoothing and noise gate.
+pub fn pipeline_config(estimator: EstimatorKind, flag_bits: u8, rate_hz: u16) -> PipelineConfig {
     PipelineConfig {
-        estimator: estimator.into(),
+        estimator,
+        rate_hz,
         subtract_average: flag_bits & flags::SUBTRACT_AVERAGE != 0,
+        assume_level: flag_bits & flags::LEVEL != 0,
         median: flag_bits & flags::MEDIAN != 0,
         average: flag_bits & flags::AVERAGE != 0,
         noise_gate: flag_bits & flags::NOISE_GATE != 0,
@@ -53,50 +61,77 @@ pub fn pipeline_config(estimator: Estimator, flag_bits: u8) -> PipelineConfig {
     }
 }
 
-/// What the chip computed for one sample, in the fixed-point formats'
-/// raw units (`I3F29` for the quaternion, `I12F20` for the rest).
+/// A configure record.
+pub fn encode_configure(
+    estimator: EstimatorKind,
+    flag_bits: u8,
+    rate_hz: u16,
+) -> [u8; CONFIGURE_LEN] {
+    let [r0, r1] = rate_hz.to_le_bytes();
+    [CONFIGURE, estimator.code(), flag_bits, r0, r1]
+}
+
+/// The configuration of a configure record's body (the bytes after its
+/// type byte); the default estimator for an unknown code.
+pub fn decode_configure(body: &[u8; CONFIGURE_LEN - 1]) -> PipelineConfig {
+    let estimator = EstimatorKind::from_code(body[0]).unwrap_or_default();
+    pipeline_config(estimator, body[1], u16::from_le_bytes([body[2], body[3]]))
+}
+
+/// What the chip computed for one sample, in the fixed-point pipeline's
+/// units: the quaternion in 2⁻³⁰, the Euler angles in millidegrees, the
+/// displacement in 2⁻²⁰ m.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct ChipResult {
-    /// CPU cycles of the conversion from LSB and `Pipeline::update`.
+    /// CPU cycles of `Pipeline::update`.
     pub update_cycles: u32,
-    /// CPU cycles of the Euler angles of the orientation.
-    pub euler_cycles: u32,
+    /// CPU cycles of the output: the orientation and its Euler angles.
+    pub output_cycles: u32,
     /// Orientation w, x, y, z.
     pub quaternion: [i32; 4],
-    /// Roll, pitch, yaw, degrees.
-    pub euler_deg: [i32; 3],
-    /// Displacement, m.
-    pub displacement_m: [i32; 3],
-    /// Direction code ([`crate::direction_code`]).
+    /// Roll, pitch, yaw.
+    pub euler_mdeg: [i32; 3],
+    /// Displacement.
+    pub displacement: [i32; 3],
+    /// Direction code ([`fusion::Direction::code`]).
     pub direction: u8,
     /// 1 while calibrating.
     pub calibrating: u8,
 }
 
 impl ChipResult {
-    /// The result of `output`, whose Euler angles are `euler`, with the
-    /// cycles it took (the chip fills them in; the host's are zero).
-    pub fn from_output(
-        output: &PipelineOutput<I12F20>,
-        euler: &EulerAngles<I12F20>,
+    /// The state of `pipeline` after a sample, with its orientation
+    /// `quaternion` and Euler angles `euler_mdeg` (computed by the caller,
+    /// to time them) and the cycles it took (the chip fills them in; the
+    /// host's are zero).
+    pub fn of(
+        pipeline: &Pipeline<Fixed>,
+        quaternion: [i32; 4],
+        euler_mdeg: [i32; 3],
         update_cycles: u32,
-        euler_cycles: u32,
+        output_cycles: u32,
     ) -> Self {
-        let q = output.orientation;
-        let d: Vec3<I12F20> = output.displacement_m;
         Self {
             update_cycles,
-            euler_cycles,
-            quaternion: [q.w.raw(), q.x.raw(), q.y.raw(), q.z.raw()],
-            euler_deg: [
-                euler.roll_deg.raw(),
-                euler.pitch_deg.raw(),
-                euler.yaw_deg.raw(),
-            ],
-            displacement_m: [d.x.raw(), d.y.raw(), d.z.raw()],
-            direction: crate::direction_code(output.direction),
-            calibrating: u8::from(output.calibrating),
+            output_cycles,
+            quaternion,
+            euler_mdeg,
+            displacement: pipeline.displacement(),
+            direction: pipeline.direction().code(),
+            calibrating: u8::from(pipeline.is_calibrating()),
         }
+    }
+
+    /// What the host's pipeline gives: the same computation, untimed.
+    pub fn of_host(pipeline: &Pipeline<Fixed>) -> Self {
+        let euler = pipeline.euler();
+        Self::of(
+            pipeline,
+            pipeline.orientation(),
+            [euler.roll, euler.pitch, euler.yaw],
+            0,
+            0,
+        )
     }
 
     /// The same result with its cycle counts zeroed, to compare what was
@@ -104,7 +139,7 @@ impl ChipResult {
     pub fn untimed(self) -> Self {
         Self {
             update_cycles: 0,
-            euler_cycles: 0,
+            output_cycles: 0,
             ..self
         }
     }
@@ -113,11 +148,11 @@ impl ChipResult {
     /// would call an iterator adapter for every word.
     pub fn encode(&self) -> [u8; RESULT_LEN] {
         let [q0, q1, q2, q3] = self.quaternion;
-        let [e0, e1, e2] = self.euler_deg;
-        let [d0, d1, d2] = self.displacement_m;
+        let [e0, e1, e2] = self.euler_mdeg;
+        let [d0, d1, d2] = self.displacement;
         let words = [
             self.update_cycles,
-            self.euler_cycles,
+            self.output_cycles,
             q0 as u32,
             q1 as u32,
             q2 as u32,
@@ -154,10 +189,10 @@ impl ChipResult {
             |first: usize| [word(first), word(first + 1), word(first + 2)].map(|w| w as i32);
         Some(Self {
             update_cycles: word(0),
-            euler_cycles: word(1),
+            output_cycles: word(1),
             quaternion: [word(2), word(3), word(4), word(5)].map(|w| w as i32),
-            euler_deg: words(6),
-            displacement_m: words(9),
+            euler_mdeg: words(6),
+            displacement: words(9),
             direction: record[RESULT_LEN - 2],
             calibrating: record[RESULT_LEN - 1],
         })
@@ -165,7 +200,7 @@ impl ChipResult {
 }
 
 /// A sample record.
-pub fn encode_sample(t_us: u32, burst: &[u8; fusion::RawSample::BURST_LEN]) -> [u8; SAMPLE_LEN] {
+pub fn encode_sample(t_us: u32, burst: &[u8; RawSample::BURST_LEN]) -> [u8; SAMPLE_LEN] {
     let mut out = [0u8; SAMPLE_LEN];
     out[0] = SAMPLE;
     out[1..5].copy_from_slice(&t_us.to_le_bytes());
@@ -175,22 +210,25 @@ pub fn encode_sample(t_us: u32, burst: &[u8; fusion::RawSample::BURST_LEN]) -> [
 
 /// The time and burst of a sample record's body (the bytes after its type
 /// byte).
-pub fn decode_sample(body: &[u8; SAMPLE_LEN - 1]) -> (u32, [u8; fusion::RawSample::BURST_LEN]) {
+pub fn decode_sample(body: &[u8; SAMPLE_LEN - 1]) -> (u32, [u8; RawSample::BURST_LEN]) {
     let t_us = u32::from_le_bytes([body[0], body[1], body[2], body[3]]);
-    let mut burst = [0u8; fusion::RawSample::BURST_LEN];
+    let mut burst = [0u8; RawSample::BURST_LEN];
     burst.copy_from_slice(&body[4..]);
     (t_us, burst)
 }
 
-/// A digest of the fixed-point primitives over `count` inputs (pairs of edge
-/// values, then pseudo-random words of every magnitude): products
-/// in both formats, quotients, square roots, `atan2`, `f32` conversions and
-/// seconds to microseconds, each folded into one word. On the AVR these run
-/// hand-written code; the chip's digest (firmware-avr's `arith-check`) must
-/// equal the host's, which runs the portable code.
-pub fn arithmetic_digest(count: u16) -> [u32; 7] {
-    // The ends of the range and the powers of two where products of either
-    // format start to saturate, every pair of them.
+/// A digest of the fixed-point primitives over `count` inputs (pairs of
+/// edge values, then pseudo-random words of every magnitude): the products,
+/// the carried rounding, square roots and inverse square roots, `atan2` and
+/// millidegrees, constant factors, and the tilt quaternion with its Euler
+/// angles, each folded into one word. On the AVR these run hand-written
+/// code; the chip's digest (firmware-avr's `arith-check`) must equal the
+/// host's, which runs the portable code. Some calls take literal zeros, so
+/// that a compiler that hands a constant zero to the assembly in r1 (the
+/// register `mul` overwrites) is caught.
+pub fn arithmetic_digest(count: u16) -> [u32; 8] {
+    // The ends of the ranges and the powers of two where a carry or a
+    // correction changes, every pair of them.
     const EDGES: [i32; 16] = [
         0,
         1,
@@ -199,15 +237,15 @@ pub fn arithmetic_digest(count: u16) -> [u32; 7] {
         i32::MAX,
         i32::MIN,
         i32::MIN + 1,
+        0x7fff,
+        -0x8000,
         0x8000,
-        1 << 21,
-        -(1 << 21),
-        1 << 26,
-        1 << 29,
-        -(1 << 29),
-        1 << 30,
-        -(1 << 30),
-        (1 << 30) + (1 << 29),
+        0xffff,
+        1 << 16,
+        -(1 << 16),
+        1 << 24,
+        0x00ff_ff00,
+        -0x0100_0001,
     ];
     let mut state = 0x2545_f491u32;
     let mut random = move || {
@@ -216,7 +254,8 @@ pub fn arithmetic_digest(count: u16) -> [u32; 7] {
         state ^= state << 5;
         state
     };
-    let mut digest = [0u32; 7];
+    let mut digest = [0u32; 8];
+    let mut carry = 0i16;
     for i in 0..count {
         let (x, y) = (random(), random());
         let pair = usize::from(i);
@@ -225,16 +264,27 @@ pub fn arithmetic_digest(count: u16) -> [u32; 7] {
             // Both magnitudes vary, so small words are covered as well as large.
             None => ((x as i32) >> (y >> 27), (y as i32) >> (x >> 27)),
         };
-        let (coarse_a, coarse_b) = (I12F20::from_raw(a), I12F20::from_raw(b));
-        let (fine_a, fine_b) = (I3F29::from_raw(a), I3F29::from_raw(b));
+        let (a16, b16) = (a as i16, b as i16);
+        let factor = Factor::ratio(a.unsigned_abs(), b.unsigned_abs() >> 8);
+        let accel = [a16, b16, (a >> 16) as i16];
+        let tilt = Fixed::tilt_quaternion(&accel).unwrap_or(Fixed::IDENTITY);
+        let euler = Fixed::euler(&tilt);
+        let root = inverse_sqrt(a as u32);
         let words = [
-            (coarse_a * coarse_b).raw(),
-            (fine_a * fine_b).raw(),
-            (coarse_a / coarse_b).raw(),
-            coarse_a.sqrt().raw() ^ fine_a.sqrt().raw(),
-            fine_a.atan2(fine_b).raw(),
-            I12F20::from_f32(f32::from_bits(x)).raw(),
-            fusion::fixed::micros_from_seconds(f32::from_bits(0x3000_0000 + (y >> 4))) as i32,
+            mul(a16, b16) ^ mul(0, b16) ^ mul(a16, 0),
+            mul_su(a16, b as u16) as i32
+                ^ umul(a as u16, b as u16) as i32
+                ^ umul(0, b as u16) as i32,
+            mul_hi(a, b as u16) ^ mul_hi(0, b as u16) ^ mul_hi(a, 0),
+            mul_hi_signed(a, b16)
+                ^ mul_hi_signed(0, b16)
+                ^ i32::from(round_carrying::<14>(a >> 1, &mut carry)),
+            i32::from(sqrt(a as u32)) ^ (i32::from(root.mantissa) << 8 | i32::from(root.shift)),
+            atan2(a, b) ^ turns_to_millidegrees(b),
+            i32::from(factor.mantissa) << 8
+                | i32::from(factor.shift)
+                    ^ factor.times(Factor::ratio(b as u32, 7)).mantissa as i32,
+            tilt[0] ^ tilt[1] ^ tilt[2] ^ tilt[3] ^ euler.roll ^ euler.pitch ^ euler.yaw,
         ];
         for (sum, word) in digest.iter_mut().zip(words) {
             *sum = sum.wrapping_mul(31).wrapping_add(word as u32);
@@ -251,10 +301,10 @@ mod tests {
     fn results_round_trip() {
         let result = ChipResult {
             update_cycles: 12_345,
-            euler_cycles: 7,
+            output_cycles: 7,
             quaternion: [1 << 29, -1, i32::MIN, i32::MAX],
-            euler_deg: [1, -2, 3],
-            displacement_m: [7, -8, 9],
+            euler_mdeg: [1, -2, 3],
+            displacement: [7, -8, 9],
             direction: 3,
             calibrating: 1,
         };
@@ -276,12 +326,24 @@ mod tests {
     }
 
     #[test]
-    fn configuration_follows_the_flags() {
-        let all = flags::SUBTRACT_AVERAGE | flags::MEDIAN | flags::AVERAGE | flags::NOISE_GATE;
-        let config = pipeline_config(Estimator::Complementary2, all);
-        assert_eq!(config.estimator, fusion::EstimatorKind::Complementary2);
-        assert!(config.subtract_average && config.median && config.average && config.noise_gate);
-        let plain = pipeline_config(Estimator::Kalman, 0);
+    fn configuration_follows_the_record() {
+        let all = flags::SUBTRACT_AVERAGE
+            | flags::MEDIAN
+            | flags::AVERAGE
+            | flags::NOISE_GATE
+            | flags::LEVEL;
+        let record = encode_configure(EstimatorKind::Complementary2, all, 285);
+        let config = decode_configure(&record[1..].try_into().unwrap());
+        assert_eq!(config.estimator, EstimatorKind::Complementary2);
+        assert_eq!(config.rate_hz, 285);
+        assert!(
+            config.subtract_average
+                && config.median
+                && config.average
+                && config.noise_gate
+                && config.assume_level
+        );
+        let plain = pipeline_config(EstimatorKind::Kalman, 0, 200);
         assert!(!plain.subtract_average && !plain.median && !plain.average && !plain.noise_gate);
     }
 }

@@ -6,6 +6,7 @@
 
 use crate::cobs;
 use crate::crc::crc32;
+use fusion::EstimatorKind;
 
 /// The protocol version this crate speaks.
 pub const VERSION: u8 = 1;
@@ -33,74 +34,6 @@ pub struct RawFrame {
     pub gyro_lsb: [i16; 3],
 }
 
-/// Which estimator produced a [`FusedFrame`] (fusion's `EstimatorKind`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum Estimator {
-    /// Gyro integration.
-    GyroIntegration = 0,
-    /// Accelerometer tilt.
-    Accelerometer = 1,
-    /// First-order complementary.
-    Complementary1 = 2,
-    /// Second-order complementary.
-    Complementary2 = 3,
-    /// Angle + bias Kalman.
-    #[default]
-    Kalman = 4,
-}
-
-impl From<fusion::EstimatorKind> for Estimator {
-    fn from(kind: fusion::EstimatorKind) -> Self {
-        match kind {
-            fusion::EstimatorKind::GyroIntegration => Self::GyroIntegration,
-            fusion::EstimatorKind::Accelerometer => Self::Accelerometer,
-            fusion::EstimatorKind::Complementary1 => Self::Complementary1,
-            fusion::EstimatorKind::Complementary2 => Self::Complementary2,
-            fusion::EstimatorKind::Kalman => Self::Kalman,
-        }
-    }
-}
-
-/// The wire code of a direction (see [`FusedFrame::direction`]).
-pub fn direction_code(direction: fusion::direction::Direction) -> u8 {
-    use fusion::direction::Direction;
-    match direction {
-        Direction::Rest => 0,
-        Direction::PositiveX => 1,
-        Direction::NegativeX => 2,
-        Direction::PositiveY => 3,
-        Direction::NegativeY => 4,
-        Direction::PositiveZ => 5,
-        Direction::NegativeZ => 6,
-    }
-}
-
-impl From<Estimator> for fusion::EstimatorKind {
-    fn from(estimator: Estimator) -> Self {
-        match estimator {
-            Estimator::GyroIntegration => Self::GyroIntegration,
-            Estimator::Accelerometer => Self::Accelerometer,
-            Estimator::Complementary1 => Self::Complementary1,
-            Estimator::Complementary2 => Self::Complementary2,
-            Estimator::Kalman => Self::Kalman,
-        }
-    }
-}
-
-impl Estimator {
-    /// The estimator with wire code `byte`, if there is one.
-    pub fn from_byte(byte: u8) -> Option<Self> {
-        Some(match byte {
-            0 => Self::GyroIntegration,
-            1 => Self::Accelerometer,
-            2 => Self::Complementary1,
-            3 => Self::Complementary2,
-            4 => Self::Kalman,
-            _ => return None,
-        })
-    }
-}
-
 /// [`FusedFrame::flags`] bits.
 pub mod flags {
     /// Average subtraction on.
@@ -113,6 +46,9 @@ pub mod flags {
     pub const NOISE_GATE: u8 = 1 << 3;
     /// Calibrating: the orientation is the accelerometer's tilt.
     pub const CALIBRATING: u8 = 1 << 4;
+    /// The calibration assumed a level device and took the accelerometer's
+    /// offsets too.
+    pub const LEVEL: u8 = 1 << 5;
 }
 
 /// One fused output, in integer units.
@@ -120,8 +56,8 @@ pub mod flags {
 pub struct FusedFrame {
     /// Device time of the sample, µs.
     pub t_us: u32,
-    /// The estimator.
-    pub estimator: Estimator,
+    /// The estimator (its protocol code is [`EstimatorKind::code`]).
+    pub estimator: EstimatorKind,
     /// [`flags`] bits.
     pub flags: u8,
     /// Orientation body → world, w x y z, scaled by 2³⁰.
@@ -133,7 +69,7 @@ pub struct FusedFrame {
     /// Displacement, µm.
     pub displacement_um: [i32; 3],
     /// Direction of travel along the world axes: 0 rest, 1 +x, 2 −x, 3 +y,
-    /// 4 −y, 5 +z, 6 −z ([`direction_code`]).
+    /// 4 −y, 5 +z, 6 −z ([`Direction::code`](fusion::Direction::code)).
     pub direction: u8,
 }
 
@@ -365,7 +301,7 @@ impl Message {
             }
             Message::Fused(f) => {
                 w.u32(f.t_us);
-                w.u8(f.estimator as u8);
+                w.u8(f.estimator.code());
                 w.u8(f.flags);
                 w.i32s(&f.quaternion_q30);
                 w.i32s(&f.euler_mdeg);
@@ -403,13 +339,15 @@ impl Message {
             }),
             0x02 => Message::Fused(FusedFrame {
                 t_us: r.u32()?,
-                estimator: Estimator::from_byte(r.u8()?)?,
+                estimator: EstimatorKind::from_code(r.u8()?)?,
                 flags: r.u8()?,
                 quaternion_q30: r.i32s()?,
                 euler_mdeg: r.i32s()?,
                 velocity_um_s: r.i32s()?,
                 displacement_um: r.i32s()?,
-                direction: r.u8().filter(|&d| d <= 6)?,
+                direction: r
+                    .u8()
+                    .filter(|&d| fusion::Direction::from_code(d).is_some())?,
             }),
             0x03 => Message::Event(EventFrame {
                 t_us: r.u32()?,

@@ -41,13 +41,7 @@ fn any_message() -> impl Strategy<Value = Message> {
                     displacement_um,
                     direction,
                 )| {
-                    let estimator = [
-                        Estimator::GyroIntegration,
-                        Estimator::Accelerometer,
-                        Estimator::Complementary1,
-                        Estimator::Complementary2,
-                        Estimator::Kalman,
-                    ][e as usize];
+                    let estimator = fusion::EstimatorKind::ALL[e as usize];
                     Message::Fused(FusedFrame {
                         t_us,
                         estimator,

@@ -1,8 +1,8 @@
 //! The fixed-point primitives on the chip: computes
-//! `protocol::bench::arithmetic_digest` (products, quotients, square roots,
-//! `atan2`, conversions over edge and pseudo-random inputs, which on the AVR
-//! run hand-written code) and prints it once over the serial port at 1 Mbaud
-//! as `digest: a b c d e f g`. `host-tool --test chip_arithmetic` compares it
+//! `protocol::bench::arithmetic_digest` (products, roots, `atan2`, factors
+//! and the tilt quaternion over edge and pseudo-random inputs, which on the
+//! AVR run hand-written code) and prints it once over the serial port at
+//! 1 Mbaud as `digest: a b c d e f g h`. `host-tool --test chip_arithmetic` compares it
 //! with the host's digest of the portable code.
 #![no_std]
 #![no_main]

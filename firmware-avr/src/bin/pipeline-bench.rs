@@ -1,7 +1,7 @@
 //! The fixed-point `fusion` pipeline alone on the chip, fed over the serial
 //! port at 1 Mbaud (records in `protocol::bench`): the host configures a
-//! `Pipeline<I12F20>` (once per boot), sends raw sensor bursts one at a
-//! time, and gets back the outputs and the CPU cycles they took. `host-tool`
+//! `Pipeline` (once per boot), sends raw sensor bursts one at a time, and
+//! gets back the outputs and the CPU cycles they took. `host-tool`
 //! uses it to check that the chip computes exactly what the host does and to
 //! benchmark the pipeline (`cargo run -p host-tool --release --example
 //! avr_pipeline_bench`); CI also checks that it links no soft-float routine.
@@ -29,9 +29,9 @@ use drivers::cycle_counter::CycleCounter;
 use drivers::stack;
 use drivers::usart::{Baud, Serial};
 use embedded_io::Read;
-use fusion::{Pipeline, PipelineConfig, RawSample, SensorScale, I12F20};
+use fusion::{Pipeline, PipelineConfig};
+use mpu6050::RawSample;
 use protocol::bench::{self, ChipResult};
-use protocol::Estimator;
 
 #[avr_device::entry]
 fn main() -> ! {
@@ -45,7 +45,7 @@ fn main() -> ! {
     unsafe { avr_device::interrupt::enable() };
     // One configuration per boot: the pipeline lives in this frame, and a
     // second one built beside it would not fit the 2 KB of RAM.
-    let mut pipeline: Pipeline<I12F20> = Pipeline::new(await_configuration(&mut serial));
+    let mut pipeline: Pipeline = Pipeline::new(await_configuration(&mut serial));
     serial.write_blocking(&[bench::READY]);
     loop {
         let mut kind = [0u8];
@@ -63,7 +63,8 @@ fn main() -> ! {
 fn send_status(serial: &mut Serial) {
     let [s0, s1] = (stack::static_bytes() as u16).to_le_bytes();
     let [p0, p1] = (stack::peak_stack_bytes() as u16).to_le_bytes();
-    serial.write_blocking(&[bench::STATUS, s0, s1, p0, p1]);
+    let [q0, q1] = (core::mem::size_of::<Pipeline>() as u16).to_le_bytes();
+    serial.write_blocking(&[bench::STATUS, s0, s1, p0, p1, q0, q1]);
 }
 
 /// Skips bytes up to a configure record and returns its configuration.
@@ -76,34 +77,37 @@ fn await_configuration(serial: &mut Serial) -> PipelineConfig {
         if kind[0] == bench::CONFIGURE {
             let mut body = [0u8; bench::CONFIGURE_LEN - 1];
             let _ = serial.read_exact(&mut body);
-            let estimator = Estimator::from_byte(body[0]).unwrap_or_default();
-            return bench::pipeline_config(estimator, body[1]);
+            return bench::decode_configure(&body);
         }
     }
 }
 
 /// Reads the body of a sample record, runs it through the pipeline and
-/// answers with the result. Out of line: the pipeline is reached through a
-/// pointer, not as part of `main`'s stack frame.
+/// answers with the result: the update's cycles, and those of the output
+/// a display line or frame needs (the orientation and its Euler angles).
+/// Out of line: the pipeline is reached through a pointer, not as part of
+/// `main`'s stack frame.
 #[inline(never)]
-fn sample(pipeline: &mut Pipeline<I12F20>, serial: &mut Serial, counter: &CycleCounter) {
+fn sample(pipeline: &mut Pipeline, serial: &mut Serial, counter: &CycleCounter) {
     let mut body = [0u8; bench::SAMPLE_LEN - 1];
     let _ = serial.read_exact(&mut body);
     let (t_us, burst) = bench::decode_sample(&body);
+    let reading = RawSample::from_burst(&burst).reading(t_us);
     // What reading the counter costs, taken off both measurements.
     let overhead = {
         let start = counter.now();
         counter.now().wrapping_sub(start)
     };
     let start = counter.now();
-    let sample = RawSample::from_burst(&burst).to_imu_sample(t_us, SensorScale::default());
-    let out = pipeline.update(sample);
+    pipeline.update(reading);
     let updated = counter.now();
-    let euler = out.euler();
+    let quaternion = pipeline.orientation();
+    let euler = pipeline.euler();
     let done = counter.now();
-    let result = ChipResult::from_output(
-        &out,
-        &euler,
+    let result = ChipResult::of(
+        pipeline,
+        quaternion,
+        [euler.roll, euler.pitch, euler.yaw],
         updated.wrapping_sub(start).wrapping_sub(overhead),
         done.wrapping_sub(updated).wrapping_sub(overhead),
     );

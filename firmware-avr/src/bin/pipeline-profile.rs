@@ -1,4 +1,4 @@
-//! One `Pipeline<I12F20>::update` per estimator, bracketed by two marker
+//! One `Pipeline::update` per estimator, bracketed by two marker
 //! functions, for `scripts/profile-avr.sh` to step through in simavr under
 //! avr-gdb instruction by instruction and count where the cycles go. Each
 //! estimator is warmed up on synthetic readings (a slow turn with some
@@ -15,17 +15,7 @@ mod drivers {
 }
 
 use core::hint::black_box;
-use fusion::{EstimatorKind, Pipeline, PipelineConfig, RawSample, SensorScale, I12F20};
-
-/// The estimators in profile order: `profile-avr.sh` skips to the one asked
-/// for by counting `profile_start` calls.
-const ESTIMATORS: [EstimatorKind; 5] = [
-    EstimatorKind::GyroIntegration,
-    EstimatorKind::Accelerometer,
-    EstimatorKind::Complementary1,
-    EstimatorKind::Complementary2,
-    EstimatorKind::Kalman,
-];
+use fusion::{EstimatorKind, Pipeline, PipelineConfig, Reading};
 
 /// Samples before the profiled one.
 const WARM_UP: u16 = 40;
@@ -47,7 +37,9 @@ pub extern "C" fn profile_end() {
 
 #[avr_device::entry]
 fn main() -> ! {
-    for estimator in ESTIMATORS {
+    // In profile order: `profile-avr.sh` skips to the one asked for by
+    // counting `profile_start` calls.
+    for estimator in EstimatorKind::ALL {
         profile(estimator);
     }
     drivers::halt::halt()
@@ -61,20 +53,20 @@ fn profile(estimator: EstimatorKind) {
         subtract_average: false,
         ..PipelineConfig::default()
     };
-    let mut pipeline: Pipeline<I12F20> = Pipeline::new(config);
+    let mut pipeline: Pipeline = Pipeline::new(config);
     for i in 0..=WARM_UP {
         let wobble = (i % 7) as i16;
-        let raw = RawSample {
-            accel_lsb: [300 + 7 * wobble, -200 - 3 * wobble, 16_100],
-            temperature_lsb: 0,
-            gyro_lsb: [1_300 + wobble, -600, 200 - wobble],
+        let reading = Reading {
+            t_us: u32::from(i) * 5_000,
+            gyro: [1_300 + wobble, -600, 200 - wobble],
+            accel: [300 + 7 * wobble, -200 - 3 * wobble, 16_100],
         };
-        let sample = raw.to_imu_sample(u32::from(i) * 5_000, SensorScale::default());
         let profiled = i == WARM_UP;
         if profiled {
             profile_start();
         }
-        black_box(pipeline.update(black_box(sample)));
+        pipeline.update(black_box(reading));
+        black_box(&pipeline);
         if profiled {
             profile_end();
         }

@@ -16,12 +16,12 @@ use avr_device::atmega328p::TWI;
 use core::cell::UnsafeCell;
 use core::sync::atomic::{AtomicBool, AtomicU8, Ordering};
 
+use mpu6050::register::{ACCEL_XOUT_H as FIRST_REGISTER, ADDRESS_AD0_LOW};
+
 /// Bytes of one sample burst.
-const BURST_LEN: usize = 14;
+const BURST_LEN: usize = mpu6050::RawSample::BURST_LEN;
 /// Bytes of one queued sample: the pulse time (u32) and the burst.
 const ENTRY_LEN: usize = 4 + BURST_LEN;
-/// The register the burst starts at (ACCEL_XOUT_H).
-const FIRST_REGISTER: u8 = 0x3B;
 
 /// Where the reader is.
 mod step {
@@ -38,7 +38,7 @@ static ENABLED: AtomicBool = AtomicBool::new(false);
 static HELD: AtomicBool = AtomicBool::new(false);
 static STEP: AtomicU8 = AtomicU8::new(step::IDLE);
 static INDEX: AtomicU8 = AtomicU8::new(0);
-static ADDRESS: AtomicU8 = AtomicU8::new(0x68);
+static ADDRESS: AtomicU8 = AtomicU8::new(ADDRESS_AD0_LOW);
 /// 0: no error; else a [`TwiError`] code + 1.
 static ERROR: AtomicU8 = AtomicU8::new(0);
 /// Pulses that came while a burst was still running, or with a full queue.

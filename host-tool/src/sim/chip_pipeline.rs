@@ -4,9 +4,9 @@
 //! exactly what the host does, and to count the cycles it takes.
 
 use avr_tester::AvrTester;
-use fusion::{Pipeline, RawSample, SensorScale, I12F20};
+use fusion::{EstimatorKind, Fixed, Pipeline};
+use mpu6050::RawSample;
 use protocol::bench::{self, ChipResult};
-use protocol::Estimator;
 use std::path::{Path, PathBuf};
 
 /// Simulated time the chip gets to answer one record, µs (a sample takes a
@@ -31,6 +31,8 @@ pub struct RamUse {
     pub static_bytes: u16,
     /// Deepest stack since boot (measured by painting the free RAM).
     pub peak_stack_bytes: u16,
+    /// The pipeline's state (`size_of::<Pipeline>()` on the chip).
+    pub pipeline_bytes: u16,
 }
 
 /// The benchmark firmware running in the simulator.
@@ -59,9 +61,14 @@ impl ChipPipeline {
     }
 
     /// Starts a new pipeline on the chip: the default configuration with
-    /// `estimator` and the `protocol::flags` bits `flags`.
-    pub fn configure(&mut self, estimator: Estimator, flags: u8) -> Result<(), String> {
-        let reply = self.exchange(&[bench::CONFIGURE, estimator as u8, flags], 1)?;
+    /// `estimator`, the `protocol::flags` bits `flags` and `rate_hz`.
+    pub fn configure(
+        &mut self,
+        estimator: EstimatorKind,
+        flags: u8,
+        rate_hz: u16,
+    ) -> Result<(), String> {
+        let reply = self.exchange(&bench::encode_configure(estimator, flags, rate_hz), 1)?;
         match reply[0] {
             bench::READY => Ok(()),
             other => Err(format!("the chip answered 0x{other:02x} to configure")),
@@ -73,7 +80,7 @@ impl ChipPipeline {
     pub fn sample(
         &mut self,
         t_us: u32,
-        burst: &[u8; fusion::RawSample::BURST_LEN],
+        burst: &[u8; RawSample::BURST_LEN],
     ) -> Result<ChipResult, String> {
         let reply = self.exchange(&bench::encode_sample(t_us, burst), bench::RESULT_LEN)?;
         let record: [u8; bench::RESULT_LEN] = reply
@@ -95,6 +102,7 @@ impl ChipPipeline {
         Ok(RamUse {
             static_bytes: u16::from_le_bytes([reply[1], reply[2]]),
             peak_stack_bytes: u16::from_le_bytes([reply[3], reply[4]]),
+            pipeline_bytes: u16::from_le_bytes([reply[5], reply[6]]),
         })
     }
 
@@ -124,11 +132,10 @@ impl ChipPipeline {
 /// computation on the host, with `pipeline` configured as the chip's
 /// ([`bench::pipeline_config`]); its cycle counts are zero.
 pub fn host_result(
-    pipeline: &mut Pipeline<I12F20>,
+    pipeline: &mut Pipeline<Fixed>,
     t_us: u32,
-    burst: &[u8; fusion::RawSample::BURST_LEN],
+    burst: &[u8; RawSample::BURST_LEN],
 ) -> ChipResult {
-    let sample = RawSample::from_burst(burst).to_imu_sample(t_us, SensorScale::default());
-    let output = pipeline.update(sample);
-    ChipResult::from_output(&output, &output.euler(), 0, 0)
+    pipeline.update(RawSample::from_burst(burst).reading(t_us));
+    ChipResult::of_host(pipeline)
 }

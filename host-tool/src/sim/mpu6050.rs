@@ -4,8 +4,8 @@
 //! fixture resampled on simulated time; with fault injection.
 
 use crate::fixture::Fixture;
-use fusion::units::{AccelRange, GyroRange};
 use mpu6050::register as reg;
+use mpu6050::{AccelRange, GyroRange};
 
 /// Faults the simulated sensor can be told to show.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -234,10 +234,7 @@ impl SimulatedMpu6050 {
         let mix = |x: f64, y: f64| x + (y - x) * w;
         let gyro_range = GyroRange::ALL[usize::from(self.register(reg::GYRO_CONFIG) >> 3 & 3)];
         let accel_range = AccelRange::ALL[usize::from(self.register(reg::ACCEL_CONFIG) >> 3 & 3)];
-        let scale = fusion::SensorScale {
-            gyro: gyro_range,
-            accel: accel_range,
-        };
+        let scale = mpu6050::range::scale(gyro_range, accel_range);
         let raw = crate::fixture::raw_reading(
             std::array::from_fn(|k| mix(a.gyro_dps[k], b.gyro_dps[k])),
             std::array::from_fn(|k| mix(a.accel_g[k], b.accel_g[k])),
@@ -400,11 +397,11 @@ mod tests {
             "reading clears it"
         );
         let bytes = read(&mut part, reg::ACCEL_XOUT_H, 14);
-        let raw = fusion::RawSample::from_burst(&bytes.try_into().unwrap());
+        let raw = mpu6050::RawSample::from_burst(&bytes.try_into().unwrap());
         assert_eq!(raw.accel_lsb, [0, 0, 16384]);
         assert_eq!(raw.gyro_lsb, [66, 0, 0]); // 1 °/s × 65.5, rounded
         assert!(part.advance(0.010));
-        let raw = fusion::RawSample::from_burst(
+        let raw = mpu6050::RawSample::from_burst(
             &read(&mut part, reg::ACCEL_XOUT_H, 14).try_into().unwrap(),
         );
         assert_eq!(raw.gyro_lsb[0], 131); // fixture time 0.005 s: 2 °/s

@@ -1,0 +1,938 @@
+//! The orientation and what every estimator does with it, once a sample:
+//! the rotation matrix, the accelerometer's reading in world axes and the
+//! tilt error it shows, the gyroscope's rotation step, and the update of
+//! the quaternion by the step and the estimator's correction, folded into
+//! one rotation.
+//!
+//! Each sample the orientation q (body → world) turns by the body rotation
+//! ω·Δt (3.2.1) plus the estimator's correction, given as a small rotation
+//! c about the world's horizontal axes and turned into body axes by Rᵀ:
+//! q ← q ⊗ exp(½(ω·Δt + Rᵀc)). The exponential is taken to first order,
+//! and the norm is brought back in the same step from |q|² and |h|², on the
+//! old orientation's share alone: q ← q·(1 + (1 − |q|² − |h|²)/2) + q ⊗ h′.
+//! That share shrinks by |h|²/2 while tan |h| is |h|(1 + |h|²/3), so the
+//! half-angle is taken as h′ = h·(1 − |h|²/6) and the rotation angle is
+//! right to fourth order (within 0.002 % at 2000 °/s and 100 Hz).
+//!
+//! The tilt error is measured in world axes: with the accelerometer's
+//! reading a rotated into the world, a_w = R a, the rotation that takes the
+//! estimated up (0, 0, 1) onto a_w/|a| is (a_w,y, −a_w,x)/|a| = sin θ · axis,
+//! and cos θ = a_w,z/|a|. For the thesis's level device and one axis this is
+//! its "accelerometer angle minus estimated angle"; in general it has no
+//! singularity at ±90° pitch and no jump at ±180° roll. The same a_w feeds
+//! translation, so the rotation into the world is computed once.
+//!
+//! The innovation limit (not in the thesis) bounds the error an estimator
+//! is told to sin L: the accelerometer is only ever a little off from a
+//! gyro-propagated estimate, and a larger disagreement is linear
+//! acceleration, which may then drag the estimate only at a bounded rate.
+
+use crate::fixed::angle::{atan2 as atan2_turns, turns_to_millidegrees};
+use crate::fixed::gain::Factor;
+use crate::fixed::product::{
+    mul, mul_hi, mul_hi_signed, round_carrying, round_shift, saturate_i16, shift_by, shr_round,
+    umul,
+};
+use crate::fixed::root::{inverse_sqrt, sqrt};
+use crate::numeric::{Fixed, Float, Numeric};
+use crate::quaternion::{EulerAngles, Quaternion};
+use crate::reading::SensorScale;
+use core::fmt::Debug;
+
+/// What the accelerometer says about an estimate.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Innovation<N: Numeric> {
+    /// The tilt error, limited to the innovation limit.
+    pub error: N::Tilt,
+    /// The tilt error before the limit.
+    pub raw: N::Tilt,
+    /// What a learned bias may take from it: the limited error, and beyond
+    /// the limit that error weighed by β² again, β = limit/|raw| (nothing
+    /// when the reading points more than 90° away). Linear acceleration,
+    /// which the limit clips, thus teaches a bias β³ of its pull.
+    pub learnable: N::Tilt,
+}
+
+/// The operations on orientations (see the module docs).
+pub trait Attitude: Numeric {
+    /// An orientation, body → world. Fixed: `[i32; 4]` (w x y z) in 2⁻³⁰.
+    type Quaternion: Copy + Debug + PartialEq;
+    /// An orientation prepared for a sample's work: its rotation matrix
+    /// and how far its norm is off.
+    type Frame: Copy + Debug;
+    /// An accelerometer reading in world axes, LSB. Fixed: `[i32; 3]` in
+    /// 2⁻¹⁴ LSB.
+    type World: Copy + Debug + Default + PartialEq;
+    /// What rounding the rotations left over for the next sample (fixed
+    /// point; nothing in `f32`).
+    type Carry: Copy + Debug + Default + PartialEq;
+    /// Radians per LSB and µs: the gyroscope's scale.
+    type StepFactor: Copy + Debug + PartialEq;
+    /// The gyroscope's rotation over one sample, as a half-angle vector in
+    /// body axes.
+    type Step: Copy + Debug;
+    /// An innovation limit.
+    type Limit: Copy + Debug + PartialEq;
+    /// An Euler angle: millidegrees in fixed point, degrees in `f32`.
+    type Angle: Copy + Debug + Default + PartialEq;
+
+    /// No rotation.
+    const IDENTITY: Self::Quaternion;
+
+    /// The gyroscope's scale for sensitivities `scale`.
+    fn step_factor(scale: SensorScale) -> Self::StepFactor;
+    /// An innovation limit of `mdeg` m°.
+    fn limit(mdeg: u16) -> Self::Limit;
+    /// `q` prepared for a sample. Fixed point rounds `q` to 16 bits for
+    /// the products, carrying the rounding in `carry` from sample to
+    /// sample: the copy's errors then average out, where a plain rounding
+    /// would tilt the world frame by up to 6·10⁻⁵ rad for as long as the
+    /// orientation holds.
+    fn frame(q: &Self::Quaternion, carry: &mut Self::Carry) -> Self::Frame;
+    /// The gyroscope's half-angle step: the reading `gyro_q8` (2⁻⁸ LSB)
+    /// less the learned `bias`, over `dt_us` µs. Fixed: `[i32; 3]` in
+    /// 2⁻³⁰ rad.
+    fn gyro_step(
+        gyro_q8: &[i32; 3],
+        bias: &Self::Rate,
+        dt_us: u16,
+        factor: &Self::StepFactor,
+    ) -> Self::Step;
+    /// The accelerometer reading `accel` (LSB), taken at the end of the
+    /// gyroscope's `step`, in world axes: turned by the step first, so that
+    /// it is compared with the orientation it belongs to (`frame` is the
+    /// one before the step), a + 2h × a.
+    fn to_world(frame: &Self::Frame, step: &Self::Step, accel: &[i16; 3]) -> Self::World;
+    /// The tilt error of the world reading `world` of `accel`, limited to
+    /// `limit`; `None` for a zero reading.
+    fn innovation(
+        world: &Self::World,
+        accel: &[i16; 3],
+        limit: Option<&Self::Limit>,
+    ) -> Option<Innovation<Self>>;
+    /// Whether `correction` is within `limit`.
+    fn within_limit(correction: &Self::Correction, limit: &Self::Limit) -> bool;
+    /// `bias += Rᵀ·rotation · factor` (or `−=` when `subtract`): what a
+    /// tilt error teaches the learned gyroscope bias, a world rotation
+    /// turned into body axes and scaled by `factor` (LSB per radian).
+    fn learn(
+        bias: &mut Self::Rate,
+        frame: &Self::Frame,
+        rotation: &Self::Correction,
+        factor: &Self::Factor,
+        subtract: bool,
+    );
+    /// `q` turned by the gyroscope's `step` and by the world `correction`
+    /// (see the module docs); `carry` holds what rounding left over.
+    fn rotate(
+        q: &mut Self::Quaternion,
+        frame: &Self::Frame,
+        step: Self::Step,
+        correction: Option<&Self::Correction>,
+        carry: &mut Self::Carry,
+    );
+    /// The tilt, with zero yaw, that makes an ideal accelerometer read
+    /// `accel`: roll and pitch of equations 2.1–2.2 with atan2, so that
+    /// roll covers the full circle. `None` for a zero reading.
+    fn tilt_quaternion(accel: &[i16; 3]) -> Option<Self::Quaternion>;
+    /// Roll, pitch and yaw (thesis 2.19–2.21, see [`crate::quaternion`]).
+    fn euler(q: &Self::Quaternion) -> EulerAngles<Self::Angle>;
+    /// `q` in `f32` (for display, comparison and the host's outputs).
+    fn to_f32(q: &Self::Quaternion) -> Quaternion;
+}
+
+/// The largest half-angle of a step about any axis, 2⁻³⁰ rad: 0.25 rad,
+/// 29° a sample (1800 °/s at 35 Hz). Beyond it the first-order rotation
+/// would lose its norm and its angle; a faster turn is taken as this.
+const STEP_LIMIT: i32 = 1 << 28;
+
+/// A fixed-point orientation prepared for a sample.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FixedFrame {
+    /// The quaternion in 2⁻¹⁴, for 16-bit products.
+    q: [i16; 4],
+    /// The rotation matrix, body → world, rows first, in 2⁻¹⁴.
+    r: [[i16; 3]; 3],
+    /// 1 − |q|², in 2⁻²⁸.
+    norm_error: i32,
+}
+
+/// What the fixed-point rounding left over for the next sample: of the
+/// body step in 2⁻³⁰ rad below 2⁻¹⁶, of the world correction below 2⁻¹⁵,
+/// and of the quaternion's 16-bit copy below 2⁻¹⁴.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FixedCarry {
+    step: [i16; 3],
+    correction: [i16; 2],
+    quaternion: [i16; 4],
+}
+
+/// A fixed-point innovation limit: sin L in 2⁻¹⁴ and sin² L in 2⁻²⁸.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FixedLimit {
+    sin: i16,
+    sin_squared: u32,
+}
+
+/// π·2³⁰/(18·10⁶), the gyroscope's scale for 1 LSB per 10 °/s in 2⁻³⁰
+/// radians of half angle per LSB and half µs, times 2²⁴.
+const GYRO_SCALE_NUMERATOR: u32 = 3_144_105_668;
+
+/// `value` in 2⁻²⁸ as an `i16` in 2⁻¹⁴, rounded, for |value| < 2²⁹.
+#[inline(always)]
+fn q28_to_q14(value: i32) -> i16 {
+    (value.wrapping_add(1 << 13).wrapping_shl(2) >> 16) as i16
+}
+
+/// `value` (a sum of products of 2⁻¹⁴ factors, or anything in 2⁻¹⁴ LSB)
+/// divided by |a| given as `1/|a| = mantissa · 2^(shift − 31)`, in 2⁻¹⁴.
+#[inline(never)]
+fn over_norm(value: i32, mantissa: u16, shift: u8) -> i16 {
+    saturate_i16(shr_round(mul_hi(value, mantissa), 15 - shift))
+}
+
+/// `(a, b)` times 2^k, k of either sign, so that the larger magnitude lies
+/// in [2¹⁴, 2¹⁵) (their squares' sum fits 31 bits), and k; `None` for
+/// (0, 0).
+fn pair_in_15_bits(a: i32, b: i32) -> Option<(i16, i16, i8)> {
+    let (mut a, mut b, mut k) = (a, b, 0i8);
+    let mut top = a.abs().max(b.abs());
+    if top == 0 {
+        return None;
+    }
+    while top >= 1 << 15 {
+        (a, b, top, k) = (a >> 1, b >> 1, top >> 1, k - 1);
+    }
+    while top < 1 << 14 {
+        (a, b, top, k) = (a << 1, b << 1, top << 1, k + 1);
+    }
+    Some((a as i16, b as i16, k))
+}
+
+/// `(c, s)`, each below 2¹⁷, scaled to unit length, in 2⁻³⁰: a
+/// half-angle's cosine and sine from any multiple of them. The direction
+/// keeps the integers' precision; the length is within 10⁻⁴, which the
+/// first rotation's renormalization takes out.
+fn unit_pair(c: i32, s: i32) -> (i32, i32) {
+    let Some((c15, s15, k)) = pair_in_15_bits(c, s) else {
+        return (1 << 30, 0);
+    };
+    // 1/|(c, s)| = 2^k · m · 2^(shift − 31), so v/|(c, s)| in 2⁻³⁰ is
+    // (v · 2¹³ · m / 2¹⁶) · 2^(k + shift + 2).
+    let inverse = inverse_sqrt(mul(c15, c15) as u32 + mul(s15, s15) as u32);
+    let shift = k + inverse.shift as i8 + 2;
+    let scale = |v: i32| shift_by(mul_hi(v << 13, inverse.mantissa), shift);
+    (scale(c), scale(s))
+}
+
+/// `a · b / 2³⁰` for two values in 2⁻³⁰ of magnitude about one at most, to
+/// the rounding: b split into its top bits and its low 16.
+fn mul_q30(a: i32, b: i32) -> i32 {
+    let high = (b >> 16) as i16;
+    let low = (b & 0xffff) as u16;
+    (mul_hi_signed(a, high) << 2) + round_shift::<14>(mul_hi(a, low))
+}
+
+/// sin(`mdeg` m°) in 2⁻¹⁴: its Taylor series to x⁷ (within 2⁻¹⁴ up to
+/// the 65.5° an `u16` of m° holds).
+fn sin_q14(mdeg: u16) -> i16 {
+    // x in 2⁻¹⁴ rad: π/180 000 · 2¹⁴ = 18 740.33 / 2¹⁶.
+    let x = ((u32::from(mdeg) * 18_740 + (1 << 15)) >> 16) as i16;
+    let x2 = q28_to_q14(mul(x, x));
+    let term = |factor: i32, divisor: i32| (factor * i32::from(x2) / divisor) >> 14;
+    let inner = (1 << 14) - term(1 << 14, 42);
+    let inner = (1 << 14) - term(inner, 20);
+    let inner = (1 << 14) - term(inner, 6);
+    saturate_i16((inner * i32::from(x)) >> 14)
+}
+
+impl Attitude for Fixed {
+    type Quaternion = [i32; 4];
+    type Frame = FixedFrame;
+    type World = [i32; 3];
+    type Carry = FixedCarry;
+    type StepFactor = Factor;
+    type Step = [i32; 3];
+    type Limit = FixedLimit;
+    type Angle = i32;
+
+    const IDENTITY: [i32; 4] = [1 << 30, 0, 0, 0];
+
+    fn step_factor(scale: SensorScale) -> Factor {
+        // (C · 2²⁴) / (LSB per 10 °/s · 2¹⁶) is C / LSB per 10 °/s times 2⁸.
+        let denominator = u32::from(scale.gyro_lsb_per_ten_dps.max(1)) << 16;
+        let factor = Factor::ratio(GYRO_SCALE_NUMERATOR, denominator);
+        Factor {
+            shift: factor.shift + 8,
+            ..factor
+        }
+    }
+
+    fn limit(mdeg: u16) -> FixedLimit {
+        let sin = sin_q14(mdeg);
+        FixedLimit {
+            sin,
+            sin_squared: mul(sin, sin) as u32,
+        }
+    }
+
+    #[inline(never)]
+    fn frame(q: &[i32; 4], carry: &mut FixedCarry) -> FixedFrame {
+        let mut copy = [0i16; 4];
+        for i in 0..4 {
+            copy[i] = round_carrying::<16>(q[i], &mut carry.quaternion[i]);
+        }
+        let [w, x, y, z] = copy;
+        let (ww, xx, yy, zz) = (mul(w, w), mul(x, x), mul(y, y), mul(z, z));
+        let (wx, wy, wz) = (mul(w, x), mul(w, y), mul(w, z));
+        let (xy, xz, yz) = (mul(x, y), mul(x, z), mul(y, z));
+        let one = 1 << 28;
+        let twice = |v: i32| q28_to_q14(v << 1);
+        let diagonal = |a: i32, b: i32| q28_to_q14(one - ((a + b) << 1));
+        FixedFrame {
+            q: [w, x, y, z],
+            r: [
+                [diagonal(yy, zz), twice(xy - wz), twice(xz + wy)],
+                [twice(xy + wz), diagonal(xx, zz), twice(yz - wx)],
+                [twice(xz - wy), twice(yz + wx), diagonal(xx, yy)],
+            ],
+            norm_error: one - (ww + xx + yy + zz),
+        }
+    }
+
+    #[inline(never)]
+    fn gyro_step(gyro_q8: &[i32; 3], bias: &[i32; 3], dt_us: u16, factor: &Factor) -> [i32; 3] {
+        // r·Δt/2 in LSB·µs, then the scale.
+        let limit = 1 << 23;
+        let scale_shift = 16 - factor.shift;
+        // A scale too large to shift by without overflow (a sensitivity
+        // below 1 LSB per 10 °/s) clamps first.
+        let unscaled_limit = STEP_LIMIT >> scale_shift.clamp(0, 30);
+        let mut step = [0i32; 3];
+        for i in 0..3 {
+            let rate = (gyro_q8[i] - round_shift::<8>(bias[i])).clamp(-limit, limit);
+            let unscaled = mul_hi(mul_hi(rate << 7, dt_us), factor.mantissa);
+            step[i] = shift_by(unscaled.clamp(-unscaled_limit, unscaled_limit), scale_shift)
+                .clamp(-STEP_LIMIT, STEP_LIMIT);
+        }
+        step
+    }
+
+    #[inline(never)]
+    fn to_world(frame: &FixedFrame, step: &[i32; 3], accel: &[i16; 3]) -> [i32; 3] {
+        // 2h × a: the half-angle in 2⁻¹⁵ rad times a reading, in 2⁻¹⁴ LSB.
+        let h = step.map(|s| saturate_i16(round_shift::<15>(s)));
+        let [ax, ay, az] = *accel;
+        let turned = [
+            mul(h[1], az) - mul(h[2], ay),
+            mul(h[2], ax) - mul(h[0], az),
+            mul(h[0], ay) - mul(h[1], ax),
+        ];
+        let a = [0, 1, 2].map(|i| saturate_i16(i32::from(accel[i]) + round_shift::<14>(turned[i])));
+        let row = |r: &[i16; 3]| mul(r[0], a[0]) + mul(r[1], a[1]) + mul(r[2], a[2]);
+        [row(&frame.r[0]), row(&frame.r[1]), row(&frame.r[2])]
+    }
+
+    #[inline(never)]
+    fn innovation(
+        world: &[i32; 3],
+        accel: &[i16; 3],
+        limit: Option<&FixedLimit>,
+    ) -> Option<Innovation<Fixed>> {
+        let norm_squared = mul(accel[0], accel[0]) as u32
+            + mul(accel[1], accel[1]) as u32
+            + mul(accel[2], accel[2]) as u32;
+        if norm_squared == 0 {
+            return None;
+        }
+        let inverse = inverse_sqrt(norm_squared);
+        let over = |v: i32| over_norm(v, inverse.mantissa, inverse.shift);
+        let raw = [over(world[1]), over(world[0].wrapping_neg())];
+        let (mut error, mut learnable) = (raw, raw);
+        if let Some(limit) = limit {
+            let sin_squared = mul(raw[0], raw[0]) as u32 + mul(raw[1], raw[1]) as u32;
+            if world[2] < 0 || sin_squared > limit.sin_squared {
+                (error, learnable) = if sin_squared == 0 {
+                    ([limit.sin, 0], [0; 2])
+                } else {
+                    let inverse = inverse_sqrt(sin_squared);
+                    let scale =
+                        |e: i16| over_norm(mul(e, limit.sin), inverse.mantissa, inverse.shift);
+                    let error = [scale(raw[0]), scale(raw[1])];
+                    // β in 2⁻¹⁴, then β² in 2⁻¹⁴.
+                    let beta = if world[2] < 0 { 0 } else { scale(1 << 14) };
+                    let beta_squared = q28_to_q14(mul(beta, beta));
+                    let weigh = |e: i16| saturate_i16(round_shift::<14>(mul(e, beta_squared)));
+                    (error, [weigh(error[0]), weigh(error[1])])
+                };
+            }
+        }
+        Some(Innovation {
+            error,
+            raw,
+            learnable,
+        })
+    }
+
+    fn within_limit(correction: &[i32; 2], limit: &FixedLimit) -> bool {
+        let square = |c: i32| {
+            let c = saturate_i16(c >> 16);
+            mul(c, c) as u32
+        };
+        square(correction[0]) + square(correction[1]) <= limit.sin_squared
+    }
+
+    #[inline(never)]
+    fn learn(
+        bias: &mut [i32; 3],
+        frame: &FixedFrame,
+        rotation: &[i32; 2],
+        factor: &Factor,
+        subtract: bool,
+    ) {
+        // Rᵀc in 2⁻²⁸ (a Q14 entry times a Q30 rotation over 2¹⁶), times
+        // mantissa / 2^shift (LSB per radian), in 2⁻¹⁶ LSB.
+        let shift = (4 - factor.shift).max(-31);
+        let mut change = [0; 3];
+        for (i, c) in change.iter_mut().enumerate() {
+            let body = mul_hi_signed(rotation[0], frame.r[0][i])
+                + mul_hi_signed(rotation[1], frame.r[1][i]);
+            let scaled = shift_by(mul_hi(body, factor.mantissa), shift);
+            *c = if subtract { -scaled } else { scaled };
+        }
+        Fixed::add_rate(bias, &change);
+    }
+
+    #[inline(never)]
+    fn rotate(
+        q: &mut [i32; 4],
+        frame: &FixedFrame,
+        mut step: [i32; 3],
+        correction: Option<&[i32; 2]>,
+        carry: &mut FixedCarry,
+    ) {
+        if let Some(correction) = correction {
+            // In 2⁻¹⁵ rad, a Q14 matrix entry times it is half the angle in 2⁻³⁰.
+            let cx = round_carrying::<15>(correction[0], &mut carry.correction[0]);
+            let cy = round_carrying::<15>(correction[1], &mut carry.correction[1]);
+            for (i, s) in step.iter_mut().enumerate() {
+                *s = (*s + mul(frame.r[0][i], cx) + mul(frame.r[1][i], cy))
+                    .clamp(-STEP_LIMIT, STEP_LIMIT);
+            }
+        }
+        // |h|² in 2⁻³² from the half-angle in 2⁻¹⁶ rad.
+        let h_squared = step.iter().fold(0u32, |sum, &s| {
+            let c = saturate_i16(round_shift::<14>(s));
+            sum + mul(c, c) as u32
+        });
+        if h_squared > 1 << 16 {
+            // |h| > 2⁻⁸: (1 − |h|²/6), see the module docs; applied before
+            // the rounding below, which carries its error.
+            let sixth = ((h_squared / 6) >> 12).min(u32::from(u16::MAX)) as u16; // 2⁻²⁰
+            for s in &mut step {
+                *s -= round_shift::<4>(mul_hi(*s, sixth));
+            }
+        }
+        // The half-angle in 2⁻¹⁶ rad: a Q14 component times it is in 2⁻³⁰.
+        let mut h = [0i16; 3];
+        for i in 0..3 {
+            h[i] = round_carrying::<14>(step[i], &mut carry.step[i]);
+        }
+        let [hx, hy, hz] = h;
+        let [w, x, y, z] = frame.q;
+        // 1 − |q|² − |h|² in 2⁻¹⁶: a Q14 component times it, halved, is in 2⁻³⁰.
+        let norm = saturate_i16((frame.norm_error - (h_squared >> 4) as i32) >> 12);
+        let renormalized = |c: i16| mul(c, norm) >> 1;
+        q[0] += renormalized(w) - (mul(x, hx) + mul(y, hy) + mul(z, hz));
+        q[1] += renormalized(x) + (mul(w, hx) + mul(y, hz) - mul(z, hy));
+        q[2] += renormalized(y) + (mul(w, hy) - mul(x, hz) + mul(z, hx));
+        q[3] += renormalized(z) + (mul(w, hz) + mul(x, hy) - mul(y, hx));
+    }
+
+    #[inline(never)]
+    fn tilt_quaternion(accel: &[i16; 3]) -> Option<[i32; 4]> {
+        let [ax, ay, az] = accel.map(i32::from);
+        // |a_yz| and |a| in LSB, from sums of squares below 2³².
+        let yz = sqrt(mul(accel[1], accel[1]) as u32 + mul(accel[2], accel[2]) as u32);
+        let norm = i32::from(sqrt(mul(accel[0], accel[0]) as u32 + umul(yz, yz)));
+        let yz = i32::from(yz);
+        if norm == 0 {
+            return None;
+        }
+        // Roll: (1 + cos r, sin r) or, near 180°, (sin r, 1 − cos r), each
+        // times |a_yz|, from (a_y, a_z) at 15 bits whatever their size, so
+        // that a reading near ±90° of pitch keeps its roll; a reading along
+        // x has no roll.
+        let (cr, sr) = match pair_in_15_bits(ay, az) {
+            None => (1 << 30, 0),
+            Some((y, z, _)) => {
+                let (y, z) = (i32::from(y), i32::from(z));
+                let yz = i32::from(sqrt(
+                    mul(y as i16, y as i16) as u32 + mul(z as i16, z as i16) as u32,
+                ));
+                if z >= 0 {
+                    unit_pair(yz + z, y)
+                } else {
+                    unit_pair(y, yz - z)
+                }
+            }
+        };
+        // Pitch: (1 + cos p, sin p) times |a|, with cos p = |a_yz|/|a| ≥ 0.
+        let (cp, sp) = unit_pair(norm + yz, -ax);
+        // q = q_y(pitch) ⊗ q_x(roll).
+        Some([
+            mul_q30(cp, cr),
+            mul_q30(cp, sr),
+            mul_q30(sp, cr),
+            -mul_q30(sp, sr),
+        ])
+    }
+
+    #[inline(never)]
+    fn euler(q: &[i32; 4]) -> EulerAngles<i32> {
+        let c = |v: i32| saturate_i16(round_shift::<16>(v));
+        let [w, x, y, z] = [c(q[0]), c(q[1]), c(q[2]), c(q[3])];
+        let (ww, xx, yy, zz) = (mul(w, w), mul(x, x), mul(y, y), mul(z, z));
+        let yaw_cos = ww + xx - yy - zz;
+        let yaw_sin = (mul(w, z) + mul(x, y)) << 1;
+        let q14 = |v: i32| saturate_i16(round_shift::<14>(v));
+        let (c14, s14) = (q14(yaw_cos), q14(yaw_sin));
+        let pitch_cos = i32::from(sqrt(mul(c14, c14) as u32 + mul(s14, s14) as u32));
+        let pitch_sin = i32::from(q14((mul(w, y) - mul(x, z)) << 1));
+        let degrees = turns_to_millidegrees;
+        EulerAngles {
+            roll: degrees(atan2_turns((mul(w, x) + mul(y, z)) << 1, ww - xx - yy + zz)),
+            pitch: degrees(atan2_turns(pitch_sin, pitch_cos)),
+            yaw: degrees(atan2_turns(yaw_sin, yaw_cos)),
+        }
+    }
+
+    fn to_f32(q: &[i32; 4]) -> Quaternion {
+        let c = |v: i32| v as f32 / (1u32 << 30) as f32;
+        Quaternion::new(c(q[0]), c(q[1]), c(q[2]), c(q[3]))
+    }
+}
+
+/// An `f32` orientation prepared for a sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FloatFrame {
+    q: Quaternion,
+    r: [[f32; 3]; 3],
+    norm_error: f32,
+}
+
+/// Half-angle radians per LSB·µs for 1 LSB per 10 °/s.
+const GYRO_SCALE_F32: f64 = core::f64::consts::PI / 180.0 / 2.0 * 1e-6 * 10.0;
+
+impl Attitude for Float {
+    type Quaternion = Quaternion;
+    type Frame = FloatFrame;
+    type World = [f32; 3];
+    type Carry = ();
+    type StepFactor = f32;
+    type Step = [f32; 3];
+    type Limit = f32;
+    type Angle = f32;
+
+    const IDENTITY: Quaternion = Quaternion::IDENTITY;
+
+    fn step_factor(scale: SensorScale) -> f32 {
+        (GYRO_SCALE_F32 / f64::from(scale.gyro_lsb_per_ten_dps.max(1))) as f32
+    }
+
+    fn limit(mdeg: u16) -> f32 {
+        libm::sinf((f32::from(mdeg) / 1000.0).to_radians())
+    }
+
+    fn frame(q: &Quaternion, _carry: &mut ()) -> FloatFrame {
+        FloatFrame {
+            q: *q,
+            r: q.matrix(),
+            norm_error: 1.0 - q.norm_squared(),
+        }
+    }
+
+    fn gyro_step(gyro_q8: &[i32; 3], bias: &[f32; 3], dt_us: u16, factor: &f32) -> [f32; 3] {
+        let limit = STEP_LIMIT as f32 / (1u32 << 30) as f32;
+        [0, 1, 2].map(|i| {
+            ((gyro_q8[i] as f32 / 256.0 - bias[i]) * f32::from(dt_us) * factor).clamp(-limit, limit)
+        })
+    }
+
+    fn to_world(frame: &FloatFrame, h: &[f32; 3], accel: &[i16; 3]) -> [f32; 3] {
+        let [ax, ay, az] = accel.map(f32::from);
+        let a = [
+            ax + 2.0 * (h[1] * az - h[2] * ay),
+            ay + 2.0 * (h[2] * ax - h[0] * az),
+            az + 2.0 * (h[0] * ay - h[1] * ax),
+        ];
+        frame
+            .r
+            .map(|row| row[0] * a[0] + row[1] * a[1] + row[2] * a[2])
+    }
+
+    fn innovation(
+        world: &[f32; 3],
+        accel: &[i16; 3],
+        limit: Option<&f32>,
+    ) -> Option<Innovation<Float>> {
+        let norm_squared: f32 = accel.iter().map(|&a| f32::from(a) * f32::from(a)).sum();
+        if norm_squared == 0.0 {
+            return None;
+        }
+        let inverse = 1.0 / libm::sqrtf(norm_squared);
+        let raw = [world[1] * inverse, -world[0] * inverse];
+        let (mut error, mut learnable) = (raw, raw);
+        if let Some(&sin_limit) = limit {
+            let sin_squared = raw[0] * raw[0] + raw[1] * raw[1];
+            if world[2] < 0.0 || sin_squared > sin_limit * sin_limit {
+                (error, learnable) = if sin_squared == 0.0 {
+                    ([sin_limit, 0.0], [0.0; 2])
+                } else {
+                    let scale = sin_limit / libm::sqrtf(sin_squared);
+                    let error = raw.map(|e| e * scale);
+                    let beta = if world[2] < 0.0 { 0.0 } else { scale };
+                    (error, error.map(|e| e * beta * beta))
+                };
+            }
+        }
+        Some(Innovation {
+            error,
+            raw,
+            learnable,
+        })
+    }
+
+    fn within_limit(correction: &[f32; 2], limit: &f32) -> bool {
+        correction[0] * correction[0] + correction[1] * correction[1] <= limit * limit
+    }
+
+    fn learn(
+        bias: &mut [f32; 3],
+        frame: &FloatFrame,
+        rotation: &[f32; 2],
+        factor: &f32,
+        subtract: bool,
+    ) {
+        let sign = if subtract { -1.0 } else { 1.0 };
+        for (i, b) in bias.iter_mut().enumerate() {
+            *b += sign * (frame.r[0][i] * rotation[0] + frame.r[1][i] * rotation[1]) * factor;
+        }
+    }
+
+    fn rotate(
+        q: &mut Quaternion,
+        frame: &FloatFrame,
+        mut h: [f32; 3],
+        correction: Option<&[f32; 2]>,
+        _carry: &mut (),
+    ) {
+        if let Some(c) = correction {
+            let limit = STEP_LIMIT as f32 / (1u32 << 30) as f32;
+            for (i, h) in h.iter_mut().enumerate() {
+                *h =
+                    (*h + 0.5 * (frame.r[0][i] * c[0] + frame.r[1][i] * c[1])).clamp(-limit, limit);
+            }
+        }
+        let h_squared = h[0] * h[0] + h[1] * h[1] + h[2] * h[2];
+        if h_squared > 1.0 / 65_536.0 {
+            h = h.map(|c| c * (1.0 - h_squared / 6.0));
+        }
+        let [hx, hy, hz] = h;
+        let Quaternion { w, x, y, z } = frame.q;
+        let norm = 0.5 * (frame.norm_error - h_squared);
+        q.w += w * norm - (x * hx + y * hy + z * hz);
+        q.x += x * norm + (w * hx + y * hz - z * hy);
+        q.y += y * norm + (w * hy - x * hz + z * hx);
+        q.z += z * norm + (w * hz + x * hy - y * hx);
+    }
+
+    fn tilt_quaternion(accel: &[i16; 3]) -> Option<Quaternion> {
+        let [ax, ay, az] = accel.map(f32::from);
+        if ax == 0.0 && ay == 0.0 && az == 0.0 {
+            return None;
+        }
+        let yz = libm::sqrtf(ay * ay + az * az);
+        let norm = libm::sqrtf(ax * ax + yz * yz);
+        let unit = |c: f32, s: f32| {
+            let n = libm::sqrtf(c * c + s * s);
+            (c / n, s / n)
+        };
+        let (cr, sr) = if yz == 0.0 {
+            (1.0, 0.0)
+        } else if az >= 0.0 {
+            unit(yz + az, ay)
+        } else {
+            unit(ay, yz - az)
+        };
+        let (cp, sp) = unit(norm + yz, -ax);
+        Some(Quaternion::new(cp * cr, cp * sr, sp * cr, -sp * sr))
+    }
+
+    fn euler(q: &Quaternion) -> EulerAngles<f32> {
+        q.to_euler()
+    }
+
+    fn to_f32(q: &Quaternion) -> Quaternion {
+        *q
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn close(a: f32, b: f32, tol: f32) -> bool {
+        (a - b).abs() <= tol
+    }
+
+    fn accel_at(roll_deg: f32, pitch_deg: f32) -> [i16; 3] {
+        let (r, p) = (roll_deg.to_radians(), pitch_deg.to_radians());
+        // up in body = (−sin p, sin r cos p, cos r cos p)
+        [-p.sin(), r.sin() * p.cos(), r.cos() * p.cos()].map(|c| (c * 16384.0).round() as i16)
+    }
+
+    #[test]
+    fn tilt_quaternions_reproduce_the_reading_in_every_quadrant() {
+        for (roll, pitch) in [
+            (0.0, 0.0),
+            (30.0, 10.0),
+            (170.0, -60.0),
+            (-120.0, 80.0),
+            (-179.0, 5.0),
+            (180.0, 0.0),
+        ] {
+            let accel = accel_at(roll, pitch);
+            for e in [Float::euler(&Float::tilt_quaternion(&accel).unwrap()), {
+                let f = Fixed::euler(&Fixed::tilt_quaternion(&accel).unwrap());
+                EulerAngles {
+                    roll: f.roll as f32 / 1000.0,
+                    pitch: f.pitch as f32 / 1000.0,
+                    yaw: f.yaw as f32 / 1000.0,
+                }
+            }] {
+                // Within 0.02°, roll and yaw 0.03° at 80° of pitch, where
+                // they amplify the 16-bit copy of the quaternion that the
+                // fixed-point Euler angles start from.
+                let roll_error = crate::wrap_degrees(e.roll - roll).abs();
+                assert!(roll_error < 0.03, "roll {roll}: {e:?}");
+                assert!(close(e.pitch, pitch, 0.02), "pitch {pitch}: {e:?}");
+                assert!(close(e.yaw, 0.0, 0.03), "{e:?}");
+            }
+        }
+        assert!(Fixed::tilt_quaternion(&[0; 3]).is_none());
+        assert!(Float::tilt_quaternion(&[0; 3]).is_none());
+    }
+
+    #[test]
+    fn the_tilt_error_is_measured_minus_estimated_in_world_axes() {
+        // Estimated level, measured rolled +10°: a rotation of sin 10° about x.
+        let accel = accel_at(10.0, 0.0);
+        let fixed = Fixed::innovation(
+            &Fixed::to_world(
+                &Fixed::frame(&Fixed::IDENTITY, &mut FixedCarry::default()),
+                &[0; 3],
+                &accel,
+            ),
+            &accel,
+            None,
+        )
+        .unwrap();
+        let float = Float::innovation(
+            &Float::to_world(&Float::frame(&Float::IDENTITY, &mut ()), &[0.0; 3], &accel),
+            &accel,
+            None,
+        )
+        .unwrap();
+        let sin10 = 10f32.to_radians().sin();
+        assert!(close(float.raw[0], sin10, 1e-4) && close(float.raw[1], 0.0, 1e-4));
+        assert!(close(f32::from(fixed.raw[0]) / 16384.0, sin10, 1e-4));
+        // Limited to 2°, the direction is kept.
+        let limited = Fixed::innovation(
+            &Fixed::to_world(
+                &Fixed::frame(&Fixed::IDENTITY, &mut FixedCarry::default()),
+                &[0; 3],
+                &accel,
+            ),
+            &accel,
+            Some(&Fixed::limit(2000)),
+        )
+        .unwrap();
+        assert!(close(
+            f32::from(limited.error[0]) / 16384.0,
+            2f32.to_radians().sin(),
+            1e-4
+        ));
+        assert_eq!(limited.error[1], 0);
+        // Upside down, the limit still applies, about x.
+        let inverted = accel_at(180.0, 0.0);
+        let e = Float::innovation(
+            &Float::to_world(
+                &Float::frame(&Float::IDENTITY, &mut ()),
+                &[0.0; 3],
+                &inverted,
+            ),
+            &inverted,
+            Some(&Float::limit(2000)),
+        )
+        .unwrap();
+        assert!(close(
+            e.error[0].abs() + e.error[1].abs(),
+            2f32.to_radians().sin(),
+            1e-3
+        ));
+    }
+
+    #[test]
+    fn limits_are_sines() {
+        for mdeg in [0u16, 500, 2000, 30_000, 65_535] {
+            let exact = (f32::from(mdeg) / 1000.0).to_radians().sin();
+            assert!(
+                close(f32::from(Fixed::limit(mdeg).sin) / 16384.0, exact, 2e-4),
+                "{mdeg}"
+            );
+            assert!(close(Float::limit(mdeg), exact, 1e-6));
+        }
+    }
+
+    /// `q` after `samples` steps of the gyroscope reading `rate_q8` (2⁻⁸
+    /// LSB at 131 LSB per °/s, or `scale`) over `dt_us`, in both arithmetics.
+    fn integrate(
+        rate_q8: [i32; 3],
+        scale: SensorScale,
+        dt_us: u16,
+        samples: u32,
+    ) -> ([i32; 4], Quaternion) {
+        let (mut fixed, mut float) = (Fixed::IDENTITY, Float::IDENTITY);
+        let mut carry = FixedCarry::default();
+        let (fixed_factor, float_factor) = (Fixed::step_factor(scale), Float::step_factor(scale));
+        for _ in 0..samples {
+            let frame = Fixed::frame(&fixed, &mut carry);
+            let step = Fixed::gyro_step(&rate_q8, &[0; 3], dt_us, &fixed_factor);
+            Fixed::rotate(&mut fixed, &frame, step, None, &mut carry);
+            let frame = Float::frame(&float, &mut ());
+            let step = Float::gyro_step(&rate_q8, &[0.0; 3], dt_us, &float_factor);
+            Float::rotate(&mut float, &frame, step, None, &mut ());
+        }
+        (fixed, float)
+    }
+
+    #[test]
+    fn integrating_a_constant_rate_turns_by_rate_times_time_in_both() {
+        // 45 °/s about x for 2 s at 100 Hz: 90°. 131 LSB per °/s.
+        let (fixed, float) = integrate([45 * 131 * 256, 0, 0], SensorScale::default(), 10_000, 200);
+        let expected = 90.0;
+        let roll = |q: Quaternion| q.to_euler().roll;
+        assert!(close(roll(float), expected, 0.01), "{}", roll(float));
+        assert!(
+            close(roll(Fixed::to_f32(&fixed)), expected, 0.01),
+            "{}",
+            roll(Fixed::to_f32(&fixed))
+        );
+        assert!((Fixed::to_f32(&fixed).norm_squared() - 1.0).abs() < 1e-3);
+        assert!(Fixed::to_f32(&fixed).angle_to_deg(float) < 0.005);
+    }
+
+    #[test]
+    fn a_fast_rotation_turns_by_its_angle_either_way() {
+        // 1900 °/s (16.4 LSB per °/s at ±2000 °/s) at 100 Hz, 19° a sample,
+        // for 100 samples, about each axis and both ways: 1900°, that is
+        // 100° past five turns. First order without the |h|² terms would
+        // be 0.5 % (10°) off; rounding that favours one sign, 0.2 %. With
+        // them, within 0.002 % (0.04°).
+        let scale = SensorScale {
+            gyro_lsb_per_ten_dps: 164,
+            accel_lsb_per_g: 2048,
+        };
+        for axis in 0..3 {
+            for sign in [1, -1] {
+                let mut rate_q8 = [0; 3];
+                rate_q8[axis] = sign * 31_160 * 256;
+                let (fixed, float) = integrate(rate_q8, scale, 10_000, 100);
+                // 31 160 LSB / 16.4 = 1900 °/s, 19° a sample: 1900° in all.
+                let half = (sign as f32 * 1900.0).to_radians() / 2.0;
+                let mut v = [0.0; 3];
+                v[axis] = half.sin();
+                let expected = Quaternion::new(half.cos(), v[0], v[1], v[2]);
+                assert!(
+                    float.angle_to_deg(expected) < 0.04,
+                    "{axis} {sign}: {}",
+                    float.angle_to_deg(expected)
+                );
+                let fixed = Fixed::to_f32(&fixed);
+                assert!(
+                    fixed.angle_to_deg(expected) < 0.05,
+                    "{axis} {sign}: {}",
+                    fixed.angle_to_deg(expected)
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_slow_rotation_below_the_step_resolution_still_adds_up() {
+        // 0.01 °/s (1.31 LSB) for 100 s at 1 kHz: 1°.
+        let rate_q8 = [0, 0, (1.31f32 * 256.0) as i32];
+        let (fixed, _) = integrate(rate_q8, SensorScale::default(), 1000, 100_000);
+        // Each step is about 94 units of 2⁻³⁰ rad, rounded: within 1 %.
+        let yaw = Fixed::to_f32(&fixed).to_euler().yaw;
+        assert!(close(yaw, (335.0 / 256.0) / 1.31, 0.01), "{yaw}");
+    }
+
+    #[test]
+    fn the_reading_is_compared_with_the_orientation_after_the_step() {
+        // Level, turning about x by 1° this sample; the reading, taken at
+        // the end of the step, is a level one turned by it: no tilt error.
+        let accel = accel_at(1.0, 0.0);
+        let half = 0.5f32.to_radians();
+        let fixed_step = [(half * (1u32 << 30) as f32) as i32, 0, 0];
+        let fixed = Fixed::innovation(
+            &Fixed::to_world(
+                &Fixed::frame(&Fixed::IDENTITY, &mut FixedCarry::default()),
+                &fixed_step,
+                &accel,
+            ),
+            &accel,
+            None,
+        )
+        .unwrap();
+        assert!(
+            fixed.raw[0].abs() <= 2 && fixed.raw[1].abs() <= 1,
+            "{fixed:?}"
+        );
+        let float = Float::innovation(
+            &Float::to_world(
+                &Float::frame(&Float::IDENTITY, &mut ()),
+                &[half, 0.0, 0.0],
+                &accel,
+            ),
+            &accel,
+            None,
+        )
+        .unwrap();
+        assert!(
+            float.raw[0].abs() < 1e-4 && float.raw[1].abs() < 1e-4,
+            "{float:?}"
+        );
+    }
+
+    #[test]
+    fn euler_angles_agree_between_the_arithmetics() {
+        for accel in [
+            accel_at(20.0, -35.0),
+            accel_at(-170.0, 80.0),
+            accel_at(95.0, -10.0),
+        ] {
+            let q = Float::tilt_quaternion(&accel).unwrap();
+            let fixed_q = q.to_array().map(|c| (c * (1u32 << 30) as f32) as i32);
+            let e = Fixed::euler(&fixed_q);
+            let f = q.to_euler();
+            // The 16-bit copy of the quaternion, 3·10⁻⁵ a component, is the
+            // limit; near ±90° pitch roll and yaw each amplify it (their sum
+            // stays exact).
+            assert!(close(e.roll as f32 / 1000.0, f.roll, 0.02), "{e:?} {f:?}");
+            assert!(close(e.pitch as f32 / 1000.0, f.pitch, 0.01), "{e:?} {f:?}");
+            assert!(close(e.yaw as f32 / 1000.0, f.yaw, 0.02), "{e:?} {f:?}");
+        }
+    }
+}

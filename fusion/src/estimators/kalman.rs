@@ -1,0 +1,424 @@
+//! The angle + gyro-bias Kalman filter (thesis 2.3.1, equations 2.4–2.12),
+//! derived on the tilt error of the quaternion.
+//!
+//! Error state. The orientation q is propagated by the bias-corrected
+//! gyroscope (see [`crate::attitude`]); the filter estimates what that
+//! propagation got wrong: the tilt error θ, the small rotation about the
+//! world's horizontal axes with true = exp(θ) ⊗ q, and β, the residual
+//! gyro bias seen in those axes. Per world axis (x and y alike), with time
+//! counted in samples of the configured rate:
+//!
+//! - prediction (2.6–2.7): θ ← θ − β (zero here: θ is reset to zero each
+//!   sample after it is applied), P ← F P Fᵀ + Q with F = [[1, −1], [0, 1]],
+//!   Q = diag(Q_angle·Δt, Q_bias·Δt³);
+//! - measurement (2.8): the accelerometer's tilt error y = (a_w,y, −a_w,x)/|a|,
+//!   with H = [1, 0] and noise R;
+//! - update (2.9–2.12): S = P₀₀ + R, K = P Hᵀ / S, θ ← K₀·y (applied to q
+//!   as a world rotation), β ← K₁·y (added to the learned bias in body
+//!   axes, Rᵀβ), P ← (I − KH) P.
+//!
+//! The two horizontal axes have the same noise, the same time step and the
+//! same measurements' statistics, so they share one covariance (three
+//! numbers), which a rotation about the vertical leaves unchanged. The
+//! filter keeps P/R rather than P, so that S/R = 1 + P₀₀/R and the gain
+//! K₀ = P₀₀/S depend on ratios only; in fixed point the bias is counted in
+//! radians per 2^m samples, m chosen once so that the bias's variance and
+//! the angle's are of one size and both fit 32 bits (F's −1 becomes a
+//! shift by m).
+//!
+//! Noise that means something physical ([`KalmanSettings`]): Q_angle is the
+//! square of the angle's random walk (°/√s), Q_bias that of its
+//! bias's random walk (°/s/√s), R the variance of one accelerometer tilt
+//! reading (°²). [`KalmanSettings::MPU6050`], the default, says what each
+//! is for this sensor; [`KalmanSettings::THESIS`] keeps the thesis's values.
+//!
+//! Innovation gate (not in the thesis): a tilt error beyond g standard
+//! deviations (|y|² > g²·S, σ² = S) is an accelerometer measuring motion
+//! rather than gravity. It is clipped to gσ, so that its pull on the angle
+//! is bounded by the gain times gσ (a real error, after a gyro that
+//! saturated, is still corrected, at a bounded rate), and it teaches the
+//! bias β² less again, β = gσ/|y| < 1. The covariance is updated as for
+//! any measurement: were the clipped one taken as a noisier measurement
+//! instead (R/β, a Huber filter), a long run of them would let P, and with
+//! it the gain, grow until motion dragged the estimate (with the thesis's
+//! noise and a 2σ gate, 8.7° of inclination RMSE on BROAD's fast
+//! translation trial, where clipping has 1.1°). Everything is continuous at the gate, so that a tiny
+//! difference in an innovation, the rounding of another arithmetic, never
+//! sends the filter down another path.
+
+use crate::attitude::{Attitude, Innovation};
+use crate::config::{KalmanSettings, PipelineConfig};
+use crate::fixed::gain::Factor;
+use crate::fixed::product::{
+    mul, mul_hi, mul_hi_signed, mul_su, round_shift, saturate_i16, shift_by, shr_round, umul,
+};
+use crate::fixed::root::{inverse_sqrt, sqrt};
+use crate::numeric::{Fixed, Float};
+use core::fmt::Debug;
+
+/// The filter's arithmetic: its covariance, its noise and the update.
+pub trait Covariance: Attitude {
+    /// P/R and what the update needs of it.
+    type Covariance: Copy + Debug + PartialEq;
+    /// The noise model, per sample.
+    type Noise: Copy + Debug + PartialEq;
+
+    /// The noise of `settings` for `config`'s rate and gyroscope.
+    fn noise(settings: &KalmanSettings, config: &PipelineConfig) -> Self::Noise;
+    /// The covariance at the start, the bias known: the angle as uncertain
+    /// as one reading (P₀₀ = R) when it comes from one, known when it is
+    /// `settled` (the mean over a calibration window, or an estimate so
+    /// far); P reaches its steady state within a time constant either way.
+    fn initial(settled: bool) -> Self::Covariance;
+    /// The prediction (2.6–2.7).
+    fn predict(p: &mut Self::Covariance, noise: &Self::Noise);
+    /// The update (2.9–2.12) by the tilt error `y`, gated: the angle's
+    /// correction, and the bias's in world axes (as a rotation to be
+    /// scaled by [`bias_factor`](Self::bias_factor)).
+    fn update(
+        p: &mut Self::Covariance,
+        noise: &Self::Noise,
+        y: Self::Tilt,
+    ) -> (Self::Correction, Self::Correction);
+    /// What turns the bias correction into LSB.
+    fn bias_factor(noise: &Self::Noise) -> &Self::Factor;
+}
+
+/// The Kalman filter's state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Kalman<N: Covariance> {
+    covariance: N::Covariance,
+}
+
+impl<N: Covariance> Kalman<N> {
+    /// A filter starting from an orientation that is `settled` or taken
+    /// from one reading (see [`Covariance::initial`]).
+    pub fn new(settled: bool) -> Self {
+        Self {
+            covariance: N::initial(settled),
+        }
+    }
+
+    /// One sample: the correction of the orientation, and the learned
+    /// `bias` corrected; the prediction alone without a reading.
+    pub fn update(
+        &mut self,
+        noise: &N::Noise,
+        frame: &N::Frame,
+        innovation: Option<&Innovation<N>>,
+        bias: &mut N::Rate,
+    ) -> Option<N::Correction> {
+        N::predict(&mut self.covariance, noise);
+        let innovation = innovation?;
+        let (angle, bias_error) = N::update(&mut self.covariance, noise, innovation.raw);
+        // β is the rate the gyroscope reads too much, in world axes: the
+        // learned bias grows by Rᵀβ.
+        N::learn(bias, frame, &bias_error, N::bias_factor(noise), false);
+        Some(angle)
+    }
+}
+
+/// P/R in fixed point: P₀₀ in 2⁻³⁰, P₀₁ and P₁₁ in 2⁻³⁰ of the bias in
+/// radians per 2^m samples, and 1/S (S/R = 1 + P₀₀/R) in 2⁻¹⁵, tracked by a
+/// Newton step a sample.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FixedCovariance {
+    p00: i32,
+    p01: i32,
+    p11: i32,
+    inverse: u16,
+}
+
+/// The noise per sample in fixed point.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FixedNoise {
+    /// Q_angle·Δt/R in 2⁻³⁰.
+    q_angle: i32,
+    /// Q_bias·Δt³/R·4^m in 2⁻³⁰.
+    q_bias: i32,
+    /// m.
+    bias_shift: u8,
+    /// g²·R in 2⁻²⁸ rad² over 2¹⁶ (0: no gate).
+    gate: Factor,
+    /// LSB per radian per 2^m samples.
+    bias_factor: Factor,
+}
+
+/// π/180 ≈ 355/(113·180); squared per 10⁹ n°², R in rad² is r·(π/180)²·10⁻⁹.
+fn radians_squared(ndeg2: u32) -> Factor {
+    // (355/(113·180))² · 10⁻⁹ = 126 025 / (413 715 600 · 10⁹)
+    Factor::ratio(ndeg2, 1_000_000)
+        .times(Factor::ratio(126_025, 413_715_600))
+        .times(Factor::ratio(1, 1000))
+}
+
+/// S/R = 1 + P₀₀/R in 2⁻¹⁴, from P₀₀/R in 2⁻³⁰ (at most 49 151).
+fn s_q14(p00: i32) -> u16 {
+    ((1 << 14) + (p00 >> 16)) as u16
+}
+
+/// A factor as an `i32` in 2⁻³⁰, saturated at 2.
+fn q30(factor: Factor) -> i32 {
+    let shift = 30 - factor.shift;
+    if shift > 15 {
+        i32::MAX
+    } else {
+        shift_by(i32::from(factor.mantissa), shift)
+    }
+}
+
+/// `a · b / 2²⁹`, rounded, with `b` taken to its top 15 bits (the
+/// covariance's small entries keep their precision).
+fn mul_q29(a: i32, b: i32) -> i32 {
+    let mut magnitude = b.unsigned_abs();
+    let mut shift = 0u8;
+    if magnitude >= 1 << 23 {
+        magnitude >>= 8;
+        shift = 8;
+    }
+    while magnitude >= 1 << 15 {
+        magnitude >>= 1;
+        shift += 1;
+    }
+    let top = saturate_i16(shr_round(b, shift));
+    shift_by(mul_hi_signed(a, top), shift as i8 - 13)
+}
+
+impl Covariance for Fixed {
+    type Covariance = FixedCovariance;
+    type Noise = FixedNoise;
+
+    fn noise(settings: &KalmanSettings, config: &PipelineConfig) -> FixedNoise {
+        let rate = u32::from(config.rate_hz).max(1);
+        let r = settings.r_measure_ndeg2.max(1);
+        // Both ratios are of n°² (Q_angle per second times Δt, over R).
+        let q_angle = Factor::ratio(settings.q_angle_ndeg2_per_s, r).times(Factor::ratio(1, rate));
+        let q_bias = Factor::ratio(settings.q_bias_ndps2_per_s, r)
+            .times(Factor::ratio(1, rate))
+            .times(Factor::ratio(1, rate * rate));
+        // m: 4^m · Q_bias ≈ Q_angle, within what 2⁻³⁰ resolves.
+        let mut bias_shift = 0u8;
+        let mut scaled_bias = q_bias;
+        while bias_shift < 15 && q_angle.mantissa != 0 && scaled_bias.shift >= q_angle.shift + 2 {
+            scaled_bias.shift -= 2;
+            bias_shift += 1;
+        }
+        let tenths = u32::from(settings.gate_tenths_sigma);
+        // g²R in 2⁻²⁸ rad², over 2¹⁶: shift + 16 − 28.
+        let gate = if tenths == 0 {
+            Factor::ZERO
+        } else {
+            let g_squared_r = radians_squared(r).times(Factor::ratio(tenths * tenths, 100));
+            Factor {
+                shift: g_squared_r.shift - 12,
+                ..g_squared_r
+            }
+        };
+        // LSB per (rad per 2^m samples): rate · LSB per 10 °/s · 18/π / 2^m.
+        let per_rad_s = Factor::ratio(u32::from(config.scale.gyro_lsb_per_ten_dps) * 18 * 113, 355)
+            .times(Factor::ratio(rate, 1));
+        FixedNoise {
+            q_angle: q30(q_angle),
+            q_bias: q30(scaled_bias),
+            bias_shift,
+            gate,
+            bias_factor: Factor {
+                shift: per_rad_s.shift + bias_shift as i8,
+                ..per_rad_s
+            },
+        }
+    }
+
+    fn initial(settled: bool) -> FixedCovariance {
+        FixedCovariance {
+            p00: if settled { 0 } else { (1 << 30) - 1 },
+            p01: 0,
+            p11: 0,
+            inverse: if settled { 1 << 15 } else { 1 << 14 },
+        }
+    }
+
+    #[inline(never)]
+    fn predict(p: &mut FixedCovariance, noise: &FixedNoise) {
+        let m = noise.bias_shift;
+        // F P Fᵀ with F = [[1, −2⁻ᵐ], [0, 1]]: P₀₀ + 2⁻²ᵐP₁₁ − 2·2⁻ᵐP₀₁ + Q.
+        let twice_p01 = shift_by(p.p01, 1 - m as i8);
+        p.p00 = p
+            .p00
+            .saturating_add(shr_round(p.p11, 2 * m))
+            .saturating_sub(twice_p01)
+            .saturating_add(noise.q_angle)
+            .max(0);
+        p.p01 = p.p01.saturating_sub(shr_round(p.p11, m));
+        p.p11 = p.p11.saturating_add(noise.q_bias).max(0);
+        // One Newton step of 1/S: inverse ← inverse·(2 − S·inverse).
+        let s = s_q14(p.p00);
+        let error = (1i32 << 29) - umul(s, p.inverse) as i32; // 2⁻²⁹
+        let step = mul_su(saturate_i16(error >> 14), p.inverse) >> 15;
+        p.inverse = (i32::from(p.inverse) + step).clamp(1 << 13, 1 << 15) as u16;
+    }
+
+    #[inline(never)]
+    fn update(p: &mut FixedCovariance, noise: &FixedNoise, y: [i16; 2]) -> ([i32; 2], [i32; 2]) {
+        let y_squared = mul(y[0], y[0]) as u32 + mul(y[1], y[1]) as u32; // 2⁻²⁸
+        let s = s_q14(p.p00);
+        // g²·R·S in 2⁻²⁸.
+        let threshold = if noise.gate.mantissa == 0 {
+            u32::MAX
+        } else if noise.gate.shift >= 2 {
+            // (A gate too narrow to resolve takes everything for motion.)
+            umul(noise.gate.mantissa, s)
+                .checked_shr((noise.gate.shift - 2) as u32)
+                .unwrap_or(0)
+        } else {
+            // g²R of 4 rad² or more: nothing is an outlier.
+            u32::MAX
+        };
+        // β = gσ/|y| in 2⁻¹⁵ beyond the gate, one within it.
+        let beta = if y_squared <= threshold {
+            1u16 << 15
+        } else {
+            let inverse_y = inverse_sqrt(y_squared);
+            let ratio = shr_round(
+                (umul(sqrt(threshold), inverse_y.mantissa) >> 1) as i32,
+                15 - inverse_y.shift,
+            );
+            ratio.clamp(1, 1 << 15) as u16
+        };
+        let k0 = mul_hi(p.p00, p.inverse); // 2⁻²⁹
+        let k1 = mul_hi(p.p01, p.inverse);
+        // β·y: a gated innovation pulls with gσ at most.
+        let scaled = |e: i16, factor: u16| saturate_i16(round_shift::<15>(mul_su(e, factor)));
+        let clipped = [scaled(y[0], beta), scaled(y[1], beta)];
+        // The bias learns β³ of an outlier.
+        let beta_squared = (umul(beta, beta) >> 15) as u16;
+        let weak = [
+            scaled(clipped[0], beta_squared),
+            scaled(clipped[1], beta_squared),
+        ];
+        let apply = |gain: i32, e: i16| mul_hi_signed(gain, e).saturating_mul(8);
+        let angle = [apply(k0, clipped[0]), apply(k0, clipped[1])];
+        let bias = [apply(k1, weak[0]), apply(k1, weak[1])];
+        // P ← (I − KH)P: P₀₀·R/S, P₀₁·R/S, P₁₁ − K₁P₀₁.
+        p.p11 = p.p11.saturating_sub(mul_q29(k1, p.p01)).max(0);
+        p.p00 = k0 << 1;
+        p.p01 = k1 << 1;
+        (angle, bias)
+    }
+
+    fn bias_factor(noise: &FixedNoise) -> &Factor {
+        &noise.bias_factor
+    }
+}
+
+/// P/R in `f32`, the bias in radians per sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FloatCovariance {
+    p00: f32,
+    p01: f32,
+    p11: f32,
+}
+
+/// The noise per sample in `f32`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FloatNoise {
+    q_angle: f32,
+    q_bias: f32,
+    /// g²·R, rad² (0: no gate).
+    gate: f32,
+    /// LSB per radian per sample.
+    bias_factor: f32,
+}
+
+impl Covariance for Float {
+    type Covariance = FloatCovariance;
+    type Noise = FloatNoise;
+
+    fn noise(settings: &KalmanSettings, config: &PipelineConfig) -> FloatNoise {
+        let rate = f32::from(config.rate_hz.max(1));
+        let r = settings.r_measure_ndeg2.max(1) as f32;
+        let g = f32::from(settings.gate_tenths_sigma) / 10.0;
+        let radians = core::f32::consts::PI / 180.0;
+        FloatNoise {
+            q_angle: settings.q_angle_ndeg2_per_s as f32 / r / rate,
+            q_bias: settings.q_bias_ndps2_per_s as f32 / r / (rate * rate * rate),
+            gate: g * g * r * 1e-9 * radians * radians,
+            bias_factor: rate * f32::from(config.scale.gyro_lsb_per_ten_dps) / 10.0 / radians,
+        }
+    }
+
+    fn initial(settled: bool) -> FloatCovariance {
+        FloatCovariance {
+            p00: if settled { 0.0 } else { 1.0 },
+            p01: 0.0,
+            p11: 0.0,
+        }
+    }
+
+    fn predict(p: &mut FloatCovariance, noise: &FloatNoise) {
+        p.p00 = (p.p00 + p.p11 - 2.0 * p.p01 + noise.q_angle).clamp(0.0, 2.0);
+        p.p01 -= p.p11;
+        p.p11 = (p.p11 + noise.q_bias).max(0.0);
+    }
+
+    fn update(p: &mut FloatCovariance, noise: &FloatNoise, y: [f32; 2]) -> ([f32; 2], [f32; 2]) {
+        let y_squared = y[0] * y[0] + y[1] * y[1];
+        let threshold = if noise.gate == 0.0 {
+            f32::INFINITY
+        } else {
+            noise.gate * (1.0 + p.p00)
+        };
+        let beta = if y_squared <= threshold {
+            1.0
+        } else {
+            libm::sqrtf(threshold / y_squared)
+        };
+        let inverse = 1.0 / (1.0 + p.p00);
+        let (k0, k1) = (p.p00 * inverse, p.p01 * inverse);
+        let clipped = y.map(|e| e * beta);
+        let weak = clipped.map(|e| e * beta * beta);
+        p.p11 = (p.p11 - k1 * p.p01).max(0.0);
+        p.p00 = k0;
+        p.p01 = k1;
+        (clipped.map(|e| k0 * e), weak.map(|e| k1 * e))
+    }
+
+    fn bias_factor(noise: &FloatNoise) -> &f32 {
+        &noise.bias_factor
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::EstimatorKind;
+
+    fn settle<N: Covariance>(noise: &N::Noise, samples: usize) -> N::Covariance {
+        let mut p = N::initial(false);
+        for _ in 0..samples {
+            N::predict(&mut p, noise);
+            N::update(&mut p, noise, N::Tilt::default());
+        }
+        p
+    }
+
+    #[test]
+    fn fixed_and_float_covariances_settle_alike() {
+        let config = PipelineConfig {
+            estimator: EstimatorKind::Kalman,
+            ..PipelineConfig::default()
+        };
+        let settings = KalmanSettings::THESIS;
+        let fixed_noise = Fixed::noise(&settings, &config);
+        let float_noise = Float::noise(&settings, &config);
+        let fixed = settle::<Fixed>(&fixed_noise, 4000);
+        let float = settle::<Float>(&float_noise, 4000);
+        let p00 = fixed.p00 as f32 / (1u32 << 30) as f32;
+        assert!((p00 / float.p00 - 1.0).abs() < 0.01, "{p00} {}", float.p00);
+        let scale = (1u64 << (30 + fixed_noise.bias_shift)) as f32;
+        let p01 = fixed.p01 as f32 / scale;
+        assert!((p01 / float.p01 - 1.0).abs() < 0.02, "{p01} {}", float.p01);
+        let inverse = f32::from(fixed.inverse) / 32768.0;
+        assert!((inverse * (1.0 + p00) - 1.0).abs() < 1e-3);
+    }
+}

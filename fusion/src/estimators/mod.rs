@@ -1,0 +1,120 @@
+//! The orientation estimators (thesis 3.1, Table 3.1). Each is a
+//! correction of the gyroscope's rotation from the accelerometer's tilt
+//! error (see [`crate::attitude`]): none for gyro integration, a share of
+//! the error for the complementary filters, the Kalman gain for the Kalman
+//! filter; the second-order filter and the Kalman filter also learn the
+//! gyroscope's residual bias. The accelerometer-only estimator reports the
+//! tilt of the latest reading (computed when the orientation is asked for)
+//! and integrates the gyroscope only to carry translation's frame.
+
+pub mod complementary;
+pub mod kalman;
+
+use crate::attitude::Innovation;
+use crate::config::{EstimatorKind, PipelineConfig};
+use complementary::{FirstOrder, SecondOrder, SecondOrderGains};
+use kalman::{Covariance, Kalman};
+
+/// Every estimator's constants, derived from the configuration.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Gains<N: Covariance> {
+    first_order: FirstOrder<N>,
+    second_order: SecondOrderGains<N>,
+    limit: Option<N::Limit>,
+    kalman: N::Noise,
+}
+
+impl<N: Covariance> Gains<N> {
+    /// The gains of `config`.
+    pub fn new(config: &PipelineConfig) -> Self {
+        let settings = &config.estimators;
+        Self {
+            first_order: FirstOrder::new(settings, config.rate_hz),
+            second_order: SecondOrderGains::new(settings, config.rate_hz, config.scale),
+            limit: (settings.accel_limit_mdeg > 0).then(|| N::limit(settings.accel_limit_mdeg)),
+            kalman: N::noise(&settings.kalman, config),
+        }
+    }
+}
+
+/// One estimator of any kind with its state (no heap, no `dyn`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Estimator<N: Covariance> {
+    /// See [`EstimatorKind::GyroIntegration`].
+    GyroIntegration,
+    /// See [`EstimatorKind::Accelerometer`].
+    Accelerometer,
+    /// See [`EstimatorKind::Complementary1`].
+    Complementary1,
+    /// See [`EstimatorKind::Complementary2`].
+    Complementary2(SecondOrder<N>),
+    /// See [`EstimatorKind::Kalman`].
+    Kalman(Kalman<N>),
+}
+
+impl<N: Covariance> Estimator<N> {
+    /// A fresh estimator of `kind`, starting from an orientation that is
+    /// `settled` or taken from one reading (it matters to the Kalman
+    /// filter's covariance).
+    pub fn new(kind: EstimatorKind, settled: bool) -> Self {
+        match kind {
+            EstimatorKind::GyroIntegration => Self::GyroIntegration,
+            EstimatorKind::Accelerometer => Self::Accelerometer,
+            EstimatorKind::Complementary1 => Self::Complementary1,
+            EstimatorKind::Complementary2 => Self::Complementary2(SecondOrder::default()),
+            EstimatorKind::Kalman => Self::Kalman(Kalman::new(settled)),
+        }
+    }
+
+    /// Which kind this is.
+    pub fn kind(&self) -> EstimatorKind {
+        match self {
+            Self::GyroIntegration => EstimatorKind::GyroIntegration,
+            Self::Accelerometer => EstimatorKind::Accelerometer,
+            Self::Complementary1 => EstimatorKind::Complementary1,
+            Self::Complementary2(_) => EstimatorKind::Complementary2,
+            Self::Kalman(_) => EstimatorKind::Kalman,
+        }
+    }
+
+    /// Whether it uses the accelerometer's tilt error.
+    pub fn needs_innovation(&self) -> bool {
+        !matches!(self, Self::GyroIntegration | Self::Accelerometer)
+    }
+
+    /// The innovation limit it wants the tilt error limited to: the
+    /// complementary filters' (the Kalman filter gates by its own measure).
+    pub fn limit<'a>(&self, gains: &'a Gains<N>) -> Option<&'a N::Limit> {
+        match self {
+            Self::Complementary1 | Self::Complementary2(_) => gains.limit.as_ref(),
+            _ => None,
+        }
+    }
+
+    /// One sample: the correction of the orientation (a world rotation),
+    /// if it makes one, with the learned gyroscope `bias` updated.
+    pub fn update(
+        &mut self,
+        gains: &Gains<N>,
+        frame: &N::Frame,
+        innovation: Option<&Innovation<N>>,
+        bias: &mut N::Rate,
+    ) -> Option<N::Correction> {
+        match (self, innovation) {
+            (Self::Complementary1, Some(innovation)) => {
+                Some(gains.first_order.correction(innovation))
+            }
+            (Self::Complementary2(filter), Some(innovation)) => Some(filter.update(
+                &gains.second_order,
+                gains.limit.as_ref(),
+                frame,
+                innovation,
+                bias,
+            )),
+            (Self::Kalman(filter), innovation) => {
+                filter.update(&gains.kalman, frame, innovation, bias)
+            }
+            _ => None,
+        }
+    }
+}

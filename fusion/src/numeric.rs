@@ -1,0 +1,191 @@
+//! The two arithmetics every algorithm runs in, and the words the
+//! algorithms are written in.
+//!
+//! Each algorithm of the crate is written once, generic over [`Numeric`]:
+//! a vocabulary of typed quantities (a tilt error, a small rotation, a
+//! body rate, a gain, …) and the few operations on them that the
+//! algorithms need. Two types speak it:
+//!
+//! - [`Fixed`], integers shaped by the ATmega328P's 8-bit core: readings
+//!   stay in LSB, unit vectors and rotation matrices are 16-bit, each
+//!   product is sized to its factors (16 × 16 → 32 bits wherever one
+//!   factor is a reading, a gain or a unit vector; see [`crate::fixed`]),
+//!   constants are derived once from the configuration, gains are applied
+//!   with a product and byte moves, and small per-sample steps keep their
+//!   rounding error for the next sample so that nothing is lost however
+//!   slow the motion. Its results are the same bits on the chip and on any
+//!   host.
+//! - [`Float`], `f32` following the same equations: the reference the
+//!   fixed point is checked against, and the arithmetic for
+//!   microcontrollers with an FPU.
+//!
+//! The operations on orientations live in [`crate::attitude`], those of
+//! translation in [`crate::translation`], the Kalman filter's covariance
+//! in [`crate::estimators::kalman`]: each trait beside the algorithm that
+//! uses it, with both implementations side by side. Every operation that
+//! changes a quantity takes it by `&mut`: on the AVR a quantity returned
+//! by value is copied with a `memcpy` call.
+
+use crate::fixed::gain::{Factor, Gain};
+use core::fmt::Debug;
+
+/// Fixed point for the 8-bit core (see the module docs).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Fixed;
+
+/// `f32` arithmetic (see the module docs).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Float;
+
+/// The quantities of the pipeline and the operations between them that do
+/// not concern one algorithm only.
+pub trait Numeric: Copy + Debug + Default + PartialEq + 'static {
+    /// A constant factor between 0 and 1 (a filter's share of a sample),
+    /// derived when the configuration changes.
+    type Gain: Copy + Debug + PartialEq;
+    /// A constant factor of any size (from radians to 2⁻⁸ LSB, say).
+    type Factor: Copy + Debug + PartialEq;
+    /// A tilt error as the accelerometer measures it: the rotation about
+    /// the world's horizontal x and y axes that would bring the estimated
+    /// up onto the measured one, as `sin(angle) · axis` (radians for small
+    /// angles). Fixed: `[i16; 2]` in 2⁻¹⁴.
+    type Tilt: Copy + Debug + Default + PartialEq;
+    /// A small rotation about the world's horizontal axes, radians: a
+    /// correction applied to the orientation, an averaged disagreement.
+    /// Fixed: `[i32; 2]` in 2⁻³⁰, kept within ±1 rad.
+    type Correction: Copy + Debug + Default + PartialEq;
+    /// An angular rate in body axes, gyroscope LSB: a learned bias.
+    /// Fixed: `[i32; 3]` in 2⁻¹⁶ LSB, fine enough for the small steps a
+    /// filter learns it by, kept within ±2³⁰ (half a reading's range).
+    type Rate: Copy + Debug + Default + PartialEq;
+
+    /// The gain `numerator / denominator` (at most one).
+    fn gain(numerator: u32, denominator: u32) -> Self::Gain;
+    /// The gain 2⁻ᵏ.
+    fn half_power(k: u8) -> Self::Gain;
+    /// The factor `numerator / denominator`.
+    fn factor(numerator: u32, denominator: u32) -> Self::Factor;
+    /// `a · b`.
+    fn factor_times(a: Self::Factor, b: Self::Factor) -> Self::Factor;
+    /// The correction `tilt · gain`.
+    fn correction_of(tilt: &Self::Tilt, gain: Self::Gain) -> Self::Correction;
+    /// `value += change`.
+    fn add_correction(value: &mut Self::Correction, change: &Self::Correction);
+    /// Whether `value` is no rotation at all.
+    fn is_zero(value: &Self::Correction) -> bool;
+    /// `value += (target − value) · gain`: one step of a low-pass toward a
+    /// tilt.
+    fn correction_toward(value: &mut Self::Correction, target: &Self::Tilt, gain: Self::Gain);
+    /// `value −= value · gain`: one step of a decay to zero.
+    fn decay(value: &mut Self::Correction, gain: Self::Gain);
+    /// `value += change`.
+    fn add_rate(value: &mut Self::Rate, change: &Self::Rate);
+}
+
+/// Limits of the fixed-point corrections (±1 rad in 2⁻³⁰) and rates
+/// (±16 384 LSB in 2⁻¹⁶): the sum of two stays in the `i32` range.
+const CORRECTION_LIMIT: i32 = (1 << 30) - 1;
+const RATE_LIMIT: i32 = (1 << 30) - 1;
+
+impl Numeric for Fixed {
+    type Gain = Gain;
+    type Factor = Factor;
+    type Tilt = [i16; 2];
+    type Correction = [i32; 2];
+    type Rate = [i32; 3];
+
+    fn gain(numerator: u32, denominator: u32) -> Gain {
+        Gain::ratio(numerator, denominator)
+    }
+    fn half_power(k: u8) -> Gain {
+        Gain::half_power(k)
+    }
+    fn factor(numerator: u32, denominator: u32) -> Factor {
+        Factor::ratio(numerator, denominator)
+    }
+    fn factor_times(a: Factor, b: Factor) -> Factor {
+        a.times(b)
+    }
+    fn correction_of(tilt: &[i16; 2], gain: Gain) -> [i32; 2] {
+        [gain.of_tilt(tilt[0]), gain.of_tilt(tilt[1])]
+    }
+    fn add_correction(value: &mut [i32; 2], change: &[i32; 2]) {
+        for i in 0..2 {
+            value[i] = (value[i] + change[i].clamp(-CORRECTION_LIMIT, CORRECTION_LIMIT))
+                .clamp(-CORRECTION_LIMIT, CORRECTION_LIMIT);
+        }
+    }
+    fn is_zero(value: &[i32; 2]) -> bool {
+        value[0] == 0 && value[1] == 0
+    }
+    fn correction_toward(value: &mut [i32; 2], target: &[i16; 2], gain: Gain) {
+        for i in 0..2 {
+            // Both within ±2³⁰ (a sine, below one): the difference fits,
+            // and a step of it too.
+            let target = i32::from(target[i]).clamp(-(1 << 14) + 1, (1 << 14) - 1) << 16;
+            value[i] += gain.of(target - value[i]);
+        }
+    }
+    fn decay(value: &mut [i32; 2], gain: Gain) {
+        for c in value {
+            *c -= gain.of(*c);
+        }
+    }
+    fn add_rate(value: &mut [i32; 3], change: &[i32; 3]) {
+        for i in 0..3 {
+            value[i] = (value[i] + change[i].clamp(-RATE_LIMIT, RATE_LIMIT))
+                .clamp(-RATE_LIMIT, RATE_LIMIT);
+        }
+    }
+}
+
+impl Numeric for Float {
+    type Gain = f32;
+    type Factor = f32;
+    type Tilt = [f32; 2];
+    type Correction = [f32; 2];
+    type Rate = [f32; 3];
+
+    fn gain(numerator: u32, denominator: u32) -> f32 {
+        Self::factor(numerator, denominator).min(1.0)
+    }
+    fn half_power(k: u8) -> f32 {
+        libm::exp2f(-f32::from(k))
+    }
+    fn factor(numerator: u32, denominator: u32) -> f32 {
+        if denominator == 0 {
+            0.0
+        } else {
+            numerator as f32 / denominator as f32
+        }
+    }
+    fn factor_times(a: f32, b: f32) -> f32 {
+        a * b
+    }
+    fn correction_of(tilt: &[f32; 2], gain: f32) -> [f32; 2] {
+        [tilt[0] * gain, tilt[1] * gain]
+    }
+    fn add_correction(value: &mut [f32; 2], change: &[f32; 2]) {
+        for i in 0..2 {
+            value[i] = (value[i] + change[i]).clamp(-1.0, 1.0);
+        }
+    }
+    fn is_zero(value: &[f32; 2]) -> bool {
+        value[0] == 0.0 && value[1] == 0.0
+    }
+    fn correction_toward(value: &mut [f32; 2], target: &[f32; 2], gain: f32) {
+        for i in 0..2 {
+            value[i] += (target[i] - value[i]) * gain;
+        }
+    }
+    fn decay(value: &mut [f32; 2], gain: f32) {
+        for c in value {
+            *c -= *c * gain;
+        }
+    }
+    fn add_rate(value: &mut [f32; 3], change: &[f32; 3]) {
+        for i in 0..3 {
+            value[i] += change[i];
+        }
+    }
+}
