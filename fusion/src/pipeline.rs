@@ -143,7 +143,7 @@ impl<N: Fusion> Fusing<N> {
     ) {
         let frame = N::frame(&self.orientation, &mut self.carry);
         let step = N::gyro_step(gyro_q8, &self.learned_bias, dt_us, &constants.step_factor);
-        let world = N::to_world(&frame, &step, accel);
+        let mut world = N::to_world(&frame, &step, accel);
         let innovation = if self.estimator.needs_innovation() {
             N::innovation(&world, accel, self.estimator.limit(&constants.gains))
         } else {
@@ -165,7 +165,7 @@ impl<N: Fusion> Fusing<N> {
         let translation = &constants.translation;
         self.translation.update(
             translation,
-            &world,
+            &mut world,
             correction.as_ref(),
             dt_us,
             zero_velocity_rule,

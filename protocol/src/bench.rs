@@ -226,7 +226,7 @@ pub fn decode_sample(body: &[u8; SAMPLE_LEN - 1]) -> (u32, [u8; RawSample::BURST
 /// host's, which runs the portable code. Some calls take literal zeros, so
 /// that a compiler that hands a constant zero to the assembly in r1 (the
 /// register `mul` overwrites) is caught.
-pub fn arithmetic_digest(count: u16) -> [u32; 8] {
+pub fn arithmetic_digest(count: u16) -> [u32; 9] {
     // The ends of the ranges and the powers of two where a carry or a
     // correction changes, every pair of them.
     const EDGES: [i32; 16] = [
@@ -254,8 +254,9 @@ pub fn arithmetic_digest(count: u16) -> [u32; 8] {
         state ^= state << 5;
         state
     };
-    let mut digest = [0u32; 8];
+    let mut digest = [0u32; 9];
     let mut carry = 0i16;
+    let mut frame_carry = <Fixed as Attitude>::Carry::default();
     for i in 0..count {
         let (x, y) = (random(), random());
         let pair = usize::from(i);
@@ -285,12 +286,25 @@ pub fn arithmetic_digest(count: u16) -> [u32; 8] {
                 | i32::from(factor.shift)
                     ^ factor.times(Factor::ratio(b as u32, 7)).mantissa as i32,
             tilt[0] ^ tilt[1] ^ tilt[2] ^ tilt[3] ^ euler.roll ^ euler.pitch ^ euler.yaw,
+            attitude_word(x, y, a, b, &mut frame_carry),
         ];
         for (sum, word) in digest.iter_mut().zip(words) {
             *sum = sum.wrapping_mul(31).wrapping_add(word as u32);
         }
     }
     digest
+}
+
+/// The attitude kernels on one input: a quaternion of norm up to about
+/// 1.4, the frame of it, a step below the step limit and a reading of any
+/// size, turned into the world.
+fn attitude_word(x: u32, y: u32, a: i32, b: i32, carry: &mut <Fixed as Attitude>::Carry) -> i32 {
+    let q = [a >> 2, b >> 2, (x as i32) >> 2, (y as i32) >> 2];
+    let frame = Fixed::frame(&q, carry);
+    let step = [a >> 4, (x as i32) >> 4, b >> 4];
+    let accel = [(x >> 16) as i16, y as i16, (a >> 8) as i16];
+    let world = Fixed::to_world(&frame, &step, &accel);
+    world[0] ^ world[1].rotate_left(11) ^ world[2].rotate_left(22)
 }
 
 #[cfg(test)]

@@ -9,12 +9,16 @@
 //!   once from ratios of whole numbers.
 //! - [`root`]: square roots and inverse square roots without a division.
 //! - [`angle`]: angles as binary fractions of a turn; atan2, millidegrees.
+//! - `asm` (AVR only): the instruction sequences the assembly kernels of
+//!   the algorithms are built from.
 //!
 //! The formats the pipeline keeps its quantities in are listed with the
 //! quantities, in [`crate::numeric`], [`crate::attitude`],
 //! [`crate::translation`] and [`crate::estimators::kalman`].
 
 pub mod angle;
+#[cfg(target_arch = "avr")]
+pub(crate) mod asm;
 pub mod gain;
 pub mod product;
 pub mod root;

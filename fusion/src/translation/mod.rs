@@ -24,7 +24,7 @@
 use crate::attitude::Attitude;
 use crate::config::PipelineConfig;
 use crate::direction::Direction;
-use crate::fixed::product::{mul, mul_hi, mul_hi_signed, round_shift, saturate_i16};
+use crate::fixed::product::{mul_hi_signed, round_shift, saturate_i16};
 use crate::numeric::{Fixed, Float};
 use core::fmt::Debug;
 
@@ -49,19 +49,24 @@ pub trait Motion: Attitude {
     fn turn_back(world: &mut Self::World, offset: &Self::Correction);
     /// `value += (target − value) · gain`.
     fn low_pass(value: &mut Self::World, target: &Self::World, gain: Self::Gain);
-    /// `accel −= gravity`.
-    fn remove(accel: &mut Self::World, gravity: &Self::World);
-    /// Whether `linear`'s magnitude is at most `threshold`.
-    fn at_most(linear: &Self::World, threshold: &Self::Threshold) -> bool;
-    /// `velocity += linear · dt`, for an accelerometer of `accel_lsb_per_g`.
-    fn accelerate(
+    /// `accel −= gravity`, the linear acceleration; whether its magnitude
+    /// is at most `threshold`.
+    fn separate(
+        accel: &mut Self::World,
+        gravity: &Self::World,
+        threshold: &Self::Threshold,
+    ) -> bool;
+    /// `velocity += linear · dt` (for an accelerometer of
+    /// `accel_lsb_per_g`), or zero when `stop`, then `displacement +=
+    /// velocity · dt`.
+    fn integrate(
         velocity: &mut Self::Velocity,
+        displacement: &mut Self::Displacement,
         linear: &Self::World,
         dt_us: u16,
         accel_lsb_per_g: u16,
+        stop: bool,
     );
-    /// `displacement += velocity · dt`.
-    fn advance(displacement: &mut Self::Displacement, velocity: &Self::Velocity, dt_us: u16);
     /// The dominant axis of `velocity` with its sign (ties go to x, then
     /// y); `None` for no velocity at all.
     fn dominant(velocity: &Self::Velocity) -> Option<Direction>;
@@ -151,18 +156,18 @@ impl<N: Motion> Translation<N> {
     pub fn update(
         &mut self,
         gains: &TranslationGains<N>,
-        world: &N::World,
+        world: &mut N::World,
         correction: Option<&N::Correction>,
         dt_us: u16,
         zero_velocity_rule: bool,
     ) {
-        let mut accel = *world;
+        let accel = world;
         if let Some(correction) = correction {
             N::add_correction(&mut self.offset, correction);
         }
         let offset = !N::is_zero(&self.offset);
         if offset {
-            N::turn_back(&mut accel, &self.offset);
+            N::turn_back(accel, &self.offset);
         }
         let moving = !self.is_at_rest(gains);
         self.moving_us = if moving {
@@ -171,39 +176,40 @@ impl<N: Motion> Translation<N> {
             0
         };
         let hold = moving && self.moving_us < gains.hold_us;
-        match &mut self.gravity {
-            None => self.gravity = Some(accel),
-            Some(_) if hold => {}
+        let gravity = match &mut self.gravity {
+            None => self.gravity.insert(*accel),
+            Some(gravity) if hold => gravity,
             Some(gravity) => {
-                // The n-th update weighs 1/(n + 1), in powers of two.
-                self.readings = self.readings.saturating_add(1);
-                let shift = 15 - self.readings.saturating_add(1).leading_zeros() as u8;
-                let gain = if shift < gains.warm_up_shift {
-                    N::half_power(shift)
+                // The n-th update weighs 1/(n + 1), in powers of two, until
+                // that is below the low-pass's own weight (or 2¹⁶ readings).
+                let gain = if u32::from(self.readings) + 2 < 1 << gains.warm_up_shift.min(16) {
+                    self.readings += 1;
+                    N::half_power(15 - (self.readings + 1).leading_zeros() as u8)
                 } else {
                     gains.gravity
                 };
                 if offset {
                     N::decay(&mut self.offset, gain);
                 }
-                N::low_pass(gravity, &accel, gain);
+                N::low_pass(gravity, accel, gain);
+                gravity
             }
-        }
-        if let Some(gravity) = &self.gravity {
-            N::remove(&mut accel, gravity);
-        }
-        self.below_threshold = N::at_most(&accel, &gains.rest_threshold);
+        };
+        self.below_threshold = N::separate(accel, gravity, &gains.rest_threshold);
         if !self.below_threshold {
             self.still_us = 0;
         } else if self.still_us < gains.rest_hold_us {
             self.still_us = self.still_us.saturating_add(u32::from(dt_us));
         }
-        if zero_velocity_rule && self.is_at_rest(gains) {
-            self.velocity = N::Velocity::default();
-        } else {
-            N::accelerate(&mut self.velocity, &accel, dt_us, gains.lsb_per_g);
-        }
-        N::advance(&mut self.displacement, &self.velocity, dt_us);
+        let stop = zero_velocity_rule && self.is_at_rest(gains);
+        N::integrate(
+            &mut self.velocity,
+            &mut self.displacement,
+            accel,
+            dt_us,
+            gains.lsb_per_g,
+            stop,
+        );
     }
 
     /// Whether the acceleration has stayed under the rest threshold for the
@@ -265,37 +271,51 @@ impl Motion for Fixed {
         }
     }
 
-    fn remove(accel: &mut [i32; 3], gravity: &[i32; 3]) {
-        for i in 0..3 {
-            accel[i] -= gravity[i];
+    fn separate(accel: &mut [i32; 3], gravity: &[i32; 3], threshold: &u32) -> bool {
+        #[cfg(target_arch = "avr")]
+        {
+            avr::separate(accel, gravity, *threshold)
+        }
+        #[cfg(not(target_arch = "avr"))]
+        {
+            // The magnitude in 2⁻⁴ LSB (beyond ±2048 LSB an axis saturates,
+            // which still compares right); each square is below 2³⁰, their
+            // sum below 2³².
+            let mut sum = 0u32;
+            for i in 0..3 {
+                accel[i] = accel[i].wrapping_sub(gravity[i]);
+                let sixteenths = saturate_i16(round_shift::<10>(accel[i]));
+                sum += crate::fixed::product::mul(sixteenths, sixteenths) as u32;
+            }
+            sum <= *threshold
         }
     }
 
-    #[inline(never)]
-    fn at_most(linear: &[i32; 3], threshold: &u32) -> bool {
-        // In 2⁻⁴ LSB (beyond ±2048 LSB an axis saturates, which still
-        // compares right); each square is below 2³⁰, their sum below 2³².
-        let square = |c: i32| {
-            let sixteenths = saturate_i16(round_shift::<10>(c));
-            mul(sixteenths, sixteenths) as u32
-        };
-        square(linear[0]) + square(linear[1]) + square(linear[2]) <= *threshold
-    }
-
-    #[inline(never)]
-    fn accelerate(velocity: &mut [i32; 3], linear: &[i32; 3], dt_us: u16, _accel_lsb_per_g: u16) {
-        // (LSB in 2⁻¹⁴) · µs / 2¹⁶ is LSB·µs/4, and 2⁻⁸ of that is the unit.
-        for i in 0..3 {
-            velocity[i] = velocity[i].saturating_add(round_shift::<8>(mul_hi(linear[i], dt_us)));
-        }
-    }
-
-    #[inline(never)]
-    fn advance(displacement: &mut [i32; 3], velocity: &[i32; 3], dt_us: u16) {
-        // velocity · µs / 2¹⁶ / 2⁴: velocity units times 2²⁰ µs.
-        for i in 0..3 {
-            displacement[i] =
-                displacement[i].saturating_add(round_shift::<4>(mul_hi(velocity[i], dt_us)));
+    fn integrate(
+        velocity: &mut [i32; 3],
+        displacement: &mut [i32; 3],
+        linear: &[i32; 3],
+        dt_us: u16,
+        _accel_lsb_per_g: u16,
+        stop: bool,
+    ) {
+        #[cfg(target_arch = "avr")]
+        avr::integrate(velocity, displacement, linear, dt_us, stop);
+        #[cfg(not(target_arch = "avr"))]
+        {
+            // (LSB in 2⁻¹⁴) · µs / 2²⁴ is the velocity unit, 2¹⁰ LSB·µs;
+            // velocity · µs / 2²⁰, the displacement's.
+            let step = |value: i32, shift: u32| {
+                ((i64::from(value) * i64::from(dt_us) + (1 << (shift - 1))) >> shift) as i32
+            };
+            for i in 0..3 {
+                velocity[i] = if stop {
+                    0
+                } else {
+                    velocity[i].saturating_add(step(linear[i], 24))
+                };
+                displacement[i] = displacement[i].saturating_add(step(velocity[i], 20));
+            }
         }
     }
 
@@ -342,27 +362,30 @@ impl Motion for Float {
         }
     }
 
-    fn remove(accel: &mut [f32; 3], gravity: &[f32; 3]) {
+    fn separate(accel: &mut [f32; 3], gravity: &[f32; 3], threshold: &f32) -> bool {
         for i in 0..3 {
             accel[i] -= gravity[i];
         }
+        accel.iter().map(|c| c * c).sum::<f32>() <= *threshold
     }
 
-    fn at_most(linear: &[f32; 3], threshold: &f32) -> bool {
-        linear.iter().map(|c| c * c).sum::<f32>() <= *threshold
-    }
-
-    fn accelerate(velocity: &mut [f32; 3], linear: &[f32; 3], dt_us: u16, accel_lsb_per_g: u16) {
-        let factor =
-            STANDARD_GRAVITY_MPS2 / f32::from(accel_lsb_per_g.max(1)) * 1e-6 * f32::from(dt_us);
+    fn integrate(
+        velocity: &mut [f32; 3],
+        displacement: &mut [f32; 3],
+        linear: &[f32; 3],
+        dt_us: u16,
+        accel_lsb_per_g: u16,
+        stop: bool,
+    ) {
+        let dt_s = f32::from(dt_us) * 1e-6;
+        let factor = STANDARD_GRAVITY_MPS2 / f32::from(accel_lsb_per_g.max(1)) * dt_s;
         for i in 0..3 {
-            velocity[i] += linear[i] * factor;
-        }
-    }
-
-    fn advance(displacement: &mut [f32; 3], velocity: &[f32; 3], dt_us: u16) {
-        for i in 0..3 {
-            displacement[i] += velocity[i] * f32::from(dt_us) * 1e-6;
+            velocity[i] = if stop {
+                0.0
+            } else {
+                velocity[i] + linear[i] * factor
+            };
+            displacement[i] += velocity[i] * dt_s;
         }
     }
 
@@ -379,6 +402,9 @@ impl Motion for Float {
         *displacement
     }
 }
+
+#[cfg(target_arch = "avr")]
+mod avr;
 
 #[cfg(test)]
 mod tests {
@@ -398,7 +424,7 @@ mod tests {
         steps: usize,
     ) {
         for _ in 0..steps {
-            t.update(gains, &world, None, 10_000, true);
+            t.update(gains, &mut world.clone(), None, 10_000, true);
         }
     }
 

@@ -146,8 +146,10 @@ pub trait Attitude: Numeric {
 /// would lose its norm and its angle; a faster turn is taken as this.
 const STEP_LIMIT: i32 = 1 << 28;
 
-/// A fixed-point orientation prepared for a sample.
+/// A fixed-point orientation prepared for a sample (laid out for the AVR
+/// kernels: the quaternion at byte 0, the matrix at 8, the norm at 26).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(C)]
 pub struct FixedFrame {
     /// The quaternion in 2⁻¹⁴, for 16-bit products.
     q: [i16; 4],
@@ -278,25 +280,42 @@ impl Attitude for Fixed {
 
     #[inline(never)]
     fn frame(q: &[i32; 4], carry: &mut FixedCarry) -> FixedFrame {
-        let mut copy = [0i16; 4];
-        for i in 0..4 {
-            copy[i] = round_carrying::<16>(q[i], &mut carry.quaternion[i]);
+        #[cfg(target_arch = "avr")]
+        #[allow(unsafe_code)]
+        {
+            let mut frame = core::mem::MaybeUninit::<FixedFrame>::uninit();
+            avr::frame(q, &mut carry.quaternion, frame.as_mut_ptr());
+            // SAFETY: the kernel writes every field.
+            unsafe { frame.assume_init() }
         }
-        let [w, x, y, z] = copy;
-        let (ww, xx, yy, zz) = (mul(w, w), mul(x, x), mul(y, y), mul(z, z));
-        let (wx, wy, wz) = (mul(w, x), mul(w, y), mul(w, z));
-        let (xy, xz, yz) = (mul(x, y), mul(x, z), mul(y, z));
-        let one = 1 << 28;
-        let twice = |v: i32| q28_to_q14(v << 1);
-        let diagonal = |a: i32, b: i32| q28_to_q14(one - ((a + b) << 1));
-        FixedFrame {
-            q: [w, x, y, z],
-            r: [
-                [diagonal(yy, zz), twice(xy - wz), twice(xz + wy)],
-                [twice(xy + wz), diagonal(xx, zz), twice(yz - wx)],
-                [twice(xz - wy), twice(yz + wx), diagonal(xx, yy)],
-            ],
-            norm_error: one - (ww + xx + yy + zz),
+        #[cfg(not(target_arch = "avr"))]
+        {
+            // The copy: q + carry rounded to its top 16 bits, the rest
+            // carried (|q| < 2, so nothing wraps).
+            let mut copy = [0i16; 4];
+            for i in 0..4 {
+                let t = q[i]
+                    .wrapping_add(i32::from(carry.quaternion[i]))
+                    .wrapping_add(1 << 15);
+                carry.quaternion[i] = (t as u16 ^ 0x8000) as i16;
+                copy[i] = (t >> 16) as i16;
+            }
+            let [w, x, y, z] = copy;
+            let (xx, yy, zz) = (mul(x, x), mul(y, y), mul(z, z));
+            let (wx, wy, wz) = (mul(w, x), mul(w, y), mul(w, z));
+            let (xy, xz, yz) = (mul(x, y), mul(x, z), mul(y, z));
+            // A sum of two products in 2⁻²⁸, doubled, in 2⁻¹⁴: (8v + 2¹⁵) / 2¹⁶.
+            let twice = |v: i32| (v.wrapping_shl(3).wrapping_add(1 << 15) >> 16) as i16;
+            let diagonal = |squares: i32| (1i16 << 14).wrapping_sub(twice(squares));
+            FixedFrame {
+                q: copy,
+                r: [
+                    [diagonal(yy + zz), twice(xy - wz), twice(xz + wy)],
+                    [twice(xy + wz), diagonal(xx + zz), twice(yz - wx)],
+                    [twice(xz - wy), twice(yz + wx), diagonal(xx + yy)],
+                ],
+                norm_error: (1 << 28) - (mul(w, w) + xx + yy + zz),
+            }
         }
     }
 
@@ -320,17 +339,29 @@ impl Attitude for Fixed {
 
     #[inline(never)]
     fn to_world(frame: &FixedFrame, step: &[i32; 3], accel: &[i16; 3]) -> [i32; 3] {
-        // 2h × a: the half-angle in 2⁻¹⁵ rad times a reading, in 2⁻¹⁴ LSB.
-        let h = step.map(|s| saturate_i16(round_shift::<15>(s)));
-        let [ax, ay, az] = *accel;
-        let turned = [
-            mul(h[1], az) - mul(h[2], ay),
-            mul(h[2], ax) - mul(h[0], az),
-            mul(h[0], ay) - mul(h[1], ax),
-        ];
-        let a = [0, 1, 2].map(|i| saturate_i16(i32::from(accel[i]) + round_shift::<14>(turned[i])));
-        let row = |r: &[i16; 3]| mul(r[0], a[0]) + mul(r[1], a[1]) + mul(r[2], a[2]);
-        [row(&frame.r[0]), row(&frame.r[1]), row(&frame.r[2])]
+        #[cfg(target_arch = "avr")]
+        #[allow(unsafe_code)]
+        {
+            let mut world = core::mem::MaybeUninit::<[i32; 3]>::uninit();
+            avr::to_world(frame, step, accel, world.as_mut_ptr());
+            // SAFETY: the kernel writes all of it.
+            unsafe { world.assume_init() }
+        }
+        #[cfg(not(target_arch = "avr"))]
+        {
+            // 2h × a: the half-angle in 2⁻¹⁵ rad (below 2¹³: a step is at
+            // most STEP_LIMIT) times a reading, in 2⁻¹⁴ LSB.
+            let h = step.map(|s| round_shift::<15>(s) as i16);
+            let [ax, ay, az] = *accel;
+            let turned = [
+                mul(h[1], az) - mul(h[2], ay),
+                mul(h[2], ax) - mul(h[0], az),
+                mul(h[0], ay) - mul(h[1], ax),
+            ];
+            let a = [0, 1, 2].map(|i| accel[i].saturating_add(round_shift::<14>(turned[i]) as i16));
+            let row = |r: &[i16; 3]| mul(r[0], a[0]) + mul(r[1], a[1]) + mul(r[2], a[2]);
+            [row(&frame.r[0]), row(&frame.r[1]), row(&frame.r[2])]
+        }
     }
 
     #[inline(never)]
@@ -420,9 +451,10 @@ impl Attitude for Fixed {
                     .clamp(-STEP_LIMIT, STEP_LIMIT);
             }
         }
-        // |h|² in 2⁻³² from the half-angle in 2⁻¹⁶ rad.
+        // |h|² in 2⁻³² from the half-angle in 2⁻¹⁶ rad (below 2¹⁴: a step
+        // is at most STEP_LIMIT).
         let h_squared = step.iter().fold(0u32, |sum, &s| {
-            let c = saturate_i16(round_shift::<14>(s));
+            let c = round_shift::<14>(s) as i16;
             sum + mul(c, c) as u32
         });
         if h_squared > 1 << 16 {
@@ -433,20 +465,25 @@ impl Attitude for Fixed {
                 *s -= round_shift::<4>(mul_hi(*s, sixth));
             }
         }
-        // The half-angle in 2⁻¹⁶ rad: a Q14 component times it is in 2⁻³⁰.
-        let mut h = [0i16; 3];
+        // p = (½(1 − |q|² − |h|²), h) in 2⁻¹⁶ rad: q ⊗ p of the 16-bit copy
+        // is in 2⁻³⁰, and q ← q + q ⊗ p.
+        let mut p = [0i16; 4];
+        p[0] = saturate_i16((frame.norm_error - (h_squared >> 4) as i32) >> 13);
         for i in 0..3 {
-            h[i] = round_carrying::<14>(step[i], &mut carry.step[i]);
+            p[i + 1] = round_carrying::<14>(step[i], &mut carry.step[i]);
         }
-        let [hx, hy, hz] = h;
-        let [w, x, y, z] = frame.q;
-        // 1 − |q|² − |h|² in 2⁻¹⁶: a Q14 component times it, halved, is in 2⁻³⁰.
-        let norm = saturate_i16((frame.norm_error - (h_squared >> 4) as i32) >> 12);
-        let renormalized = |c: i16| mul(c, norm) >> 1;
-        q[0] += renormalized(w) - (mul(x, hx) + mul(y, hy) + mul(z, hz));
-        q[1] += renormalized(x) + (mul(w, hx) + mul(y, hz) - mul(z, hy));
-        q[2] += renormalized(y) + (mul(w, hy) - mul(x, hz) + mul(z, hx));
-        q[3] += renormalized(z) + (mul(w, hz) + mul(x, hy) - mul(y, hx));
+        #[cfg(target_arch = "avr")]
+        avr::turn(q, &frame.q, &p);
+        #[cfg(not(target_arch = "avr"))]
+        {
+            let [w, x, y, z] = frame.q;
+            let [s, hx, hy, hz] = p;
+            let sum = |terms: [i32; 4]| terms.iter().fold(0i32, |a, &t| a.wrapping_add(t));
+            q[0] = q[0].wrapping_add(sum([mul(w, s), -mul(x, hx), -mul(y, hy), -mul(z, hz)]));
+            q[1] = q[1].wrapping_add(sum([mul(x, s), mul(w, hx), mul(y, hz), -mul(z, hy)]));
+            q[2] = q[2].wrapping_add(sum([mul(y, s), mul(w, hy), -mul(x, hz), mul(z, hx)]));
+            q[3] = q[3].wrapping_add(sum([mul(z, s), mul(w, hz), mul(x, hy), -mul(y, hx)]));
+        }
     }
 
     #[inline(never)]
@@ -677,6 +714,9 @@ impl Attitude for Float {
         *q
     }
 }
+
+#[cfg(target_arch = "avr")]
+mod avr;
 
 #[cfg(test)]
 mod tests {

@@ -1,0 +1,350 @@
+//! The AVR assembly of attitude's fixed-point kernels, each the same bits
+//! as the Rust beside it in the parent module (`host-tool --test
+//! chip_pipeline` runs both). A kernel is one `extern "C"` function whose
+//! body is a single `asm!` block on the registers the C calling convention
+//! passes its pointers in, so that the compiler adds nothing but the
+//! saving of the call-saved registers it clobbers.
+#![allow(unsafe_code)]
+
+use super::FixedFrame;
+use crate::fixed::asm::{
+    add4, copy4, mac_any, msc_any, mul_add, mul_any, mul_set, mul_sub, shl4, sub4,
+};
+use core::arch::asm;
+
+/// r24‥r27 (a sum of products in 2⁻²⁸) doubled into 2⁻¹⁴ and rounded:
+/// (8t + 2¹⁵) / 2¹⁶, the result in r27:r26.
+macro_rules! twice_q14 {
+    () => {
+        concat!(
+            shl4!(r24 r25 r26 r27),
+            shl4!(r24 r25 r26 r27),
+            shl4!(r24 r25 r26 r27),
+            "subi r25, 0x80\nsbci r26, 0xff\nsbci r27, 0xff\n",
+        )
+    };
+}
+
+/// One matrix entry from r24‥r27 into the frame (Z) at `offset`.
+macro_rules! store_twice {
+    ($offset:literal) => {
+        concat!(
+            twice_q14!(),
+            "std Z+",
+            $offset,
+            ", r26\n",
+            "std Z+",
+            $offset,
+            "+1, r27\n",
+        )
+    };
+}
+
+/// A diagonal entry, 2¹⁴ − twice(r24‥r27), into the frame at `offset`.
+macro_rules! store_diagonal {
+    ($offset:literal) => {
+        concat!(
+            twice_q14!(),
+            "ldi r24, 0\nldi r25, 0x40\nsub r24, r26\nsbc r25, r27\n",
+            "std Z+",
+            $offset,
+            ", r24\n",
+            "std Z+",
+            $offset,
+            "+1, r25\n",
+        )
+    };
+}
+
+/// One component of the quaternion's 16-bit copy: q (Z+, 4 bytes) plus
+/// the carry (X, 2 bytes) plus 2¹⁵; its top half into `$high:$low`, the
+/// low half less 2¹⁵ back to the carry. r24 holds 0x80, r14 zero.
+macro_rules! copy_component {
+    ($low:ident $high:ident) => {
+        concat!(
+            "ld r2, Z+\nld r3, Z+\nld r4, Z+\nld r5, Z+\n",
+            "ld r6, X+\nld r7, X+\n",
+            "clr r8\nsbrc r7, 7\ncom r8\n",
+            "add r2, r6\nadc r3, r7\nadc r4, r8\nadc r5, r8\n",
+            "add r3, r24\nadc r4, r14\nadc r5, r14\n",
+            "eor r3, r24\n",
+            "st -X, r3\nst -X, r2\nadiw r26, 2\n",
+            "movw ",
+            stringify!($low),
+            ", r4\n",
+        )
+    };
+}
+
+/// See `Fixed::frame`: `q` ([i32; 4]), `carry` ([i16; 4]) → `frame`, every
+/// field of it written.
+#[inline(never)]
+pub(super) extern "C" fn frame(q: &[i32; 4], carry: &mut [i16; 4], frame: *mut FixedFrame) {
+    // SAFETY: reads `q` and `carry`, writes `carry` and the 30 bytes of
+    // `frame` (valid for writes: the caller's uninitialised frame); every
+    // register it writes is declared, r1 is cleared at the end.
+    unsafe {
+        asm!(
+            "movw r30, r24\nmovw r26, r22\nmovw r12, r20",
+            "clr r14\nldi r24, 0x80",
+            copy_component!(r16 r17),
+            copy_component!(r18 r19),
+            copy_component!(r20 r21),
+            copy_component!(r22 r23),
+            "movw r30, r12",
+            "std Z+0, r16\nstd Z+1, r17\nstd Z+2, r18\nstd Z+3, r19",
+            "std Z+4, r20\nstd Z+5, r21\nstd Z+6, r22\nstd Z+7, r23",
+            // xx, yy, zz
+            mul_set!(r2 r3 r4 r5 = r18 r19 * r18 r19, r14),
+            mul_set!(r6 r7 r8 r9 = r20 r21 * r20 r21, r14),
+            mul_set!(r10 r11 r12 r13 = r22 r23 * r22 r23, r14),
+            // r00 = 1 − 2(yy + zz), r11 = 1 − 2(xx + zz), r22 = 1 − 2(xx + yy)
+            copy4!(r24 r25 r26 r27 = r6 r7 r8 r9),
+            add4!(r24 r25 r26 r27 += r10 r11 r12 r13),
+            store_diagonal!("8"),
+            copy4!(r24 r25 r26 r27 = r2 r3 r4 r5),
+            add4!(r24 r25 r26 r27 += r10 r11 r12 r13),
+            store_diagonal!("16"),
+            copy4!(r24 r25 r26 r27 = r2 r3 r4 r5),
+            add4!(r24 r25 r26 r27 += r6 r7 r8 r9),
+            store_diagonal!("24"),
+            // 1 − |q|² = 2²⁸ − (ww + xx + yy + zz)
+            mul_set!(r24 r25 r26 r27 = r16 r17 * r16 r17, r14),
+            add4!(r24 r25 r26 r27 += r2 r3 r4 r5),
+            add4!(r24 r25 r26 r27 += r6 r7 r8 r9),
+            add4!(r24 r25 r26 r27 += r10 r11 r12 r13),
+            "com r24\ncom r25\ncom r26\ncom r27",
+            "subi r24, 0xff\nsbci r25, 0xff\nsbci r26, 0xff\nsbci r27, 0xff",
+            "subi r27, 0xf0",
+            "std Z+26, r24\nstd Z+27, r25\nstd Z+28, r26\nstd Z+29, r27",
+            // r01 = 2(xy − wz), r10 = 2(xy + wz)
+            mul_set!(r2 r3 r4 r5 = r18 r19 * r20 r21, r14),
+            mul_set!(r6 r7 r8 r9 = r16 r17 * r22 r23, r14),
+            copy4!(r24 r25 r26 r27 = r2 r3 r4 r5),
+            sub4!(r24 r25 r26 r27 -= r6 r7 r8 r9),
+            store_twice!("10"),
+            copy4!(r24 r25 r26 r27 = r2 r3 r4 r5),
+            add4!(r24 r25 r26 r27 += r6 r7 r8 r9),
+            store_twice!("14"),
+            // r02 = 2(xz + wy), r20 = 2(xz − wy)
+            mul_set!(r2 r3 r4 r5 = r18 r19 * r22 r23, r14),
+            mul_set!(r6 r7 r8 r9 = r16 r17 * r20 r21, r14),
+            copy4!(r24 r25 r26 r27 = r2 r3 r4 r5),
+            add4!(r24 r25 r26 r27 += r6 r7 r8 r9),
+            store_twice!("12"),
+            copy4!(r24 r25 r26 r27 = r2 r3 r4 r5),
+            sub4!(r24 r25 r26 r27 -= r6 r7 r8 r9),
+            store_twice!("20"),
+            // r12 = 2(yz − wx), r21 = 2(yz + wx)
+            mul_set!(r2 r3 r4 r5 = r20 r21 * r22 r23, r14),
+            mul_set!(r6 r7 r8 r9 = r16 r17 * r18 r19, r14),
+            copy4!(r24 r25 r26 r27 = r2 r3 r4 r5),
+            sub4!(r24 r25 r26 r27 -= r6 r7 r8 r9),
+            store_twice!("18"),
+            copy4!(r24 r25 r26 r27 = r2 r3 r4 r5),
+            add4!(r24 r25 r26 r27 += r6 r7 r8 r9),
+            store_twice!("22"),
+            "clr r1",
+            inout("r25r24") q => _,
+            inout("r23r22") carry => _,
+            inout("r21r20") frame => _,
+            out("r2") _, out("r3") _, out("r4") _, out("r5") _, out("r6") _, out("r7") _,
+            out("r8") _, out("r9") _, out("r10") _, out("r11") _, out("r12") _, out("r13") _,
+            out("r14") _, out("r16") _, out("r17") _, out("r18") _, out("r19") _,
+            out("r26") _, out("r27") _, out("r30") _, out("r31") _,
+            options(nostack),
+        );
+    }
+}
+
+/// The half-angle in 2⁻¹⁵ rad of one step component (Z+, 4 bytes, 2⁻³⁰):
+/// (s + 2¹⁴) / 2¹⁵, into `$low:$high`.
+macro_rules! step_q15 {
+    ($low:ident $high:ident) => {
+        concat!(
+            "ld r24, Z+\nld r25, Z+\nld r26, Z+\nld r27, Z+\n",
+            "subi r25, 0xc0\nsbci r26, 0xff\nsbci r27, 0xff\n",
+            "lsl r25\nrol r26\nrol r27\n",
+            "movw ",
+            stringify!($low),
+            ", r26\n",
+        )
+    };
+}
+
+/// One component of 2h × a: r24‥r27 = h_j·a_k − h_k·a_j (2⁻¹⁵ rad times
+/// LSB), rounded into a whole-LSB correction `$low:$high`: (t + 2¹³) / 2¹⁴.
+macro_rules! cross_component {
+    ($low:ident $high:ident = $hj0:ident $hj1:ident * $ak0:ident $ak1:ident - $hk0:ident $hk1:ident * $aj0:ident $aj1:ident) => {
+        concat!(
+            "movw r22, ", stringify!($hj0), "\n",
+            mul_set!(r24 r25 r26 r27 = r22 r23 * $ak0 $ak1, r14),
+            "movw r22, ", stringify!($hk0), "\n",
+            mul_sub!(r24 r25 r26 r27 -= r22 r23 * $aj0 $aj1, r14),
+            "subi r25, 0xe0\nsbci r26, 0xff\nsbci r27, 0xff\n",
+            "lsl r25\nrol r26\nrol r27\nlsl r25\nrol r26\nrol r27\n",
+            "movw ", stringify!($low), ", r26\n",
+        )
+    };
+}
+
+/// `$low:$high` += `$d_low:$d_high`, saturated to the i16 range (an
+/// overflow flips the sign: a result that looks negative was positive).
+macro_rules! add_saturating {
+    ($low:ident $high:ident += $d_low:ident $d_high:ident) => {
+        concat!(
+            "add ",
+            stringify!($low),
+            ", ",
+            stringify!($d_low),
+            "\n",
+            "adc ",
+            stringify!($high),
+            ", ",
+            stringify!($d_high),
+            "\n",
+            "brvc 1f\n",
+            "ldi ",
+            stringify!($low),
+            ", 0xff\nldi ",
+            stringify!($high),
+            ", 0x7f\n",
+            "brmi 1f\n",
+            "ldi ",
+            stringify!($low),
+            ", 0x00\nldi ",
+            stringify!($high),
+            ", 0x80\n",
+            "1:\n",
+        )
+    };
+}
+
+/// One row of R·a′ (a′ in r16‥r21, the row at Z+, three i16) into the
+/// world (X+, four bytes), summed in r2‥r5.
+macro_rules! world_row {
+    () => {
+        concat!(
+            "ld r22, Z+\nld r23, Z+\n",
+            mul_set!(r2 r3 r4 r5 = r22 r23 * r16 r17, r14),
+            "ld r22, Z+\nld r23, Z+\n",
+            mul_add!(r2 r3 r4 r5 += r22 r23 * r18 r19, r14),
+            "ld r22, Z+\nld r23, Z+\n",
+            mul_add!(r2 r3 r4 r5 += r22 r23 * r20 r21, r14),
+            "st X+, r2\nst X+, r3\nst X+, r4\nst X+, r5\n",
+        )
+    };
+}
+
+/// See `Fixed::to_world`: the frame's matrix, the step ([i32; 3]) and the
+/// reading ([i16; 3]) → `world` ([i32; 3], all of it written).
+#[inline(never)]
+pub(super) extern "C" fn to_world(
+    frame: &FixedFrame,
+    step: &[i32; 3],
+    accel: &[i16; 3],
+    world: *mut [i32; 3],
+) {
+    // SAFETY: reads the frame, the step and the reading, writes the 12
+    // bytes of `world`; every register it writes is declared, r1 is
+    // cleared at the end.
+    unsafe {
+        asm!(
+            // Z = step: h in r2‥r7; the frame pointer in r8:r9, the world's
+            // in r10:r11 (X = the reading).
+            "movw r8, r24\nmovw r10, r18\nmovw r30, r22\nmovw r26, r20",
+            "clr r14",
+            "ld r16, X+\nld r17, X+\nld r18, X+\nld r19, X+\nld r20, X+\nld r21, X+",
+            step_q15!(r2 r3),
+            step_q15!(r4 r5),
+            step_q15!(r6 r7),
+            // 2h × a, x into r12:r13, then y and z over the h components
+            // they were the last to need.
+            cross_component!(r12 r13 = r4 r5 * r20 r21 - r6 r7 * r18 r19),
+            cross_component!(r6 r7 = r6 r7 * r16 r17 - r2 r3 * r20 r21),
+            cross_component!(r2 r3 = r2 r3 * r18 r19 - r4 r5 * r16 r17),
+            add_saturating!(r16 r17 += r12 r13),
+            add_saturating!(r18 r19 += r6 r7),
+            add_saturating!(r20 r21 += r2 r3),
+            "movw r30, r8\nadiw r30, 8\nmovw r26, r10",
+            world_row!(),
+            world_row!(),
+            world_row!(),
+            "clr r1",
+            inout("r25r24") frame => _,
+            inout("r23r22") step => _,
+            inout("r21r20") accel => _,
+            inout("r19r18") world => _,
+            out("r2") _, out("r3") _, out("r4") _, out("r5") _, out("r6") _, out("r7") _,
+            out("r8") _, out("r9") _, out("r10") _, out("r11") _, out("r12") _, out("r13") _,
+            out("r14") _, out("r16") _, out("r17") _,
+            out("r26") _, out("r27") _, out("r30") _, out("r31") _,
+            options(nostack),
+        );
+    }
+}
+
+/// r18‥r21 added to the quaternion component at Z (Z advanced past it),
+/// then cleared for the next one.
+macro_rules! add_to_component {
+    () => {
+        concat!(
+            "ld r23, Z\nadd r23, r18\nst Z+, r23\n",
+            "ld r23, Z\nadc r23, r19\nst Z+, r23\n",
+            "ld r23, Z\nadc r23, r20\nst Z+, r23\n",
+            "ld r23, Z\nadc r23, r21\nst Z+, r23\n",
+            "clr r18\nclr r19\nclr r20\nclr r21\n",
+        )
+    };
+}
+
+/// See `Fixed::rotate`: `q += q14 ⊗ p`, the quaternion's 16-bit copy
+/// (`q14`, 2⁻¹⁴) times `p` = (½(1 − |q|² − |h|²), h) in 2⁻¹⁶, into `q`
+/// (2⁻³⁰).
+#[inline(never)]
+pub(super) extern "C" fn turn(q: &mut [i32; 4], q14: &[i16; 4], p: &[i16; 4]) {
+    // SAFETY: reads `q14` and `p`, reads and writes `q`; every register it
+    // writes is declared, r1 is cleared at the end.
+    unsafe {
+        asm!(
+            "movw r30, r24\nmovw r26, r22",
+            "ld r2, X+\nld r3, X+\nld r4, X+\nld r5, X+\nld r6, X+\nld r7, X+\nld r8, X+\nld r9, X+",
+            "movw r26, r20",
+            "ld r10, X+\nld r11, X+\nld r12, X+\nld r13, X+\nld r14, X+\nld r15, X+\nld r16, X+\nld r17, X+",
+            "clr r22\nclr r18\nclr r19\nclr r20\nclr r21",
+            // w′ = w·s − x·hx − y·hy − z·hz
+            mac_any!(r18 r19 r20 r21 += r2 r3 * r10 r11, r22),
+            msc_any!(r18 r19 r20 r21 -= r4 r5 * r12 r13, r22),
+            msc_any!(r18 r19 r20 r21 -= r6 r7 * r14 r15, r22),
+            msc_any!(r18 r19 r20 r21 -= r8 r9 * r16 r17, r22),
+            add_to_component!(),
+            // x′ = x·s + w·hx + y·hz − z·hy
+            mac_any!(r18 r19 r20 r21 += r4 r5 * r10 r11, r22),
+            mac_any!(r18 r19 r20 r21 += r2 r3 * r12 r13, r22),
+            mac_any!(r18 r19 r20 r21 += r6 r7 * r16 r17, r22),
+            msc_any!(r18 r19 r20 r21 -= r8 r9 * r14 r15, r22),
+            add_to_component!(),
+            // y′ = y·s + w·hy − x·hz + z·hx
+            mac_any!(r18 r19 r20 r21 += r6 r7 * r10 r11, r22),
+            mac_any!(r18 r19 r20 r21 += r2 r3 * r14 r15, r22),
+            msc_any!(r18 r19 r20 r21 -= r4 r5 * r16 r17, r22),
+            mac_any!(r18 r19 r20 r21 += r8 r9 * r12 r13, r22),
+            add_to_component!(),
+            // z′ = z·s + w·hz + x·hy − y·hx
+            mac_any!(r18 r19 r20 r21 += r8 r9 * r10 r11, r22),
+            mac_any!(r18 r19 r20 r21 += r2 r3 * r16 r17, r22),
+            mac_any!(r18 r19 r20 r21 += r4 r5 * r14 r15, r22),
+            msc_any!(r18 r19 r20 r21 -= r6 r7 * r12 r13, r22),
+            add_to_component!(),
+            "clr r1",
+            inout("r25r24") q => _,
+            inout("r23r22") q14 => _,
+            inout("r21r20") p => _,
+            out("r2") _, out("r3") _, out("r4") _, out("r5") _, out("r6") _, out("r7") _,
+            out("r8") _, out("r9") _, out("r10") _, out("r11") _, out("r12") _, out("r13") _,
+            out("r14") _, out("r15") _, out("r16") _, out("r17") _, out("r18") _, out("r19") _,
+            out("r26") _, out("r27") _, out("r30") _, out("r31") _,
+            options(nostack),
+        );
+    }
+}
