@@ -15,24 +15,20 @@ impl Average2 {
     /// `gyro_q8` (2⁻⁸ LSB).
     #[inline(never)]
     pub fn smooth(&mut self, reading: &mut [i16; 6], gyro_q8: &mut [i32; 3]) {
-        if !self.started {
-            self.record(reading);
-        }
         for i in 0..6 {
-            let sum = i32::from(self.previous[i]) + i32::from(reading[i]);
-            self.previous[i] = reading[i];
+            let current = reading[i];
+            let previous = if self.started {
+                self.previous[i]
+            } else {
+                current
+            };
+            let sum = i32::from(previous) + i32::from(current);
+            self.previous[i] = current;
             reading[i] = (sum >> 1) as i16;
             if i < 3 {
                 gyro_q8[i] = sum << 7;
             }
         }
-    }
-
-    /// Records `reading` without smoothing (while smoothing is off, so that
-    /// switching it on is seamless).
-    #[inline(never)]
-    pub fn record(&mut self, reading: &[i16; 6]) {
-        self.previous = *reading;
         self.started = true;
     }
 }

@@ -6,8 +6,11 @@
 /// The median of the last three readings of six channels.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Median3 {
-    /// The previous two readings, the older first.
+    /// The previous two readings, in either order (the median does not
+    /// care): each new one replaces the older.
     history: [[i16; 6]; 2],
+    /// Which of them is the older.
+    older: u8,
     /// How many of them there are.
     count: u8,
 }
@@ -18,30 +21,19 @@ impl Median3 {
     /// mean of two).
     #[inline(never)]
     pub fn filter(&mut self, reading: &mut [i16; 6]) {
-        let current = *reading;
-        let [older, previous] = &self.history;
-        match self.count {
-            0 => {}
-            1 => {
-                for i in 0..6 {
-                    reading[i] = ((i32::from(previous[i]) + i32::from(current[i])) >> 1) as i16;
-                }
-            }
-            _ => {
-                for i in 0..6 {
-                    reading[i] = median_of_three(older[i], previous[i], current[i]);
-                }
-            }
+        let older = usize::from(self.older & 1);
+        let [a, b] = &mut self.history;
+        let (old, newer) = if older == 0 { (a, b) } else { (b, a) };
+        for i in 0..6 {
+            let current = reading[i];
+            reading[i] = match self.count {
+                0 => current,
+                1 => ((i32::from(newer[i]) + i32::from(current)) >> 1) as i16,
+                _ => median_of_three(old[i], newer[i], current),
+            };
+            old[i] = current;
         }
-        self.record(&current);
-    }
-
-    /// Records `reading` without filtering (while the filter is off, so
-    /// that switching it on is seamless).
-    #[inline(never)]
-    pub fn record(&mut self, reading: &[i16; 6]) {
-        self.history[0] = self.history[1];
-        self.history[1] = *reading;
+        self.older ^= 1;
         self.count = (self.count + 1).min(2);
     }
 }

@@ -142,7 +142,7 @@ impl<N: Fusion> Fusing<N> {
         zero_velocity_rule: bool,
     ) {
         let frame = N::frame(&self.orientation, &mut self.carry);
-        let step = N::gyro_step(gyro_q8, &self.learned_bias, dt_us, &constants.step_factor);
+        let mut step = N::gyro_step(gyro_q8, &self.learned_bias, dt_us, &constants.step_factor);
         let mut world = N::to_world(&frame, &step, accel);
         let innovation = if self.estimator.needs_innovation() {
             N::innovation(&world, accel, self.estimator.limit(&constants.gains))
@@ -158,7 +158,7 @@ impl<N: Fusion> Fusing<N> {
         N::rotate(
             &mut self.orientation,
             &frame,
-            step,
+            &mut step,
             correction.as_ref(),
             &mut self.carry,
         );
@@ -332,11 +332,17 @@ impl<N: Fusion> Pipeline<N> {
 
     /// Turns the median filter on or off.
     pub fn set_median(&mut self, on: bool) {
+        if on && !self.switches.median {
+            self.median = Median3::default();
+        }
         self.switches.median = on;
     }
 
     /// Turns average smoothing on or off.
     pub fn set_average(&mut self, on: bool) {
+        if on && !self.switches.average {
+            self.average = Average2::default();
+        }
         self.switches.average = on;
     }
 
@@ -358,15 +364,12 @@ impl<N: Fusion> Pipeline<N> {
     #[inline(never)]
     pub fn update(&mut self, reading: Reading) {
         let dt_us = self.advance_clock(reading.t_us);
-        // The enabled smoothing (the filters keep their history while they
-        // are off, so that switching them on is seamless), then the gyroscope
-        // in 2⁻⁸ LSB.
+        // The enabled smoothing (a filter switched on starts from no
+        // history), then the gyroscope in 2⁻⁸ LSB.
         let ([gx, gy, gz], [ax, ay, az]) = (reading.gyro, reading.accel);
         let mut channels = [gx, gy, gz, ax, ay, az];
         if self.switches.median {
             self.median.filter(&mut channels);
-        } else {
-            self.median.record(&channels);
         }
         let mut gyro_q8 = [
             i32::from(channels[0]) << 8,
@@ -375,10 +378,7 @@ impl<N: Fusion> Pipeline<N> {
         ];
         if self.switches.average {
             self.average.smooth(&mut channels, &mut gyro_q8);
-        } else {
-            self.average.record(&channels);
         }
-        let mut accel = [channels[3], channels[4], channels[5]];
         match &mut self.stage {
             Stage::Calibrating(window) => {
                 window.add(&reading.gyro, &reading.accel, dt_us);
@@ -390,17 +390,27 @@ impl<N: Fusion> Pipeline<N> {
             }
             &mut Stage::Starting { from_rest } => {
                 if !from_rest {
-                    calibrate(&self.calibration, self.switches, &mut [0; 3], &mut accel);
-                    self.accel = accel;
+                    self.accel = [channels[3], channels[4], channels[5]];
+                    calibrate(
+                        &self.calibration,
+                        self.switches,
+                        &mut [0; 3],
+                        &mut self.accel,
+                    );
                 }
                 self.start(from_rest);
             }
             Stage::Running(fusing) => {
-                calibrate(&self.calibration, self.switches, &mut gyro_q8, &mut accel);
+                self.accel = [channels[3], channels[4], channels[5]];
+                calibrate(
+                    &self.calibration,
+                    self.switches,
+                    &mut gyro_q8,
+                    &mut self.accel,
+                );
                 if self.switches.noise_gate {
                     gate(&mut gyro_q8, self.constants.gate_squared);
                 }
-                self.accel = accel;
                 fusing.update(
                     &self.constants,
                     &gyro_q8,

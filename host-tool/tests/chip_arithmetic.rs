@@ -20,7 +20,7 @@ fn the_chip_computes_the_same_fixed_point_primitives_as_the_host() {
     );
     let mut avr = AvrTester::atmega328p().with_clock_of_16_mhz().load(&elf);
     let mut output = Vec::new();
-    for _ in 0..100 {
+    for _ in 0..400 {
         avr.run_for_ms(50);
         let bytes: Vec<u8> = avr.uart0().read();
         output.extend(bytes);

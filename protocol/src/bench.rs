@@ -226,7 +226,7 @@ pub fn decode_sample(body: &[u8; SAMPLE_LEN - 1]) -> (u32, [u8; RawSample::BURST
 /// host's, which runs the portable code. Some calls take literal zeros, so
 /// that a compiler that hands a constant zero to the assembly in r1 (the
 /// register `mul` overwrites) is caught.
-pub fn arithmetic_digest(count: u16) -> [u32; 9] {
+pub fn arithmetic_digest(count: u16) -> [u32; 10] {
     // The ends of the ranges and the powers of two where a carry or a
     // correction changes, every pair of them.
     const EDGES: [i32; 16] = [
@@ -254,7 +254,7 @@ pub fn arithmetic_digest(count: u16) -> [u32; 9] {
         state ^= state << 5;
         state
     };
-    let mut digest = [0u32; 9];
+    let mut digest = [0u32; 10];
     let mut carry = 0i16;
     let mut frame_carry = <Fixed as Attitude>::Carry::default();
     for i in 0..count {
@@ -287,6 +287,7 @@ pub fn arithmetic_digest(count: u16) -> [u32; 9] {
                     ^ factor.times(Factor::ratio(b as u32, 7)).mantissa as i32,
             tilt[0] ^ tilt[1] ^ tilt[2] ^ tilt[3] ^ euler.roll ^ euler.pitch ^ euler.yaw,
             attitude_word(x, y, a, b, &mut frame_carry),
+            translation_word(x, y, a, b),
         ];
         for (sum, word) in digest.iter_mut().zip(words) {
             *sum = sum.wrapping_mul(31).wrapping_add(word as u32);
@@ -305,6 +306,47 @@ fn attitude_word(x: u32, y: u32, a: i32, b: i32, carry: &mut <Fixed as Attitude>
     let accel = [(x >> 16) as i16, y as i16, (a >> 8) as i16];
     let world = Fixed::to_world(&frame, &step, &accel);
     world[0] ^ world[1].rotate_left(11) ^ world[2].rotate_left(22)
+}
+
+/// The translation kernels and the gyroscope's step on one input: a gain
+/// of any whole bytes, readings and states of any size.
+fn translation_word(x: u32, y: u32, a: i32, b: i32) -> i32 {
+    use fusion::fixed::gain::Gain;
+    use fusion::translation::Motion;
+    let mut value = [a >> 2, b >> 2, (x as i32) >> 2];
+    let target = [(y as i32) >> 2, a >> 3, b >> 1];
+    let gain = Gain {
+        mantissa: (x >> 8) as u16,
+        bytes: (y & 3) as u8,
+    };
+    Fixed::low_pass(&mut value, &target, gain);
+    let mut linear = value;
+    let at_most = Fixed::separate(&mut linear, &target, &(y >> 1));
+    let mut velocity = [a, b >> 4, (x as i32) >> 3];
+    let mut displacement = [b, a >> 4, y as i32];
+    Fixed::integrate(
+        &mut velocity,
+        &mut displacement,
+        &linear,
+        (x >> 16) as u16,
+        16_384,
+        y & 4 != 0,
+    );
+    let factor = Factor {
+        mantissa: y as u16,
+        shift: (x % 40) as i8 - 8,
+    };
+    let step = Fixed::gyro_step(
+        &[a >> 8, b >> 8, (x as i32) >> 6],
+        &[b >> 6, a >> 6, 0],
+        (y >> 16) as u16,
+        &factor,
+    );
+    let words = [value, linear, velocity, displacement, step];
+    words
+        .iter()
+        .flatten()
+        .fold(i32::from(at_most), |h, &w| h.rotate_left(5) ^ w)
 }
 
 #[cfg(test)]

@@ -8,7 +8,7 @@
 
 use super::FixedFrame;
 use crate::fixed::asm::{
-    add4, copy4, mac_any, msc_any, mul_add, mul_any, mul_set, mul_sub, shl4, sub4,
+    add4, copy4, mac_any, msc_any, mul_add, mul_any, mul_set, mul_sub, mul_wide, shl4, sub4,
 };
 use core::arch::asm;
 
@@ -344,6 +344,221 @@ pub(super) extern "C" fn turn(q: &mut [i32; 4], q14: &[i16; 4], p: &[i16; 4]) {
             out("r8") _, out("r9") _, out("r10") _, out("r11") _, out("r12") _, out("r13") _,
             out("r14") _, out("r15") _, out("r16") _, out("r17") _, out("r18") _, out("r19") _,
             out("r26") _, out("r27") _, out("r30") _, out("r31") _,
+            options(nostack),
+        );
+    }
+}
+
+/// One component of `gyro_step`: the reading (X+) less the bias (at
+/// r11:r10, advanced), times k (r7:r6), shifted by n (r9), into the step
+/// (at r5:r4, advanced). r25 is zero.
+macro_rules! step_component {
+    () => {
+        concat!(
+            "ld r16, X+\nld r17, X+\nld r18, X+\nld r19, X+\n",
+            "movw r30, r10\nld r20, Z+\nld r21, Z+\nld r22, Z+\nld r23, Z+\nmovw r10, r30\n",
+            // rate = reading − (bias + 2⁷) / 2⁸
+            "subi r20, 0x80\nsbci r21, 0xff\nsbci r22, 0xff\nsbci r23, 0xff\n",
+            "clr r24\nsbrc r23, 7\ncom r24\n",
+            sub4!(r16 r17 r18 r19 -= r21 r22 r23 r24),
+            // limited to 24 bits: r19 must be r18's sign
+            "mov r24, r18\nlsl r24\nsbc r24, r24\ncp r24, r19\nbreq 1f\n",
+            "ldi r16, 0xff\nldi r17, 0xff\nldi r18, 0x7f\nsbrs r19, 7\nrjmp 1f\n",
+            "ldi r16, 0\nldi r17, 0\nldi r18, 0x80\n",
+            "1:\n",
+            // rate·2⁷ in r15‥r12, times k, over 2¹⁶ rounded: r24‥r21
+            "mov r15, r18\nmov r14, r17\nmov r13, r16\nclr r12\n",
+            "asr r15\nror r14\nror r13\nror r12\n",
+            mul_wide!(r20 r21 r22 r23 r24 = r12 r13 r14 r15 * r6 r7, r25),
+            "subi r20, 0x80\nsbci r21, 0xff\nsbci r22, 0xff\nsbci r23, 0xff\nsbci r24, 0xff\n",
+            // over 2ⁿ, rounded half up: n − 1 single steps, then one more
+            // whose bit out is the rounding; for a negative n, limited to
+            // ±2²⁸ / 2⁻ⁿ first and then times 2⁻ⁿ.
+            "mov r16, r9\ntst r16\nbreq 6f\nbrmi 7f\ndec r16\nbreq 5f\n",
+            "4:\nasr r24\nror r23\nror r22\nror r21\ndec r16\nbrne 4b\n",
+            "5:\nasr r24\nror r23\nror r22\nror r21\n",
+            "adc r21, r25\nadc r22, r25\nadc r23, r25\nadc r24, r25\n",
+            "rjmp 6f\n",
+            "7:\nneg r16\nclr r12\nclr r13\nclr r14\nldi r17, 0x10\nmov r15, r17\nmov r17, r16\n",
+            "8:\nlsr r15\nror r14\nror r13\nror r12\ndec r17\nbrne 8b\n",
+            "sbrs r24, 7\nrjmp 11f\n",
+            "com r12\ncom r13\ncom r14\ncom r15\nsec\nadc r12, r25\nadc r13, r25\nadc r14, r25\nadc r15, r25\n",
+            "cp r21, r12\ncpc r22, r13\ncpc r23, r14\ncpc r24, r15\nbrge 12f\nrjmp 13f\n",
+            "11:\ncp r12, r21\ncpc r13, r22\ncpc r14, r23\ncpc r15, r24\nbrge 12f\n",
+            "13:\nmov r21, r12\nmov r22, r13\nmov r23, r14\nmov r24, r15\n",
+            "12:\nlsl r21\nrol r22\nrol r23\nrol r24\ndec r16\nbrne 12b\n",
+            "6:\n",
+            // within ±2²⁸
+            "ldi r16, 0x01\ncp r21, r16\ncpc r22, r25\ncpc r23, r25\nldi r16, 0x10\ncpc r24, r16\nbrlt 2f\n",
+            "clr r21\nclr r22\nclr r23\nldi r24, 0x10\n",
+            "2:\n",
+            "cp r21, r25\ncpc r22, r25\ncpc r23, r25\nldi r16, 0xf0\ncpc r24, r16\nbrge 3f\n",
+            "clr r21\nclr r22\nclr r23\nldi r24, 0xf0\n",
+            "3:\n",
+            "movw r30, r4\nst Z+, r21\nst Z+, r22\nst Z+, r23\nst Z+, r24\nmovw r4, r30\n",
+        )
+    };
+}
+
+/// See `Fixed::gyro_step`, with its shift as `n` to the right (negative:
+/// to the left): the readings less the bias (each [i32; 3]), times `k`,
+/// into `step` ([i32; 3], all of it written).
+#[inline(never)]
+pub(super) extern "C" fn gyro_step(
+    gyro_q8: &[i32; 3],
+    bias: &[i32; 3],
+    k: u16,
+    n: i8,
+    step: *mut [i32; 3],
+) {
+    // SAFETY: reads the readings and the bias, writes the 12 bytes of
+    // `step`; every register it writes is declared, r1 is cleared at the
+    // end.
+    unsafe {
+        asm!(
+            "clr r25",
+            step_component!(),
+            step_component!(),
+            step_component!(),
+            "clr r1",
+            inout("r27r26") gyro_q8 => _,
+            inout("r11r10") bias => _,
+            in("r7r6") k,
+            in("r9") n,
+            inout("r5r4") step => _,
+            out("r12") _, out("r13") _, out("r14") _, out("r15") _, out("r16") _, out("r17") _,
+            out("r18") _, out("r19") _, out("r20") _, out("r21") _, out("r22") _, out("r23") _,
+            out("r24") _, out("r25") _, out("r30") _, out("r31") _,
+            options(nostack),
+        );
+    }
+}
+
+/// See `top_16_bits`: single right shifts until the top half is clear, the
+/// last bit out rounding (saturated at 2¹⁶ − 1).
+#[inline(always)]
+pub(super) fn top_16_bits(p: u32) -> (u16, u8) {
+    let [mut b0, mut b1, mut b2, mut b3] = p.to_le_bytes();
+    let e: u8;
+    // SAFETY: register-only arithmetic and branches to local labels.
+    unsafe {
+        asm!(
+            "clr {e}\nclr {last}",
+            "1:\nmov {t}, {b2}\nor {t}, {b3}\nbreq 2f",
+            "lsr {b3}\nror {b2}\nror {b1}\nror {b0}\nclr {last}\nrol {last}\ninc {e}\nrjmp 1b",
+            "2:\nclr {t}\nadd {b0}, {last}\nadc {b1}, {t}\nbrcc 3f\nldi {b0}, 0xff\nldi {b1}, 0xff\n3:",
+            b0 = inout(reg_upper) b0, b1 = inout(reg_upper) b1,
+            b2 = inout(reg) b2, b3 = inout(reg) b3,
+            e = out(reg) e, t = out(reg) _, last = out(reg) _,
+            options(pure, nomem, nostack),
+        );
+    }
+    let _ = (b2, b3);
+    (u16::from_le_bytes([b0, b1]), e)
+}
+
+/// The compensation of one step component (Z, advanced) by (1 − |h|²/6):
+/// s −= (mul_hi(s, sixth) + 2³) / 2⁴, sixth in r11:r10, r14 zero.
+macro_rules! compensate_component {
+    () => {
+        concat!(
+            "ld r16, Z\nldd r17, Z+1\nldd r18, Z+2\nldd r19, Z+3\n",
+            mul_wide!(r20 r21 r22 r23 r24 = r16 r17 r18 r19 * r10 r11, r14),
+            "subi r20, 0x80\nsbci r21, 0xff\nsbci r22, 0xff\nsbci r23, 0xff\nsbci r24, 0xff\n",
+            "subi r21, 0xf8\nsbci r22, 0xff\nsbci r23, 0xff\nsbci r24, 0xff\n",
+            "asr r24\nror r23\nror r22\nror r21\nasr r24\nror r23\nror r22\nror r21\n",
+            "asr r24\nror r23\nror r22\nror r21\nasr r24\nror r23\nror r22\nror r21\n",
+            sub4!(r16 r17 r18 r19 -= r21 r22 r23 r24),
+            "st Z+, r16\nst Z+, r17\nst Z+, r18\nst Z+, r19\n",
+        )
+    };
+}
+
+/// One half-angle of `half_angles`: the step component (Z+) plus its carry
+/// (X, advanced) rounded to 2⁻¹⁶ into `$low:$high`, the rest carried.
+macro_rules! carried_half_angle {
+    ($low:ident $high:ident) => {
+        concat!(
+            "ld r16, Z+\nld r17, Z+\nld r18, Z+\nld r19, Z+\n",
+            "ld r20, X+\nld r21, X+\n",
+            "clr r22\nsbrc r21, 7\ncom r22\n",
+            add4!(r16 r17 r18 r19 += r20 r21 r22 r22),
+            "subi r17, 0xe0\nsbci r18, 0xff\nsbci r19, 0xff\n",
+            // the carry: the low 14 bits less 2¹³
+            "mov r20, r16\nmov r21, r17\nandi r21, 0x3f\nsubi r21, 0x20\n",
+            "st -X, r21\nst -X, r20\nadiw r26, 2\n",
+            "lsl r17\nrol r18\nrol r19\nlsl r17\nrol r18\nrol r19\n",
+            "mov ", stringify!($low), ", r18\nmov ", stringify!($high), ", r19\n",
+        )
+    };
+}
+
+/// See `Fixed::rotate`: from the step (compensated in place) and its
+/// carry, `p` = (½(1 − |q|² − |h|²), h) in 2⁻¹⁶ ([i16; 4], all written).
+#[inline(never)]
+pub(super) extern "C" fn half_angles(
+    step: &mut [i32; 3],
+    carry: &mut [i16; 3],
+    norm_error: i32,
+    p: *mut [i16; 4],
+) {
+    let [n0, n1, n2, n3] = norm_error.to_le_bytes();
+    // SAFETY: reads and writes `step` and `carry`, writes the 8 bytes of
+    // `p`; every register it writes is declared, r1 is cleared at the end.
+    unsafe {
+        asm!(
+            "clr r14\nclr r6\nclr r7\nclr r8\nclr r9",
+            // |h|² in 2⁻³², h = (s + 2¹³) / 2¹⁴ a component, into r9‥r6
+            "ld r16, Z+\nld r17, Z+\nld r18, Z+\nld r19, Z+\n",
+            "subi r17, 0xe0\nsbci r18, 0xff\nsbci r19, 0xff\nlsl r17\nrol r18\nrol r19\nlsl r17\nrol r18\nrol r19",
+            mul_set!(r20 r21 r22 r23 = r18 r19 * r18 r19, r14),
+            add4!(r6 r7 r8 r9 += r20 r21 r22 r23),
+            "ld r16, Z+\nld r17, Z+\nld r18, Z+\nld r19, Z+\n",
+            "subi r17, 0xe0\nsbci r18, 0xff\nsbci r19, 0xff\nlsl r17\nrol r18\nrol r19\nlsl r17\nrol r18\nrol r19",
+            mul_set!(r20 r21 r22 r23 = r18 r19 * r18 r19, r14),
+            add4!(r6 r7 r8 r9 += r20 r21 r22 r23),
+            "ld r16, Z+\nld r17, Z+\nld r18, Z+\nld r19, Z+\n",
+            "subi r17, 0xe0\nsbci r18, 0xff\nsbci r19, 0xff\nlsl r17\nrol r18\nrol r19\nlsl r17\nrol r18\nrol r19",
+            mul_set!(r20 r21 r22 r23 = r18 r19 * r18 r19, r14),
+            add4!(r6 r7 r8 r9 += r20 r21 r22 r23),
+            "sbiw r30, 12",
+            // |h|² > 2¹⁶: sixth = (|h|² / 2¹⁴ · 43 691) / 2¹⁶ in r11:r10
+            "ldi r16, 1\ncp r6, r16\ncpc r7, r14\ncpc r8, r16\ncpc r9, r14\nbrsh 7f\nrjmp 8f\n7:",
+            "mov r20, r7\nmov r21, r8\nmov r22, r9\nlsl r20\nrol r21\nrol r22\nlsl r20\nrol r21\nrol r22",
+            "ldi r16, 0xab\nldi r17, 0xaa",
+            "mul r21, r16\nmov r23, r1",
+            "clr r10\nclr r11",
+            "mul r21, r17\nadd r23, r0\nadc r10, r1\nadc r11, r14",
+            "mul r22, r16\nadd r23, r0\nadc r10, r1\nadc r11, r14",
+            "mul r22, r17\nadd r10, r0\nadc r11, r1",
+            compensate_component!(),
+            compensate_component!(),
+            compensate_component!(),
+            "sbiw r30, 12",
+            "8:",
+            // p0 = ((norm − |h|²/2⁴) / 2¹³) saturated, into r3:r2
+            "movw r16, r6\nmovw r18, r8",
+            "lsr r19\nror r18\nror r17\nror r16\nlsr r19\nror r18\nror r17\nror r16",
+            "lsr r19\nror r18\nror r17\nror r16\nlsr r19\nror r18\nror r17\nror r16",
+            sub4!(r2 r3 r4 r5 -= r16 r17 r18 r19),
+            "asr r5\nror r4\nror r3\nasr r5\nror r4\nror r3\nasr r5\nror r4\nror r3",
+            "asr r5\nror r4\nror r3\nasr r5\nror r4\nror r3",
+            "mov r16, r4\nlsl r16\nsbc r16, r16\nmov r2, r3\nmov r3, r4\ncp r16, r5\nbreq 9f",
+            "ldi r16, 0xff\nldi r17, 0x7f\nsbrs r5, 7\nrjmp 6f\nldi r16, 0\nldi r17, 0x80\n6:\nmov r2, r16\nmov r3, r17",
+            "9:",
+            carried_half_angle!(r4 r5),
+            carried_half_angle!(r6 r7),
+            carried_half_angle!(r8 r9),
+            "movw r30, r12",
+            "st Z+, r2\nst Z+, r3\nst Z+, r4\nst Z+, r5\nst Z+, r6\nst Z+, r7\nst Z+, r8\nst Z+, r9",
+            "clr r1",
+            inout("r31r30") step => _,
+            inout("r27r26") carry => _,
+            inout("r2") n0 => _, inout("r3") n1 => _, inout("r4") n2 => _, inout("r5") n3 => _,
+            inout("r13r12") p => _,
+            out("r6") _, out("r7") _, out("r8") _, out("r9") _, out("r10") _, out("r11") _,
+            out("r14") _, out("r16") _, out("r17") _, out("r18") _, out("r19") _, out("r20") _,
+            out("r21") _, out("r22") _, out("r23") _, out("r24") _,
             options(nostack),
         );
     }

@@ -124,10 +124,11 @@ pub trait Attitude: Numeric {
     );
     /// `q` turned by the gyroscope's `step` and by the world `correction`
     /// (see the module docs); `carry` holds what rounding left over.
+    /// (`step` is used up.)
     fn rotate(
         q: &mut Self::Quaternion,
         frame: &Self::Frame,
-        step: Self::Step,
+        step: &mut Self::Step,
         correction: Option<&Self::Correction>,
         carry: &mut Self::Carry,
     );
@@ -191,6 +192,24 @@ fn q28_to_q14(value: i32) -> i16 {
 #[inline(never)]
 fn over_norm(value: i32, mantissa: u16, shift: u8) -> i16 {
     saturate_i16(shr_round(mul_hi(value, mantissa), 15 - shift))
+}
+
+/// `p` as `k · 2^e`, k rounded to 16 bits (at most 2¹⁶ − 1).
+fn top_16_bits(p: u32) -> (u16, u8) {
+    #[cfg(target_arch = "avr")]
+    {
+        avr::top_16_bits(p)
+    }
+    #[cfg(not(target_arch = "avr"))]
+    {
+        let (mut k, mut e, mut half) = (p, 0u8, 0u32);
+        while k > 0xffff {
+            half = k & 1;
+            k >>= 1;
+            e += 1;
+        }
+        ((k + half).min(0xffff) as u16, e)
+    }
 }
 
 /// `(a, b)` times 2^k, k of either sign, so that the larger magnitude lies
@@ -321,20 +340,38 @@ impl Attitude for Fixed {
 
     #[inline(never)]
     fn gyro_step(gyro_q8: &[i32; 3], bias: &[i32; 3], dt_us: u16, factor: &Factor) -> [i32; 3] {
-        // r·Δt/2 in LSB·µs, then the scale.
-        let limit = 1 << 23;
-        let scale_shift = 16 - factor.shift;
-        // A scale too large to shift by without overflow (a sensitivity
-        // below 1 LSB per 10 °/s) clamps first.
-        let unscaled_limit = STEP_LIMIT >> scale_shift.clamp(0, 30);
-        let mut step = [0i32; 3];
-        for i in 0..3 {
-            let rate = (gyro_q8[i] - round_shift::<8>(bias[i])).clamp(-limit, limit);
-            let unscaled = mul_hi(mul_hi(rate << 7, dt_us), factor.mantissa);
-            step[i] = shift_by(unscaled.clamp(-unscaled_limit, unscaled_limit), scale_shift)
-                .clamp(-STEP_LIMIT, STEP_LIMIT);
+        // r·Δt·scale: Δt·mantissa as k·2^e with k of 16 bits, then one
+        // product a component, r·2⁷·k / 2¹⁶, and one shift by e − shift.
+        let (k, e) = top_16_bits(umul(dt_us, factor.mantissa));
+        let shift = e as i8 - factor.shift;
+        #[cfg(target_arch = "avr")]
+        #[allow(unsafe_code)]
+        {
+            let mut step = core::mem::MaybeUninit::<[i32; 3]>::uninit();
+            avr::gyro_step(gyro_q8, bias, k, -shift, step.as_mut_ptr());
+            // SAFETY: the kernel writes all of it.
+            unsafe { step.assume_init() }
         }
-        step
+        #[cfg(not(target_arch = "avr"))]
+        {
+            let mut step = [0i32; 3];
+            for i in 0..3 {
+                let rate =
+                    (gyro_q8[i] - round_shift::<8>(bias[i])).clamp(-(1 << 23), (1 << 23) - 1);
+                let unscaled = mul_hi(rate << 7, k);
+                step[i] = if shift > 0 {
+                    // A shift to the left (a sensitivity below 1 LSB per
+                    // 10 °/s, or a long step) clamps first, so that nothing
+                    // overflows.
+                    let limit = STEP_LIMIT >> shift.min(30);
+                    unscaled.clamp(-limit, limit) << shift
+                } else {
+                    shr_round(unscaled, shift.unsigned_abs())
+                }
+                .clamp(-STEP_LIMIT, STEP_LIMIT);
+            }
+            step
+        }
     }
 
     #[inline(never)]
@@ -438,7 +475,7 @@ impl Attitude for Fixed {
     fn rotate(
         q: &mut [i32; 4],
         frame: &FixedFrame,
-        mut step: [i32; 3],
+        step: &mut [i32; 3],
         correction: Option<&[i32; 2]>,
         carry: &mut FixedCarry,
     ) {
@@ -451,27 +488,41 @@ impl Attitude for Fixed {
                     .clamp(-STEP_LIMIT, STEP_LIMIT);
             }
         }
-        // |h|² in 2⁻³² from the half-angle in 2⁻¹⁶ rad (below 2¹⁴: a step
-        // is at most STEP_LIMIT).
-        let h_squared = step.iter().fold(0u32, |sum, &s| {
-            let c = round_shift::<14>(s) as i16;
-            sum + mul(c, c) as u32
-        });
-        if h_squared > 1 << 16 {
-            // |h| > 2⁻⁸: (1 − |h|²/6), see the module docs; applied before
-            // the rounding below, which carries its error.
-            let sixth = ((h_squared / 6) >> 12).min(u32::from(u16::MAX)) as u16; // 2⁻²⁰
-            for s in &mut step {
-                *s -= round_shift::<4>(mul_hi(*s, sixth));
-            }
-        }
         // p = (½(1 − |q|² − |h|²), h) in 2⁻¹⁶ rad: q ⊗ p of the 16-bit copy
         // is in 2⁻³⁰, and q ← q + q ⊗ p.
-        let mut p = [0i16; 4];
-        p[0] = saturate_i16((frame.norm_error - (h_squared >> 4) as i32) >> 13);
-        for i in 0..3 {
-            p[i + 1] = round_carrying::<14>(step[i], &mut carry.step[i]);
-        }
+        #[cfg(target_arch = "avr")]
+        #[allow(unsafe_code)]
+        let p = {
+            let mut p = core::mem::MaybeUninit::<[i16; 4]>::uninit();
+            avr::half_angles(step, &mut carry.step, frame.norm_error, p.as_mut_ptr());
+            // SAFETY: the kernel writes all of it.
+            unsafe { p.assume_init() }
+        };
+        #[cfg(not(target_arch = "avr"))]
+        let p = {
+            // |h|² in 2⁻³² from the half-angle in 2⁻¹⁶ rad (below 2¹⁴: a
+            // step is at most STEP_LIMIT).
+            let h_squared = step.iter().fold(0u32, |sum, &s| {
+                let c = round_shift::<14>(s) as i16;
+                sum + mul(c, c) as u32
+            });
+            if h_squared > 1 << 16 {
+                // |h| > 2⁻⁸: (1 − |h|²/6), see the module docs; applied
+                // before the rounding below, which carries its error.
+                // |h|²/6 in 2⁻²⁰ is |h|² in 2⁻¹⁸ times ⅔ (43 691 / 2¹⁶);
+                // |h|² is below 2³¹.
+                let sixth = (umul((h_squared >> 14) as u16, 43_691) >> 16) as u16;
+                for s in step.iter_mut() {
+                    *s -= round_shift::<4>(mul_hi(*s, sixth));
+                }
+            }
+            let mut p = [0i16; 4];
+            p[0] = saturate_i16((frame.norm_error - (h_squared >> 4) as i32) >> 13);
+            for i in 0..3 {
+                p[i + 1] = round_carrying::<14>(step[i], &mut carry.step[i]);
+            }
+            p
+        };
         #[cfg(target_arch = "avr")]
         avr::turn(q, &frame.q, &p);
         #[cfg(not(target_arch = "avr"))]
@@ -660,7 +711,7 @@ impl Attitude for Float {
     fn rotate(
         q: &mut Quaternion,
         frame: &FloatFrame,
-        mut h: [f32; 3],
+        h: &mut [f32; 3],
         correction: Option<&[f32; 2]>,
         _carry: &mut (),
     ) {
@@ -673,9 +724,9 @@ impl Attitude for Float {
         }
         let h_squared = h[0] * h[0] + h[1] * h[1] + h[2] * h[2];
         if h_squared > 1.0 / 65_536.0 {
-            h = h.map(|c| c * (1.0 - h_squared / 6.0));
+            *h = h.map(|c| c * (1.0 - h_squared / 6.0));
         }
-        let [hx, hy, hz] = h;
+        let [hx, hy, hz] = *h;
         let Quaternion { w, x, y, z } = frame.q;
         let norm = 0.5 * (frame.norm_error - h_squared);
         q.w += w * norm - (x * hx + y * hy + z * hz);
@@ -849,10 +900,10 @@ mod tests {
         for _ in 0..samples {
             let frame = Fixed::frame(&fixed, &mut carry);
             let step = Fixed::gyro_step(&rate_q8, &[0; 3], dt_us, &fixed_factor);
-            Fixed::rotate(&mut fixed, &frame, step, None, &mut carry);
+            Fixed::rotate(&mut fixed, &frame, &mut { step }, None, &mut carry);
             let frame = Float::frame(&float, &mut ());
             let step = Float::gyro_step(&rate_q8, &[0.0; 3], dt_us, &float_factor);
-            Float::rotate(&mut float, &frame, step, None, &mut ());
+            Float::rotate(&mut float, &frame, &mut { step }, None, &mut ());
         }
         (fixed, float)
     }

@@ -126,3 +126,61 @@ pub(super) extern "C" fn integrate(
         );
     }
 }
+
+/// One axis of `low_pass`: value (Z, advanced) += gain.of(target (X+) −
+/// value), the gain's mantissa in r7:r6 and its bytes in r8; r9 is zero.
+macro_rules! low_pass_axis {
+    () => {
+        concat!(
+            "ld r16, X+\nld r17, X+\nld r18, X+\nld r19, X+\n",
+            "ld r12, Z\nldd r13, Z+1\nldd r14, Z+2\nldd r15, Z+3\n",
+            sub4!(r16 r17 r18 r19 -= r12 r13 r14 r15),
+            mul_wide!(r20 r21 r22 r23 r24 = r16 r17 r18 r19 * r6 r7, r9),
+            // u = (d·m + 2¹⁵) / 2¹⁶ in r24‥r21
+            "subi r20, 0x80\nsbci r21, 0xff\nsbci r22, 0xff\nsbci r23, 0xff\nsbci r24, 0xff\n",
+            // then (u + 2^(8n − 1)) / 2^(8n) for n whole bytes
+            "mov r16, r8\ncpi r16, 0\nbreq 4f\ncpi r16, 1\nbrne 2f\n",
+            "subi r21, 0x80\nsbci r22, 0xff\nsbci r23, 0xff\nsbci r24, 0xff\n",
+            "mov r21, r22\nmov r22, r23\nmov r23, r24\nlsl r24\nsbc r24, r24\nrjmp 4f\n",
+            "2:\ncpi r16, 2\nbrne 3f\n",
+            "subi r22, 0x80\nsbci r23, 0xff\nsbci r24, 0xff\n",
+            "mov r21, r23\nmov r22, r24\nlsl r24\nsbc r24, r24\nmov r23, r24\nrjmp 4f\n",
+            "3:\n",
+            "subi r23, 0x80\nsbci r24, 0xff\n",
+            "mov r21, r24\nlsl r24\nsbc r24, r24\nmov r22, r24\nmov r23, r24\n",
+            "4:\n",
+            add4!(r12 r13 r14 r15 += r21 r22 r23 r24),
+            "st Z+, r12\nst Z+, r13\nst Z+, r14\nst Z+, r15\n",
+        )
+    };
+}
+
+/// See `Fixed::low_pass`: `value += gain.of(target − value)` for each of
+/// the three ([i32; 3]), the gain as its mantissa and whole bytes.
+#[inline(never)]
+pub(super) extern "C" fn low_pass(
+    value: &mut [i32; 3],
+    target: &[i32; 3],
+    mantissa: u16,
+    bytes: u8,
+) {
+    // SAFETY: reads `target`, reads and writes `value`; every register it
+    // writes is declared, r1 is cleared at the end.
+    unsafe {
+        asm!(
+            "clr r9",
+            low_pass_axis!(),
+            low_pass_axis!(),
+            low_pass_axis!(),
+            "clr r1",
+            inout("r31r30") value => _,
+            inout("r27r26") target => _,
+            in("r7r6") mantissa,
+            in("r8") bytes,
+            out("r9") _, out("r12") _, out("r13") _, out("r14") _, out("r15") _,
+            out("r16") _, out("r17") _, out("r18") _, out("r19") _, out("r20") _, out("r21") _,
+            out("r22") _, out("r23") _, out("r24") _,
+            options(nostack),
+        );
+    }
+}

@@ -265,6 +265,9 @@ impl Motion for Fixed {
 
     #[inline(never)]
     fn low_pass(value: &mut [i32; 3], target: &[i32; 3], gain: crate::fixed::gain::Gain) {
+        #[cfg(target_arch = "avr")]
+        avr::low_pass(value, target, gain.mantissa, gain.bytes);
+        #[cfg(not(target_arch = "avr"))]
         for i in 0..3 {
             // World readings are below 2³⁰: differences fit.
             value[i] += gain.of(target[i] - value[i]);
