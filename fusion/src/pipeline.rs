@@ -129,9 +129,10 @@ impl<N: Fusion> Fusing<N> {
         }
     }
 
-    /// One reading: the orientation's frame, the accelerometer in world
-    /// axes, the estimator's correction, one rotation, translation and
-    /// direction.
+    /// One reading: the orientation's frame, the accelerometer reading of
+    /// the same instant (`accel`, the previous sample's) in world axes, the
+    /// estimator's correction, one rotation by it and this sample's
+    /// gyroscope reading, translation and direction.
     #[inline(never)]
     fn update(
         &mut self,
@@ -142,8 +143,7 @@ impl<N: Fusion> Fusing<N> {
         zero_velocity_rule: bool,
     ) {
         let frame = N::frame(&self.orientation, &mut self.carry);
-        let mut step = N::gyro_step(gyro_q8, &self.learned_bias, dt_us, &constants.step_factor);
-        let mut world = N::to_world(&frame, &step, accel);
+        let mut world = N::to_world(&frame, accel);
         let innovation = if self.estimator.needs_innovation() {
             N::innovation(&world, accel, self.estimator.limit(&constants.gains))
         } else {
@@ -155,6 +155,7 @@ impl<N: Fusion> Fusing<N> {
             innovation.as_ref(),
             &mut self.learned_bias,
         );
+        let mut step = N::gyro_step(gyro_q8, &self.learned_bias, dt_us, &constants.step_factor);
         N::rotate(
             &mut self.orientation,
             &frame,
@@ -401,16 +402,13 @@ impl<N: Fusion> Pipeline<N> {
                 self.start(from_rest);
             }
             Stage::Running(fusing) => {
-                self.accel = [channels[3], channels[4], channels[5]];
-                calibrate(
-                    &self.calibration,
-                    self.switches,
-                    &mut gyro_q8,
-                    &mut self.accel,
-                );
+                let mut accel = [channels[3], channels[4], channels[5]];
+                calibrate(&self.calibration, self.switches, &mut gyro_q8, &mut accel);
                 if self.switches.noise_gate {
                     gate(&mut gyro_q8, self.constants.gate_squared);
                 }
+                // The previous reading goes with the orientation as it is;
+                // this one with it after this sample's gyroscope reading.
                 fusing.update(
                     &self.constants,
                     &gyro_q8,
@@ -418,6 +416,7 @@ impl<N: Fusion> Pipeline<N> {
                     dt_us,
                     self.switches.noise_gate,
                 );
+                self.accel = accel;
             }
         }
     }

@@ -16,7 +16,7 @@
 
 use crate::frame::flags;
 use fusion::attitude::Attitude;
-use fusion::fixed::angle::{atan2, turns_to_millidegrees};
+use fusion::fixed::angle::atan2;
 use fusion::fixed::gain::Factor;
 use fusion::fixed::product::{mul, mul_hi, mul_hi_signed, mul_su, round_carrying, umul};
 use fusion::fixed::root::{inverse_sqrt, sqrt};
@@ -281,7 +281,7 @@ pub fn arithmetic_digest(count: u16) -> [u32; 10] {
                 ^ mul_hi_signed(0, b16)
                 ^ i32::from(round_carrying::<14>(a >> 1, &mut carry)),
             i32::from(sqrt(a as u32)) ^ (i32::from(root.mantissa) << 8 | i32::from(root.shift)),
-            atan2(a, b) ^ turns_to_millidegrees(b),
+            atan2(a, b) ^ atan2(b >> 9, a >> 3).rotate_left(16),
             i32::from(factor.mantissa) << 8
                 | i32::from(factor.shift)
                     ^ factor.times(Factor::ratio(b as u32, 7)).mantissa as i32,
@@ -297,14 +297,12 @@ pub fn arithmetic_digest(count: u16) -> [u32; 10] {
 }
 
 /// The attitude kernels on one input: a quaternion of norm up to about
-/// 1.4, the frame of it, a step below the step limit and a reading of any
-/// size, turned into the world.
+/// 1.4, the frame of it and a reading of any size, turned into the world.
 fn attitude_word(x: u32, y: u32, a: i32, b: i32, carry: &mut <Fixed as Attitude>::Carry) -> i32 {
     let q = [a >> 2, b >> 2, (x as i32) >> 2, (y as i32) >> 2];
     let frame = Fixed::frame(&q, carry);
-    let step = [a >> 4, (x as i32) >> 4, b >> 4];
     let accel = [(x >> 16) as i16, y as i16, (a >> 8) as i16];
-    let world = Fixed::to_world(&frame, &step, &accel);
+    let world = Fixed::to_world(&frame, &accel);
     world[0] ^ world[1].rotate_left(11) ^ world[2].rotate_left(22)
 }
 

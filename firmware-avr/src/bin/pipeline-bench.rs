@@ -29,7 +29,8 @@ use drivers::cycle_counter::CycleCounter;
 use drivers::stack;
 use drivers::usart::{Baud, Serial};
 use embedded_io::Read;
-use fusion::{Pipeline, PipelineConfig};
+use fusion::attitude::Attitude;
+use fusion::{Fixed, Pipeline, PipelineConfig};
 use mpu6050::RawSample;
 use protocol::bench::{self, ChipResult};
 
@@ -102,7 +103,7 @@ fn sample(pipeline: &mut Pipeline, serial: &mut Serial, counter: &CycleCounter) 
     pipeline.update(reading);
     let updated = counter.now();
     let quaternion = pipeline.orientation();
-    let euler = pipeline.euler();
+    let euler = Fixed::euler(&quaternion);
     let done = counter.now();
     let result = ChipResult::of(
         pipeline,

@@ -42,6 +42,7 @@ fn main() -> ! {
     for estimator in EstimatorKind::ALL {
         profile(estimator);
     }
+    profile_output();
     drivers::halt::halt()
 }
 
@@ -71,4 +72,19 @@ fn profile(estimator: EstimatorKind) {
             profile_end();
         }
     }
+}
+
+/// Profiles the output while calibrating: the accelerometer's tilt and
+/// the Euler angles of it.
+#[inline(never)]
+fn profile_output() {
+    let mut pipeline: Pipeline = Pipeline::new(PipelineConfig::default());
+    pipeline.update(Reading {
+        t_us: 0,
+        gyro: [1_300, -600, 200],
+        accel: [300, -200, 16_100],
+    });
+    profile_start();
+    black_box(black_box(&pipeline).euler());
+    profile_end();
 }

@@ -8,7 +8,7 @@
 
 use super::FixedFrame;
 use crate::fixed::asm::{
-    add4, copy4, mac_any, msc_any, mul_add, mul_any, mul_set, mul_sub, mul_wide, shl4, sub4,
+    add4, copy4, mac_any, msc_any, mul_add, mul_any, mul_set, mul_wide, shl4, sub4,
 };
 use core::arch::asm;
 
@@ -40,18 +40,24 @@ macro_rules! store_twice {
     };
 }
 
-/// A diagonal entry, 2¹⁴ − twice(r24‥r27), into the frame at `offset`.
+/// A diagonal entry, 2¹⁴ − twice(r24‥r27) with the rounding carried (the
+/// carry at r13:r12, advanced), into the frame (r11:r10) at `offset`.
+/// r0, r1 and r15 are scratch (no product runs meanwhile).
 macro_rules! store_diagonal {
     ($offset:literal) => {
         concat!(
-            twice_q14!(),
+            shl4!(r24 r25 r26 r27),
+            shl4!(r24 r25 r26 r27),
+            shl4!(r24 r25 r26 r27),
+            "movw r30, r12\nld r0, Z\nldd r15, Z+1\n",
+            "clr r1\nsbrc r15, 7\ncom r1\n",
+            "add r24, r0\nadc r25, r15\nadc r26, r1\nadc r27, r1\n",
+            "subi r25, 0x80\nsbci r26, 0xff\nsbci r27, 0xff\n",
+            "st Z+, r24\nsubi r25, 0x80\nst Z+, r25\nmovw r12, r30\n",
             "ldi r24, 0\nldi r25, 0x40\nsub r24, r26\nsbc r25, r27\n",
-            "std Z+",
-            $offset,
-            ", r24\n",
-            "std Z+",
-            $offset,
-            "+1, r25\n",
+            "movw r30, r10\n",
+            "std Z+", $offset, ", r24\n",
+            "std Z+", $offset, "+1, r25\n",
         )
     };
 }
@@ -76,34 +82,40 @@ macro_rules! copy_component {
     };
 }
 
-/// See `Fixed::frame`: `q` ([i32; 4]), `carry` ([i16; 4]) → `frame`, every
-/// field of it written.
+/// See `Fixed::frame`: `q` ([i32; 4]), the copy's `carry` ([i16; 4]) and
+/// the diagonal's (`diagonal`, [i16; 3]) → `frame`, every field of it
+/// written.
 #[inline(never)]
-pub(super) extern "C" fn frame(q: &[i32; 4], carry: &mut [i16; 4], frame: *mut FixedFrame) {
-    // SAFETY: reads `q` and `carry`, writes `carry` and the 30 bytes of
-    // `frame` (valid for writes: the caller's uninitialised frame); every
-    // register it writes is declared, r1 is cleared at the end.
+pub(super) extern "C" fn frame(
+    q: &[i32; 4],
+    carry: &mut [i16; 4],
+    frame: *mut FixedFrame,
+    diagonal: &mut [i16; 3],
+) {
+    // SAFETY: reads `q` and the carries, writes the carries and the 30
+    // bytes of `frame` (valid for writes: the caller's uninitialised
+    // frame); every register it writes is declared, r1 is cleared at the
+    // end.
     unsafe {
         asm!(
-            "movw r30, r24\nmovw r26, r22\nmovw r12, r20",
+            "movw r30, r24\nmovw r26, r22\nmovw r10, r20\nmovw r12, r18",
             "clr r14\nldi r24, 0x80",
             copy_component!(r16 r17),
             copy_component!(r18 r19),
             copy_component!(r20 r21),
             copy_component!(r22 r23),
-            "movw r30, r12",
+            "movw r30, r10",
             "std Z+0, r16\nstd Z+1, r17\nstd Z+2, r18\nstd Z+3, r19",
             "std Z+4, r20\nstd Z+5, r21\nstd Z+6, r22\nstd Z+7, r23",
-            // xx, yy, zz
+            // xx, yy; zz into each sum that needs it
             mul_set!(r2 r3 r4 r5 = r18 r19 * r18 r19, r14),
             mul_set!(r6 r7 r8 r9 = r20 r21 * r20 r21, r14),
-            mul_set!(r10 r11 r12 r13 = r22 r23 * r22 r23, r14),
             // r00 = 1 − 2(yy + zz), r11 = 1 − 2(xx + zz), r22 = 1 − 2(xx + yy)
             copy4!(r24 r25 r26 r27 = r6 r7 r8 r9),
-            add4!(r24 r25 r26 r27 += r10 r11 r12 r13),
+            mul_add!(r24 r25 r26 r27 += r22 r23 * r22 r23, r14),
             store_diagonal!("8"),
             copy4!(r24 r25 r26 r27 = r2 r3 r4 r5),
-            add4!(r24 r25 r26 r27 += r10 r11 r12 r13),
+            mul_add!(r24 r25 r26 r27 += r22 r23 * r22 r23, r14),
             store_diagonal!("16"),
             copy4!(r24 r25 r26 r27 = r2 r3 r4 r5),
             add4!(r24 r25 r26 r27 += r6 r7 r8 r9),
@@ -112,7 +124,7 @@ pub(super) extern "C" fn frame(q: &[i32; 4], carry: &mut [i16; 4], frame: *mut F
             mul_set!(r24 r25 r26 r27 = r16 r17 * r16 r17, r14),
             add4!(r24 r25 r26 r27 += r2 r3 r4 r5),
             add4!(r24 r25 r26 r27 += r6 r7 r8 r9),
-            add4!(r24 r25 r26 r27 += r10 r11 r12 r13),
+            mul_add!(r24 r25 r26 r27 += r22 r23 * r22 r23, r14),
             "com r24\ncom r25\ncom r26\ncom r27",
             "subi r24, 0xff\nsbci r25, 0xff\nsbci r26, 0xff\nsbci r27, 0xff",
             "subi r27, 0xf0",
@@ -148,80 +160,18 @@ pub(super) extern "C" fn frame(q: &[i32; 4], carry: &mut [i16; 4], frame: *mut F
             inout("r25r24") q => _,
             inout("r23r22") carry => _,
             inout("r21r20") frame => _,
+            inout("r19r18") diagonal => _,
             out("r2") _, out("r3") _, out("r4") _, out("r5") _, out("r6") _, out("r7") _,
             out("r8") _, out("r9") _, out("r10") _, out("r11") _, out("r12") _, out("r13") _,
-            out("r14") _, out("r16") _, out("r17") _, out("r18") _, out("r19") _,
+            out("r14") _, out("r15") _, out("r16") _, out("r17") _,
             out("r26") _, out("r27") _, out("r30") _, out("r31") _,
             options(nostack),
         );
     }
 }
 
-/// The half-angle in 2⁻¹⁵ rad of one step component (Z+, 4 bytes, 2⁻³⁰):
-/// (s + 2¹⁴) / 2¹⁵, into `$low:$high`.
-macro_rules! step_q15 {
-    ($low:ident $high:ident) => {
-        concat!(
-            "ld r24, Z+\nld r25, Z+\nld r26, Z+\nld r27, Z+\n",
-            "subi r25, 0xc0\nsbci r26, 0xff\nsbci r27, 0xff\n",
-            "lsl r25\nrol r26\nrol r27\n",
-            "movw ",
-            stringify!($low),
-            ", r26\n",
-        )
-    };
-}
-
-/// One component of 2h × a: r24‥r27 = h_j·a_k − h_k·a_j (2⁻¹⁵ rad times
-/// LSB), rounded into a whole-LSB correction `$low:$high`: (t + 2¹³) / 2¹⁴.
-macro_rules! cross_component {
-    ($low:ident $high:ident = $hj0:ident $hj1:ident * $ak0:ident $ak1:ident - $hk0:ident $hk1:ident * $aj0:ident $aj1:ident) => {
-        concat!(
-            "movw r22, ", stringify!($hj0), "\n",
-            mul_set!(r24 r25 r26 r27 = r22 r23 * $ak0 $ak1, r14),
-            "movw r22, ", stringify!($hk0), "\n",
-            mul_sub!(r24 r25 r26 r27 -= r22 r23 * $aj0 $aj1, r14),
-            "subi r25, 0xe0\nsbci r26, 0xff\nsbci r27, 0xff\n",
-            "lsl r25\nrol r26\nrol r27\nlsl r25\nrol r26\nrol r27\n",
-            "movw ", stringify!($low), ", r26\n",
-        )
-    };
-}
-
-/// `$low:$high` += `$d_low:$d_high`, saturated to the i16 range (an
-/// overflow flips the sign: a result that looks negative was positive).
-macro_rules! add_saturating {
-    ($low:ident $high:ident += $d_low:ident $d_high:ident) => {
-        concat!(
-            "add ",
-            stringify!($low),
-            ", ",
-            stringify!($d_low),
-            "\n",
-            "adc ",
-            stringify!($high),
-            ", ",
-            stringify!($d_high),
-            "\n",
-            "brvc 1f\n",
-            "ldi ",
-            stringify!($low),
-            ", 0xff\nldi ",
-            stringify!($high),
-            ", 0x7f\n",
-            "brmi 1f\n",
-            "ldi ",
-            stringify!($low),
-            ", 0x00\nldi ",
-            stringify!($high),
-            ", 0x80\n",
-            "1:\n",
-        )
-    };
-}
-
-/// One row of R·a′ (a′ in r16‥r21, the row at Z+, three i16) into the
-/// world (X+, four bytes), summed in r2‥r5.
+/// One row of R·a (a in r16‥r21, the row at Z+, three i16) into the world
+/// (X+, four bytes), summed in r2‥r5.
 macro_rules! world_row {
     () => {
         concat!(
@@ -236,49 +186,28 @@ macro_rules! world_row {
     };
 }
 
-/// See `Fixed::to_world`: the frame's matrix, the step ([i32; 3]) and the
-/// reading ([i16; 3]) → `world` ([i32; 3], all of it written).
+/// See `Fixed::to_world`: the frame's matrix and the reading ([i16; 3]) →
+/// `world` ([i32; 3], all of it written).
 #[inline(never)]
-pub(super) extern "C" fn to_world(
-    frame: &FixedFrame,
-    step: &[i32; 3],
-    accel: &[i16; 3],
-    world: *mut [i32; 3],
-) {
-    // SAFETY: reads the frame, the step and the reading, writes the 12
-    // bytes of `world`; every register it writes is declared, r1 is
-    // cleared at the end.
+pub(super) extern "C" fn to_world(frame: &FixedFrame, accel: &[i16; 3], world: *mut [i32; 3]) {
+    // SAFETY: reads the frame and the reading, writes the 12 bytes of
+    // `world`; every register it writes is declared, r1 is cleared at the
+    // end.
     unsafe {
         asm!(
-            // Z = step: h in r2‥r7; the frame pointer in r8:r9, the world's
-            // in r10:r11 (X = the reading).
-            "movw r8, r24\nmovw r10, r18\nmovw r30, r22\nmovw r26, r20",
             "clr r14",
             "ld r16, X+\nld r17, X+\nld r18, X+\nld r19, X+\nld r20, X+\nld r21, X+",
-            step_q15!(r2 r3),
-            step_q15!(r4 r5),
-            step_q15!(r6 r7),
-            // 2h × a, x into r12:r13, then y and z over the h components
-            // they were the last to need.
-            cross_component!(r12 r13 = r4 r5 * r20 r21 - r6 r7 * r18 r19),
-            cross_component!(r6 r7 = r6 r7 * r16 r17 - r2 r3 * r20 r21),
-            cross_component!(r2 r3 = r2 r3 * r18 r19 - r4 r5 * r16 r17),
-            add_saturating!(r16 r17 += r12 r13),
-            add_saturating!(r18 r19 += r6 r7),
-            add_saturating!(r20 r21 += r2 r3),
-            "movw r30, r8\nadiw r30, 8\nmovw r26, r10",
+            "adiw r30, 8\nmovw r26, r24",
             world_row!(),
             world_row!(),
             world_row!(),
             "clr r1",
-            inout("r25r24") frame => _,
-            inout("r23r22") step => _,
-            inout("r21r20") accel => _,
-            inout("r19r18") world => _,
-            out("r2") _, out("r3") _, out("r4") _, out("r5") _, out("r6") _, out("r7") _,
-            out("r8") _, out("r9") _, out("r10") _, out("r11") _, out("r12") _, out("r13") _,
-            out("r14") _, out("r16") _, out("r17") _,
-            out("r26") _, out("r27") _, out("r30") _, out("r31") _,
+            inout("r31r30") frame => _,
+            inout("r27r26") accel => _,
+            inout("r25r24") world => _,
+            out("r2") _, out("r3") _, out("r4") _, out("r5") _, out("r14") _,
+            out("r16") _, out("r17") _, out("r18") _, out("r19") _, out("r20") _, out("r21") _,
+            out("r22") _, out("r23") _,
             options(nostack),
         );
     }

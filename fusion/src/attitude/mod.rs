@@ -27,7 +27,7 @@
 //! gyro-propagated estimate, and a larger disagreement is linear
 //! acceleration, which may then drag the estimate only at a bounded rate.
 
-use crate::fixed::angle::{atan2 as atan2_turns, turns_to_millidegrees};
+use crate::fixed::angle::atan2;
 use crate::fixed::gain::Factor;
 use crate::fixed::product::{
     mul, mul_hi, mul_hi_signed, round_carrying, round_shift, saturate_i16, shift_by, shr_round,
@@ -98,11 +98,11 @@ pub trait Attitude: Numeric {
         dt_us: u16,
         factor: &Self::StepFactor,
     ) -> Self::Step;
-    /// The accelerometer reading `accel` (LSB), taken at the end of the
-    /// gyroscope's `step`, in world axes: turned by the step first, so that
-    /// it is compared with the orientation it belongs to (`frame` is the
-    /// one before the step), a + 2h × a.
-    fn to_world(frame: &Self::Frame, step: &Self::Step, accel: &[i16; 3]) -> Self::World;
+    /// The accelerometer reading `accel` (LSB) in world axes, R·a: the
+    /// reading taken with the orientation of `frame` (the pipeline keeps
+    /// each reading for the sample after it, when the gyroscope has brought
+    /// the orientation to the same instant).
+    fn to_world(frame: &Self::Frame, accel: &[i16; 3]) -> Self::World;
     /// The tilt error of the world reading `world` of `accel`, limited to
     /// `limit`; `None` for a zero reading.
     fn innovation(
@@ -162,12 +162,15 @@ pub struct FixedFrame {
 
 /// What the fixed-point rounding left over for the next sample: of the
 /// body step in 2⁻³⁰ rad below 2⁻¹⁶, of the world correction below 2⁻¹⁵,
-/// and of the quaternion's 16-bit copy below 2⁻¹⁴.
+/// of the quaternion's 16-bit copy below 2⁻¹⁴, and of the rotation
+/// matrix's diagonal (1 − 2(b² + c²), which near 1 would otherwise keep
+/// one rounding for as long as the tilt holds).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct FixedCarry {
     step: [i16; 3],
     correction: [i16; 2],
     quaternion: [i16; 4],
+    diagonal: [i16; 3],
 }
 
 /// A fixed-point innovation limit: sin L in 2⁻¹⁴ and sin² L in 2⁻²⁸.
@@ -303,7 +306,12 @@ impl Attitude for Fixed {
         #[allow(unsafe_code)]
         {
             let mut frame = core::mem::MaybeUninit::<FixedFrame>::uninit();
-            avr::frame(q, &mut carry.quaternion, frame.as_mut_ptr());
+            avr::frame(
+                q,
+                &mut carry.quaternion,
+                frame.as_mut_ptr(),
+                &mut carry.diagonal,
+            );
             // SAFETY: the kernel writes every field.
             unsafe { frame.assume_init() }
         }
@@ -325,13 +333,23 @@ impl Attitude for Fixed {
             let (xy, xz, yz) = (mul(x, y), mul(x, z), mul(y, z));
             // A sum of two products in 2⁻²⁸, doubled, in 2⁻¹⁴: (8v + 2¹⁵) / 2¹⁶.
             let twice = |v: i32| (v.wrapping_shl(3).wrapping_add(1 << 15) >> 16) as i16;
-            let diagonal = |squares: i32| (1i16 << 14).wrapping_sub(twice(squares));
+            let mut d = [yy + zz, xx + zz, xx + yy];
+            for i in 0..3 {
+                // (8v + 2^15) / 2^16 with the rest carried
+                let t = d[i]
+                    .wrapping_shl(3)
+                    .wrapping_add(i32::from(carry.diagonal[i]))
+                    .wrapping_add(1 << 15);
+                carry.diagonal[i] = (t as u16 ^ 0x8000) as i16;
+                d[i] = (1 << 14) - (t >> 16);
+            }
+            let diagonal = |i: usize| d[i] as i16;
             FixedFrame {
                 q: copy,
                 r: [
-                    [diagonal(yy + zz), twice(xy - wz), twice(xz + wy)],
-                    [twice(xy + wz), diagonal(xx + zz), twice(yz - wx)],
-                    [twice(xz - wy), twice(yz + wx), diagonal(xx + yy)],
+                    [diagonal(0), twice(xy - wz), twice(xz + wy)],
+                    [twice(xy + wz), diagonal(1), twice(yz - wx)],
+                    [twice(xz - wy), twice(yz + wx), diagonal(2)],
                 ],
                 norm_error: (1 << 28) - (mul(w, w) + xx + yy + zz),
             }
@@ -375,28 +393,19 @@ impl Attitude for Fixed {
     }
 
     #[inline(never)]
-    fn to_world(frame: &FixedFrame, step: &[i32; 3], accel: &[i16; 3]) -> [i32; 3] {
+    fn to_world(frame: &FixedFrame, accel: &[i16; 3]) -> [i32; 3] {
         #[cfg(target_arch = "avr")]
         #[allow(unsafe_code)]
         {
             let mut world = core::mem::MaybeUninit::<[i32; 3]>::uninit();
-            avr::to_world(frame, step, accel, world.as_mut_ptr());
+            avr::to_world(frame, accel, world.as_mut_ptr());
             // SAFETY: the kernel writes all of it.
             unsafe { world.assume_init() }
         }
         #[cfg(not(target_arch = "avr"))]
         {
-            // 2h × a: the half-angle in 2⁻¹⁵ rad (below 2¹³: a step is at
-            // most STEP_LIMIT) times a reading, in 2⁻¹⁴ LSB.
-            let h = step.map(|s| round_shift::<15>(s) as i16);
-            let [ax, ay, az] = *accel;
-            let turned = [
-                mul(h[1], az) - mul(h[2], ay),
-                mul(h[2], ax) - mul(h[0], az),
-                mul(h[0], ay) - mul(h[1], ax),
-            ];
-            let a = [0, 1, 2].map(|i| accel[i].saturating_add(round_shift::<14>(turned[i]) as i16));
-            let row = |r: &[i16; 3]| mul(r[0], a[0]) + mul(r[1], a[1]) + mul(r[2], a[2]);
+            let row =
+                |r: &[i16; 3]| mul(r[0], accel[0]) + mul(r[1], accel[1]) + mul(r[2], accel[2]);
             [row(&frame.r[0]), row(&frame.r[1]), row(&frame.r[2])]
         }
     }
@@ -587,11 +596,13 @@ impl Attitude for Fixed {
         let (c14, s14) = (q14(yaw_cos), q14(yaw_sin));
         let pitch_cos = i32::from(sqrt(mul(c14, c14) as u32 + mul(s14, s14) as u32));
         let pitch_sin = i32::from(q14((mul(w, y) - mul(x, z)) << 1));
-        let degrees = turns_to_millidegrees;
+        // Every argument in 2⁻¹⁴: atan2 then divides 16-bit values.
+        let roll_sin = i32::from(q14((mul(w, x) + mul(y, z)) << 1));
+        let roll_cos = i32::from(q14(ww - xx - yy + zz));
         EulerAngles {
-            roll: degrees(atan2_turns((mul(w, x) + mul(y, z)) << 1, ww - xx - yy + zz)),
-            pitch: degrees(atan2_turns(pitch_sin, pitch_cos)),
-            yaw: degrees(atan2_turns(yaw_sin, yaw_cos)),
+            roll: atan2(roll_sin, roll_cos),
+            pitch: atan2(pitch_sin, pitch_cos),
+            yaw: atan2(i32::from(s14), i32::from(c14)),
         }
     }
 
@@ -647,13 +658,8 @@ impl Attitude for Float {
         })
     }
 
-    fn to_world(frame: &FloatFrame, h: &[f32; 3], accel: &[i16; 3]) -> [f32; 3] {
-        let [ax, ay, az] = accel.map(f32::from);
-        let a = [
-            ax + 2.0 * (h[1] * az - h[2] * ay),
-            ay + 2.0 * (h[2] * ax - h[0] * az),
-            az + 2.0 * (h[0] * ay - h[1] * ax),
-        ];
+    fn to_world(frame: &FloatFrame, accel: &[i16; 3]) -> [f32; 3] {
+        let a = accel.map(f32::from);
         frame
             .r
             .map(|row| row[0] * a[0] + row[1] * a[1] + row[2] * a[2])
@@ -822,7 +828,6 @@ mod tests {
         let fixed = Fixed::innovation(
             &Fixed::to_world(
                 &Fixed::frame(&Fixed::IDENTITY, &mut FixedCarry::default()),
-                &[0; 3],
                 &accel,
             ),
             &accel,
@@ -830,7 +835,7 @@ mod tests {
         )
         .unwrap();
         let float = Float::innovation(
-            &Float::to_world(&Float::frame(&Float::IDENTITY, &mut ()), &[0.0; 3], &accel),
+            &Float::to_world(&Float::frame(&Float::IDENTITY, &mut ()), &accel),
             &accel,
             None,
         )
@@ -842,7 +847,6 @@ mod tests {
         let limited = Fixed::innovation(
             &Fixed::to_world(
                 &Fixed::frame(&Fixed::IDENTITY, &mut FixedCarry::default()),
-                &[0; 3],
                 &accel,
             ),
             &accel,
@@ -858,11 +862,7 @@ mod tests {
         // Upside down, the limit still applies, about x.
         let inverted = accel_at(180.0, 0.0);
         let e = Float::innovation(
-            &Float::to_world(
-                &Float::frame(&Float::IDENTITY, &mut ()),
-                &[0.0; 3],
-                &inverted,
-            ),
+            &Float::to_world(&Float::frame(&Float::IDENTITY, &mut ()), &inverted),
             &inverted,
             Some(&Float::limit(2000)),
         )
@@ -968,43 +968,6 @@ mod tests {
         // Each step is about 94 units of 2⁻³⁰ rad, rounded: within 1 %.
         let yaw = Fixed::to_f32(&fixed).to_euler().yaw;
         assert!(close(yaw, (335.0 / 256.0) / 1.31, 0.01), "{yaw}");
-    }
-
-    #[test]
-    fn the_reading_is_compared_with_the_orientation_after_the_step() {
-        // Level, turning about x by 1° this sample; the reading, taken at
-        // the end of the step, is a level one turned by it: no tilt error.
-        let accel = accel_at(1.0, 0.0);
-        let half = 0.5f32.to_radians();
-        let fixed_step = [(half * (1u32 << 30) as f32) as i32, 0, 0];
-        let fixed = Fixed::innovation(
-            &Fixed::to_world(
-                &Fixed::frame(&Fixed::IDENTITY, &mut FixedCarry::default()),
-                &fixed_step,
-                &accel,
-            ),
-            &accel,
-            None,
-        )
-        .unwrap();
-        assert!(
-            fixed.raw[0].abs() <= 2 && fixed.raw[1].abs() <= 1,
-            "{fixed:?}"
-        );
-        let float = Float::innovation(
-            &Float::to_world(
-                &Float::frame(&Float::IDENTITY, &mut ()),
-                &[half, 0.0, 0.0],
-                &accel,
-            ),
-            &accel,
-            None,
-        )
-        .unwrap();
-        assert!(
-            float.raw[0].abs() < 1e-4 && float.raw[1].abs() < 1e-4,
-            "{float:?}"
-        );
     }
 
     #[test]

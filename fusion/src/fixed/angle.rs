@@ -1,131 +1,179 @@
-//! Angles as binary fractions of a turn: an `i32` counts 2⁻³² turns, so
-//! that wrapping around ±180° is the integer's own wrap. `atan2` is one
-//! short division and a degree-9 polynomial (within 5·10⁻⁵ rad); the
-//! conversion to millidegrees is exact to the rounding.
-
-use super::product::{mul_hi, shr_round, umul};
-
-/// A quarter turn in 2⁻³² turns.
-pub const QUARTER_TURN: i32 = 1 << 30;
-
-/// atan(t)/t for t ∈ [0, 1] as a polynomial in t², coefficients scaled by
-/// 2³³/(2π) (a near-minimax fit, within 1.2·10⁻⁵ rad of atan).
-const ATAN_POLYNOMIAL: [i32; 5] = [
-    1_366_947_847,
-    -451_570_442,
-    246_304_204,
-    -116_424_388,
-    28_500_288,
-];
+//! The four-quadrant arctangent in millidegrees, for the Euler angles:
+//! one 16-bit division to the tangent of an angle within 45°, a degree-9
+//! polynomial in 16-bit products for that angle as a fraction of 45°,
+//! and the octant it lies in. Within 6·10⁻⁵ rad (0.003°) everywhere.
 
 /// The largest error of [`atan2`], radians (tested over its input range).
-pub const ATAN2_MAX_ERROR_RAD: f64 = 5e-5;
+pub const ATAN2_MAX_ERROR_RAD: f64 = 6e-5;
 
-/// `round(small · 2¹⁵ / big)` for `small ≤ big`, `big > 0`: in [0, 2¹⁵].
-#[inline(always)]
-fn ratio_q15(small: u16, big: u16) -> u16 {
+/// atan(t) / (π/4) = t·(1 + Q(t²)) for t ∈ [0, 1]: Q's coefficients in
+/// 2⁻¹⁵, constant term first (a minimax fit, adjusted for the rounding of
+/// the evaluation below).
+const ATAN_POLYNOMIAL: [i16; 5] = [8949, -13782, 7516, -3552, 869];
+
+/// atan2(y, x) in m°, in [−180 000, 180 000]; zero when both are zero.
+#[inline(never)]
+pub fn atan2(y: i32, x: i32) -> i32 {
     #[cfg(target_arch = "avr")]
     {
-        avr::ratio_q15(small, big)
+        avr::atan2(y, x, ATAN_POLYNOMIAL.as_ptr_range().end)
     }
     #[cfg(not(target_arch = "avr"))]
     {
-        (((u32::from(small) << 15) + u32::from(big) / 2) / u32::from(big)) as u16
+        let (ax, ay) = (x.unsigned_abs(), y.unsigned_abs());
+        let steep = ay > ax;
+        let (mut big, mut small) = if steep { (ay, ax) } else { (ax, ay) };
+        if big == 0 {
+            return 0;
+        }
+        // Both to 16 bits by the same shift.
+        while big > 0xffff {
+            big >>= 1;
+            small >>= 1;
+        }
+        // t = small/big in 2⁻¹⁵, rounded, then the polynomial in u = t².
+        let t = ((small << 15) + big / 2) / big;
+        let u = ((t * t) >> 14).min(0xffff) as i32;
+        let mut q = i32::from(ATAN_POLYNOMIAL[4]);
+        for &c in ATAN_POLYNOMIAL[..4].iter().rev() {
+            q = i32::from(c) + ((q * u + (1 << 15)) >> 16);
+        }
+        let fraction = t as i32 + ((q * t as i32 + (1 << 14)) >> 15); // of 45°, in 2⁻¹⁵
+        let mut angle = (fraction * 45_000 + (1 << 14)) >> 15;
+        if steep {
+            angle = 90_000 - angle;
+        }
+        if x < 0 {
+            angle = 180_000 - angle;
+        }
+        if y < 0 {
+            angle = -angle;
+        }
+        angle
     }
 }
 
-/// atan(t) for t = `t_q15` · 2⁻¹⁵ ∈ [0, 1], in 2⁻³² turns.
-fn atan_turns(t_q15: u16) -> i32 {
-    let t_squared = (umul(t_q15, t_q15) >> 14).min(u32::from(u16::MAX)) as u16;
-    let mut value = ATAN_POLYNOMIAL[4];
-    for &coefficient in ATAN_POLYNOMIAL[..4].iter().rev() {
-        value = coefficient + mul_hi(value, t_squared);
-    }
-    mul_hi(value, t_q15)
-}
-
-/// The four-quadrant arctangent of `y / x`, in 2⁻³² turns (so ±2³¹ is
-/// ±180°); zero when both are zero.
-#[inline(never)]
-pub fn atan2(y: i32, x: i32) -> i32 {
-    let (ax, ay) = (x.unsigned_abs(), y.unsigned_abs());
-    let steep = ay > ax;
-    let (big, small) = if steep { (ay, ax) } else { (ax, ay) };
-    if big == 0 {
-        return 0;
-    }
-    let mut big16 = big;
-    let mut small16 = small;
-    while big16 > u32::from(u16::MAX) {
-        big16 >>= 1;
-        small16 >>= 1;
-    }
-    let mut angle = atan_turns(ratio_q15(small16 as u16, big16 as u16));
-    if steep {
-        angle = QUARTER_TURN - angle;
-    }
-    if x < 0 {
-        angle = (2 * QUARTER_TURN as u32).wrapping_sub(angle as u32) as i32;
-    }
-    if y < 0 {
-        angle = angle.wrapping_neg();
-    }
-    angle
-}
-
-/// An angle in 2⁻³² turns in millidegrees, rounded (360 000 / 2³² is
-/// 22 500 / 2²⁸ exactly).
-#[inline(never)]
-pub fn turns_to_millidegrees(angle: i32) -> i32 {
-    shr_round(mul_hi(angle, 22_500), 12)
-}
-
-/// Hand-written AVR code for the division.
+/// The AVR assembly of [`atan2`], the same bits as the Rust beside it.
 #[cfg(target_arch = "avr")]
 #[allow(unsafe_code)]
 mod avr {
     use core::arch::asm;
 
-    /// Restoring division, one quotient bit a step; the remainder's 17th
-    /// bit is the carry.
-    #[inline(always)]
-    pub(super) fn ratio_q15(small: u16, big: u16) -> u16 {
-        let [mut s0, mut s1] = small.to_le_bytes();
-        let [b0, b1] = big.to_le_bytes();
-        let (q0, q1): (u8, u8);
-        // SAFETY: register-only arithmetic and branches to local labels.
+    /// One Horner step q ← c + (q·u + 2¹⁵) / 2¹⁶: q in r21:r20 (signed), u
+    /// in r19:r18, the next coefficient read backwards (−Z); r2 is zero.
+    macro_rules! horner_step {
+        () => {
+            concat!(
+                "mul r20, r18\nmovw r4, r0\n",
+                "mul r21, r19\nmovw r6, r0\n",
+                "mul r20, r19\nadd r5, r0\nadc r6, r1\nadc r7, r2\n",
+                "mul r21, r18\nadd r5, r0\nadc r6, r1\nadc r7, r2\n",
+                "sbrs r21, 7\nrjmp 1f\nsub r6, r18\nsbc r7, r19\n1:\n",
+                "ldi r16, 0x80\nadd r5, r16\nadc r6, r2\nadc r7, r2\n",
+                "ld r17, -Z\nld r16, -Z\nadd r16, r6\nadc r17, r7\nmovw r20, r16\n",
+            )
+        };
+    }
+
+    /// `K − r25‥r22` for a constant K of bytes k0‥k2 (k3 zero).
+    macro_rules! from_constant {
+        ($k0:literal $k1:literal $k2:literal) => {
+            concat!(
+                "ldi r16, ",
+                $k0,
+                "\nldi r17, ",
+                $k1,
+                "\nldi r18, ",
+                $k2,
+                "\nclr r19\n",
+                "sub r16, r22\nsbc r17, r23\nsbc r18, r24\nsbc r19, r25\n",
+                "movw r22, r16\nmovw r24, r18\n",
+            )
+        };
+    }
+
+    /// See `atan2`; `end` points just past the polynomial's coefficients.
+    #[inline(never)]
+    pub(super) fn atan2(y: i32, x: i32, end: *const i16) -> i32 {
+        let [y0, y1, y2, y3] = y.to_le_bytes();
+        let [x0, x1, x2, x3] = x.to_le_bytes();
+        let (a0, a1, a2, a3): (u8, u8, u8, u8);
+        // SAFETY: reads the five coefficients before `end`; register-only
+        // arithmetic otherwise; every register it writes is declared, r1 is
+        // cleared at the end.
         unsafe {
             asm!(
-                "clr {q0}\nclr {q1}",
-                // bit 15 (small = big), shifted up to its place by the 15 steps
-                "cp {s0}, {b0}\ncpc {s1}, {b1}\nbrlo 1f",
-                "sub {s0}, {b0}\nsbc {s1}, {b1}\nldi {q0}, 1",
-                "1:",
-                "ldi {n}, 15",
-                "2:",
-                "lsl {q0}\nrol {q1}",
-                "lsl {s0}\nrol {s1}",
-                "brcs 3f",
-                "cp {s0}, {b0}\ncpc {s1}, {b1}\nbrlo 4f",
-                "3:",
-                "sub {s0}, {b0}\nsbc {s1}, {b1}\ninc {q0}",
-                "4:",
-                "dec {n}\nbrne 2b",
-                // round: twice the remainder ≥ big
-                "lsl {s0}\nrol {s1}\nbrcs 5f",
-                "cp {s0}, {b0}\ncpc {s1}, {b1}\nbrlo 6f",
-                "5:",
-                "subi {q0}, 0xff\nsbci {q1}, 0xff",
-                "6:",
-                s0 = inout(reg) s0, s1 = inout(reg) s1,
-                b0 = in(reg) b0, b1 = in(reg) b1,
-                q0 = out(reg_upper) q0, q1 = out(reg_upper) q1,
-                n = out(reg_upper) _,
-                options(pure, nomem, nostack),
+                "clr r2\nclr r3",
+                // |y| (r3 bit 1: y < 0), |x| (bit 0: x < 0)
+                "sbrs r25, 7\nrjmp 1f\nldi r16, 2\nor r3, r16",
+                "com r22\ncom r23\ncom r24\ncom r25\nsubi r22, 0xff\nsbci r23, 0xff\nsbci r24, 0xff\nsbci r25, 0xff\n1:",
+                "sbrs r21, 7\nrjmp 1f\ninc r3",
+                "com r18\ncom r19\ncom r20\ncom r21\nsubi r18, 0xff\nsbci r19, 0xff\nsbci r20, 0xff\nsbci r21, 0xff\n1:",
+                // the larger in r25‥r22, the smaller in r21‥r18; steep (|y| > |x|): bit 2
+                "cp r18, r22\ncpc r19, r23\ncpc r20, r24\ncpc r21, r25\nbrsh 1f",
+                "ldi r16, 4\nor r3, r16\nrjmp 2f",
+                "1:\nmovw r4, r22\nmovw r6, r24\nmovw r22, r18\nmovw r24, r20\nmovw r18, r4\nmovw r20, r6",
+                "2:\nmov r16, r22\nor r16, r23\nor r16, r24\nor r16, r25\nbrne 3f",
+                "rjmp 9f",
+                // both to 16 bits: a whole byte, then single bits
+                "3:\ntst r25\nbreq 4f\nmov r22, r23\nmov r23, r24\nmov r24, r25\nclr r25",
+                "mov r18, r19\nmov r19, r20\nmov r20, r21\nclr r21",
+                "4:\ntst r24\nbreq 5f\nlsr r24\nror r23\nror r22\nlsr r20\nror r19\nror r18\nrjmp 4b",
+                // t = small·2¹⁵ / big rounded, restoring division, in r21:r20
+                "5:\nclr r20\nclr r21",
+                "cp r18, r22\ncpc r19, r23\nbrlo 1f\nsub r18, r22\nsbc r19, r23\nldi r20, 1",
+                "1:\nldi r16, 15",
+                "2:\nlsl r20\nrol r21\nlsl r18\nrol r19\nbrcs 3f\ncp r18, r22\ncpc r19, r23\nbrlo 4f",
+                "3:\nsub r18, r22\nsbc r19, r23\ninc r20",
+                "4:\ndec r16\nbrne 2b",
+                "lsl r18\nrol r19\nbrcs 5f\ncp r18, r22\ncpc r19, r23\nbrlo 6f",
+                "5:\nsubi r20, 0xff\nsbci r21, 0xff",
+                "6:\nmovw r8, r20",
+                // u = min(t² / 2¹⁴, 2¹⁶ − 1) in r19:r18
+                "mul r20, r20\nmovw r4, r0\nmul r21, r21\nmovw r6, r0",
+                "mul r20, r21\nadd r5, r0\nadc r6, r1\nadc r7, r2\nadd r5, r0\nadc r6, r1\nadc r7, r2",
+                "lsl r5\nrol r6\nrol r7\nlsl r5\nrol r6\nrol r7\nmovw r18, r6",
+                "brcc 7f\nldi r18, 0xff\nldi r19, 0xff\n7:",
+                // Q(u) by Horner, from the highest coefficient
+                "ld r21, -Z\nld r20, -Z",
+                horner_step!(),
+                horner_step!(),
+                horner_step!(),
+                horner_step!(),
+                // fraction of 45° = t + (Q·t + 2¹⁴) / 2¹⁵ in r17:r16
+                "movw r18, r8",
+                "mul r20, r18\nmovw r4, r0\nmul r21, r19\nmovw r6, r0",
+                "mul r20, r19\nadd r5, r0\nadc r6, r1\nadc r7, r2",
+                "mul r21, r18\nadd r5, r0\nadc r6, r1\nadc r7, r2",
+                "sbrs r21, 7\nrjmp 1f\nsub r6, r18\nsbc r7, r19\n1:",
+                "ldi r16, 0x40\nadd r5, r16\nadc r6, r2\nadc r7, r2",
+                "lsl r5\nrol r6\nrol r7\nmovw r16, r8\nadd r16, r6\nadc r17, r7",
+                // m° = (fraction·45 000 + 2¹⁴) / 2¹⁵ in r23:r22
+                "ldi r18, 0xc8\nldi r19, 0xaf",
+                "mul r16, r18\nmovw r4, r0\nmul r17, r19\nmovw r6, r0",
+                "mul r16, r19\nadd r5, r0\nadc r6, r1\nadc r7, r2",
+                "mul r17, r18\nadd r5, r0\nadc r6, r1\nadc r7, r2",
+                "ldi r16, 0x40\nadd r5, r16\nadc r6, r2\nadc r7, r2",
+                "lsl r5\nrol r6\nrol r7\nmovw r22, r6\nclr r24\nclr r25",
+                // the octant: 90° − a if steep, 180° − a for x < 0, −a for y < 0
+                "sbrs r3, 2\nrjmp 1f",
+                from_constant!("0x90" "0x5f" "0x01"),
+                "1:\nsbrs r3, 0\nrjmp 1f",
+                from_constant!("0x20" "0xbf" "0x02"),
+                "1:\nsbrs r3, 1\nrjmp 8f",
+                "com r22\ncom r23\ncom r24\ncom r25\nsubi r22, 0xff\nsbci r23, 0xff\nsbci r24, 0xff\nsbci r25, 0xff",
+                "rjmp 8f",
+                "9:\nclr r22\nclr r23\nclr r24\nclr r25",
+                "8:\nclr r1",
+                inout("r22") y0 => a0, inout("r23") y1 => a1, inout("r24") y2 => a2, inout("r25") y3 => a3,
+                inout("r18") x0 => _, inout("r19") x1 => _, inout("r20") x2 => _, inout("r21") x3 => _,
+                inout("r31r30") end => _,
+                out("r2") _, out("r3") _, out("r4") _, out("r5") _, out("r6") _, out("r7") _,
+                out("r8") _, out("r9") _, out("r16") _, out("r17") _,
+                options(nostack, readonly),
             );
         }
-        let _ = (s0, s1);
-        u16::from_le_bytes([q0, q1])
+        i32::from_le_bytes([a0, a1, a2, a3])
     }
 }
 
@@ -133,18 +181,6 @@ mod avr {
 mod tests {
     use super::*;
     use core::f64::consts::PI;
-
-    fn radians(turns: i32) -> f64 {
-        f64::from(turns) * 2.0 * PI / 4_294_967_296.0
-    }
-
-    #[test]
-    fn ratios_round_to_nearest() {
-        assert_eq!(ratio_q15(1, 3), 10_923);
-        assert_eq!(ratio_q15(7, 7), 1 << 15);
-        assert_eq!(ratio_q15(0, 1), 0);
-        assert_eq!(ratio_q15(u16::MAX - 1, u16::MAX), 32_767);
-    }
 
     #[test]
     fn atan2_is_within_its_bound_in_every_octant() {
@@ -156,30 +192,22 @@ mod tests {
                     (radius * angle.sin()).round(),
                     (radius * angle.cos()).round(),
                 );
+                // Integer inputs: compare with their own arctangent.
                 let exact = y.atan2(x);
-                let ours = radians(atan2(y as i32, x as i32));
+                let ours = f64::from(atan2(y as i32, x as i32)) / 1000.0 * PI / 180.0;
                 let mut error = (ours - exact).abs();
                 if error > PI {
                     error = 2.0 * PI - error;
                 }
-                // A radius of 3 has coarse inputs: compare with its own atan.
                 worst = worst.max(error);
             }
         }
         assert!(worst < ATAN2_MAX_ERROR_RAD, "{worst}");
         assert_eq!(atan2(0, 0), 0);
-        assert_eq!(atan2(0, -5), i32::MIN); // ±180° is the wrap
-        assert_eq!(atan2(5, 0), QUARTER_TURN);
-        assert_eq!(atan2(-5, 0), -QUARTER_TURN);
-        let diagonal = atan2(i32::MIN, i32::MIN).wrapping_sub(-3 * (QUARTER_TURN / 2));
-        assert!(radians(diagonal).abs() < ATAN2_MAX_ERROR_RAD);
-    }
-
-    #[test]
-    fn millidegrees_of_a_turn() {
-        assert_eq!(turns_to_millidegrees(QUARTER_TURN), 90_000);
-        assert_eq!(turns_to_millidegrees(-QUARTER_TURN), -90_000);
-        assert_eq!(turns_to_millidegrees(i32::MIN), -180_000);
-        assert_eq!(turns_to_millidegrees(11_930_465), 1_000); // 2³²/360 000 ≈ 11 930.5 per mdeg
+        assert_eq!(atan2(0, -5), 180_000);
+        assert_eq!(atan2(5, 0), 90_000);
+        assert_eq!(atan2(-5, 0), -90_000);
+        assert_eq!(atan2(i32::MIN, i32::MIN), -135_000);
+        assert_eq!(atan2(i32::MAX, i32::MAX), 45_000);
     }
 }

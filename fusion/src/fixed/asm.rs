@@ -159,90 +159,6 @@ macro_rules! mul_add {
     };
 }
 
-/// `t −= a · b`. A negative partial product's sign extension, subtracted,
-/// is a +1 on the top byte: `adc` with the sign in the carry flag, before
-/// the subtraction's own chain starts.
-macro_rules! mul_sub {
-    ($t0:ident $t1:ident $t2:ident $t3:ident -= $a0:ident $a1:ident * $b0:ident $b1:ident, $z:ident) => {
-        concat!(
-            "muls ",
-            stringify!($a1),
-            ", ",
-            stringify!($b1),
-            "\n",
-            "sub ",
-            stringify!($t2),
-            ", r0\n",
-            "sbc ",
-            stringify!($t3),
-            ", r1\n",
-            "mul ",
-            stringify!($a0),
-            ", ",
-            stringify!($b0),
-            "\n",
-            "sub ",
-            stringify!($t0),
-            ", r0\n",
-            "sbc ",
-            stringify!($t1),
-            ", r1\n",
-            "sbc ",
-            stringify!($t2),
-            ", ",
-            stringify!($z),
-            "\n",
-            "sbc ",
-            stringify!($t3),
-            ", ",
-            stringify!($z),
-            "\n",
-            "mulsu ",
-            stringify!($a1),
-            ", ",
-            stringify!($b0),
-            "\n",
-            "adc ",
-            stringify!($t3),
-            ", ",
-            stringify!($z),
-            "\n",
-            "sub ",
-            stringify!($t1),
-            ", r0\n",
-            "sbc ",
-            stringify!($t2),
-            ", r1\n",
-            "sbc ",
-            stringify!($t3),
-            ", ",
-            stringify!($z),
-            "\n",
-            "mulsu ",
-            stringify!($b1),
-            ", ",
-            stringify!($a0),
-            "\n",
-            "adc ",
-            stringify!($t3),
-            ", ",
-            stringify!($z),
-            "\n",
-            "sub ",
-            stringify!($t1),
-            ", r0\n",
-            "sbc ",
-            stringify!($t2),
-            ", r1\n",
-            "sbc ",
-            stringify!($t3),
-            ", ",
-            stringify!($z),
-            "\n",
-        )
-    };
-}
-
 /// `t ± = a · b` for signed factors in any registers: four unsigned `mul`s,
 /// then each negative factor's 2¹⁶ times the other taken back off (on) the
 /// top half. `$add`/`$adc` are the accumulating instructions (`add`/`adc`
@@ -614,6 +530,5 @@ macro_rules! shl4 {
 }
 
 pub(crate) use {
-    add4, add4_saturating, copy4, mac_any, msc_any, mul_add, mul_any, mul_set, mul_sub, mul_wide,
-    shl4, sub4,
+    add4, add4_saturating, copy4, mac_any, msc_any, mul_add, mul_any, mul_set, mul_wide, shl4, sub4,
 };

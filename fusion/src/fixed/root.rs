@@ -4,7 +4,9 @@
 //! innovation limit, the tilt quaternion and the Euler angles all need
 //! about that much and no more.
 
-use super::product::{mul_su, umul};
+#[cfg(not(target_arch = "avr"))]
+use super::product::mul_su;
+use super::product::umul;
 
 /// `1/(2√x)` in units of 2⁻¹⁶ at the lower end of each of 24 intervals of
 /// width 2⁻⁵ that cover x ∈ [¼, 1), chosen to halve the largest relative
@@ -29,6 +31,7 @@ pub struct InverseSqrt {
 
 /// `s · 4^shift` in [2³⁰, 2³²) as its top 16 bits (rounded), and `shift`.
 /// Zero for zero.
+#[cfg(not(target_arch = "avr"))]
 fn normalized(s: u32) -> (u16, u8) {
     if s == 0 {
         return (0, 0);
@@ -52,6 +55,7 @@ fn normalized(s: u32) -> (u16, u8) {
 
 /// `1/(2√x)` in units of 2⁻¹⁶ for `x` (units of 2⁻¹⁶) in [2¹⁴, 2¹⁶):
 /// the table, then two Newton steps r ← r + r·(½ − 2xr²).
+#[cfg(not(target_arch = "avr"))]
 fn half_inverse_root(x: u16) -> u16 {
     let mut r = HALF_INVERSE_ROOT[usize::from(x >> 11) - 8];
     for _ in 0..2 {
@@ -64,6 +68,20 @@ fn half_inverse_root(x: u16) -> u16 {
     r
 }
 
+/// `s` normalised (see [`normalized`]) and `1/(2√x)` of it: (the root,
+/// x, shift), for `s` > 0.
+fn root_of(s: u32) -> (u16, u16, u8) {
+    #[cfg(target_arch = "avr")]
+    {
+        avr::root_of(s, HALF_INVERSE_ROOT.as_ptr())
+    }
+    #[cfg(not(target_arch = "avr"))]
+    {
+        let (x, shift) = normalized(s);
+        (half_inverse_root(x), x, shift)
+    }
+}
+
 /// `1/√s` for `s` > 0; for zero, the largest value.
 #[inline(never)]
 pub fn inverse_sqrt(s: u32) -> InverseSqrt {
@@ -73,9 +91,9 @@ pub fn inverse_sqrt(s: u32) -> InverseSqrt {
             shift: 15,
         };
     }
-    let (x, shift) = normalized(s);
+    let (root, _, shift) = root_of(s);
     InverseSqrt {
-        mantissa: half_inverse_root(x).max(1 << 15),
+        mantissa: root.max(1 << 15),
         shift,
     }
 }
@@ -86,11 +104,94 @@ pub fn sqrt(s: u32) -> u16 {
     if s == 0 {
         return 0;
     }
-    let (x, shift) = normalized(s);
+    let (root, x, shift) = root_of(s);
     // √x = 2x · 1/(2√x), in units of 2⁻¹⁶; √s = √x · 2^(16 − shift).
-    let root_x = (umul(x, half_inverse_root(x)) >> 15).min(u32::from(u16::MAX));
+    let root_x = (umul(x, root) >> 15).min(u32::from(u16::MAX));
     let root = (root_x + ((1u32 << shift) >> 1)) >> shift;
     root.min(u32::from(u16::MAX)) as u16
+}
+
+/// The AVR assembly of [`root_of`], the same bits as the Rust beside it.
+#[cfg(target_arch = "avr")]
+#[allow(unsafe_code)]
+mod avr {
+    use core::arch::asm;
+
+    /// r5‥r2 = r17:r16 · r19:r18, unsigned; r15 is zero.
+    macro_rules! unsigned_product {
+        () => {
+            concat!(
+                "mul r16, r18\nmovw r2, r0\n",
+                "mul r17, r19\nmovw r4, r0\n",
+                "mul r16, r19\nadd r3, r0\nadc r4, r1\nadc r5, r15\n",
+                "mul r17, r18\nadd r3, r0\nadc r4, r1\nadc r5, r15\n",
+            )
+        };
+    }
+
+    /// One Newton step r ← r + r·(½ − 2xr²)/2¹⁵ on r (r17:r16), x in
+    /// r27:r26, clamped to [0, 2¹⁶).
+    macro_rules! newton_step {
+        () => {
+            concat!(
+                // r² / 2¹⁶
+                "movw r18, r16\n",
+                unsigned_product!(),
+                // 2³⁰ − x·(r²/2¹⁶), its top half in r7:r6 (signed)
+                "movw r18, r4\nmovw r8, r16\nmovw r16, r26\n",
+                unsigned_product!(),
+                "movw r16, r8\n",
+                "clr r6\nclr r7\nclr r8\nldi r21, 0x40\nmov r9, r21\n",
+                "sub r6, r2\nsbc r7, r3\nsbc r8, r4\nsbc r9, r5\n",
+                // c = (e·r) / 2¹⁵, e signed and r not, as 24 bits in r6:r5:r4
+                "movw r18, r8\n",
+                unsigned_product!(),
+                "sbrs r19, 7\nrjmp 1f\nsub r4, r16\nsbc r5, r17\n1:\n",
+                "lsl r3\nrol r4\nrol r5\nsbc r6, r6\n",
+                // r + c, clamped
+                "add r16, r4\nadc r17, r5\nadc r6, r15\n",
+                "brpl 2f\nclr r16\nclr r17\nrjmp 3f\n",
+                "2:\ntst r6\nbreq 3f\nldi r16, 0xff\nldi r17, 0xff\n",
+                "3:\n",
+            )
+        };
+    }
+
+    /// See `root_of`, with the table at `table`.
+    #[inline(never)]
+    pub(super) fn root_of(s: u32, table: *const u16) -> (u16, u16, u8) {
+        let [s0, s1, s2, s3] = s.to_le_bytes();
+        let (root, x, shift): (u16, u16, u8);
+        // SAFETY: reads the 24-entry table; register-only arithmetic
+        // otherwise; every register it writes is declared, r1 is cleared.
+        unsafe {
+            asm!(
+                "clr r15\nclr r20",
+                // s < 2¹⁶: by 2¹⁶; s < 2²⁴: by 2⁸; then by 4 until ≥ 2³⁰
+                "mov r21, r24\nor r21, r25\nbrne 1f\nmov r25, r23\nmov r24, r22\nclr r23\nclr r22\nldi r20, 8\n1:",
+                "tst r25\nbrne 2f\nmov r25, r24\nmov r24, r23\nmov r23, r22\nclr r22\nsubi r20, 0xfc\n2:",
+                "3:\ncpi r25, 0x40\nbrsh 4f\nlsl r22\nrol r23\nrol r24\nrol r25\nlsl r22\nrol r23\nrol r24\nrol r25\ninc r20\nrjmp 3b\n4:",
+                // x: the top half, rounded by bit 15, at most 2¹⁶ − 1
+                "lsl r23\nadc r24, r15\nadc r25, r15\nbrcc 5f\nldi r24, 0xff\nldi r25, 0xff\n5:",
+                "movw r26, r24",
+                // the table entry (x / 2¹¹ − 8)
+                "mov r21, r25\nlsr r21\nlsr r21\nlsr r21\nsubi r21, 8\nlsl r21\nadd r30, r21\nadc r31, r15",
+                "ld r16, Z+\nld r17, Z",
+                newton_step!(),
+                newton_step!(),
+                "clr r1",
+                in("r25") s3, in("r24") s2, in("r23") s1, in("r22") s0,
+                inout("r31r30") table => _,
+                out("r17r16") root,
+                out("r27r26") x,
+                out("r20") shift,
+                out("r2") _, out("r3") _, out("r4") _, out("r5") _, out("r6") _, out("r7") _,
+                out("r8") _, out("r9") _, out("r15") _, out("r18") _, out("r19") _, out("r21") _,
+                options(nostack, readonly),
+            );
+        }
+        (root, x, shift)
+    }
 }
 
 #[cfg(test)]
