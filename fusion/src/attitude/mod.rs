@@ -333,15 +333,16 @@ impl Attitude for Fixed {
             let (xy, xz, yz) = (mul(x, y), mul(x, z), mul(y, z));
             // A sum of two products in 2⁻²⁸, doubled, in 2⁻¹⁴: (8v + 2¹⁵) / 2¹⁶.
             let twice = |v: i32| (v.wrapping_shl(3).wrapping_add(1 << 15) >> 16) as i16;
+            // The diagonal, 1 − twice the sum of two squares, with the
+            // rounding carried.
             let mut d = [yy + zz, xx + zz, xx + yy];
-            for i in 0..3 {
-                // (8v + 2^15) / 2^16 with the rest carried
-                let t = d[i]
+            for (d, carry) in d.iter_mut().zip(carry.diagonal.iter_mut()) {
+                let t = d
                     .wrapping_shl(3)
-                    .wrapping_add(i32::from(carry.diagonal[i]))
+                    .wrapping_add(i32::from(*carry))
                     .wrapping_add(1 << 15);
-                carry.diagonal[i] = (t as u16 ^ 0x8000) as i16;
-                d[i] = (1 << 14) - (t >> 16);
+                *carry = (t as u16 ^ 0x8000) as i16;
+                *d = (1 << 14) - (t >> 16);
             }
             let diagonal = |i: usize| d[i] as i16;
             FixedFrame {
