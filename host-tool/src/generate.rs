@@ -17,8 +17,9 @@
 //! | `accel_offset_g X` | σ of the turn-on accel offset per axis, g | 0.02 |
 //! | `gyro_bias_walk_dps_rts X` | gyro bias random walk, °/s/√s | 0.0003 |
 //! | `accel_bias_walk_g_rts X` | accel bias random walk, g/√s | 0.00002 |
+//! | `tilt AXIS DEG` | the board starts turned DEG about the body axis (x, y, z), as on a wedge; repeatable, applied in order | level |
 //!
-//! Then the motion, in order, starting level at the origin:
+//! Then the motion, in order, starting at the origin:
 //!
 //! | command | motion |
 //! |---|---|
@@ -83,6 +84,9 @@ pub struct SensorModel {
     pub gyro_bias_walk_dps_rts: f64,
     /// Accel bias random walk, g/√s.
     pub accel_bias_walk_g_rts: f64,
+    /// Orientation at the start, body → world (w first): level unless the
+    /// script tilts it.
+    pub start_orientation: [f64; 4],
 }
 
 impl Default for SensorModel {
@@ -99,6 +103,7 @@ impl Default for SensorModel {
             accel_offset_g: 0.02,
             gyro_bias_walk_dps_rts: 0.0003,
             accel_bias_walk_g_rts: 0.00002,
+            start_orientation: [1.0, 0.0, 0.0, 0.0],
         }
     }
 }
@@ -219,6 +224,7 @@ pub fn parse_script(text: &str) -> Result<Script, ScriptError> {
             "rest" => 2,
             "wobble" => 3,
             "rotate" | "move" | "vibrate" => 4,
+            "tilt" => 3,
             setting if SETTINGS.contains(&setting) => 2,
             other => return Err(err(format!("unknown command {other:?}"))),
         };
@@ -250,6 +256,14 @@ pub fn parse_script(text: &str) -> Result<Script, ScriptError> {
             "accel_offset_g" => sensor.accel_offset_g = number(1)?.abs(),
             "gyro_bias_walk_dps_rts" => sensor.gyro_bias_walk_dps_rts = number(1)?.abs(),
             "accel_bias_walk_g_rts" => sensor.accel_bias_walk_g_rts = number(1)?.abs(),
+            "tilt" => {
+                let mut turn = [0.0; 3];
+                turn[axis(1)?] = number(2)?.to_radians();
+                sensor.start_orientation = normalize(quat_mul(
+                    sensor.start_orientation,
+                    quat_from_rotation_vector(turn),
+                ));
+            }
             "rest" => segments.push((positive(1)?, Segment::Rest)),
             "rotate" => segments.push((
                 positive(3)?,
@@ -424,7 +438,7 @@ pub fn generate(script: &Script, name: &str) -> Fixture {
     };
     let g = STANDARD_GRAVITY_MPS2 as f64;
 
-    let mut q = [1.0, 0.0, 0.0, 0.0];
+    let mut q = sensor.start_orientation;
     let mut position = [0.0; 3];
     let mut velocity = [0.0; 3];
     let mut rows = Vec::with_capacity(samples);
@@ -520,6 +534,22 @@ mod tests {
         assert!((integrated - 90.0).abs() < 0.05, "{integrated}");
         // Rolled 90° about x: gravity on +y.
         assert!((last.accel_g[1] - 1.0).abs() < 1e-3 && last.accel_g[2].abs() < 1e-3);
+    }
+
+    #[test]
+    fn a_tilted_start_rests_on_its_wedge() {
+        let script = parse_script(&quiet("tilt x 30\nrest 1")).unwrap();
+        let f = generate(&script, "test");
+        for row in [&f.rows[0], f.rows.last().unwrap()] {
+            let q = row.truth_orientation.unwrap();
+            assert!(
+                (q[0] - (PI / 12.0).cos()).abs() < 1e-9 && (q[1] - (PI / 12.0).sin()).abs() < 1e-9
+            );
+            // Rolled 30° about x: gravity half on +y, the rest on +z.
+            assert!((row.accel_g[1] - 0.5).abs() < 1e-3, "{:?}", row.accel_g);
+            assert!((row.accel_g[2] - 0.75f64.sqrt()).abs() < 1e-3);
+        }
+        assert!(parse_script("rest 1\ntilt x 30").is_err(), "a setting");
     }
 
     #[test]

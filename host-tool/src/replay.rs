@@ -80,7 +80,7 @@ impl FromStr for Mode {
 /// The arithmetic the pipeline runs in (`replay --numeric`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Numeric {
-    /// Fixed point ([`I12F20`] with its fine companion), what the firmware
+    /// Fixed point, the integer pipeline the firmware
     /// runs: bit for bit the device's results.
     #[default]
     Fixed,

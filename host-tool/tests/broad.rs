@@ -1,7 +1,8 @@
 //! The six real BROAD trials (optical ground truth): each estimator's
 //! inclination RMSE beside the public filters' figures from the dataset's
 //! README, and kalman and cf1 must beat the per-axis Kalman and complementary
-//! filters there on every trial.
+//! filters there on every trial; over the six, the Kalman is no worse than
+//! cf1, and cf1 keeps its figure from before the 8-bit redesign.
 
 mod common;
 
@@ -43,6 +44,10 @@ const MODES: [Mode; 4] = [
     Mode::Kalman,
 ];
 
+/// cf1's mean over the six before the fixed-point path was redesigned for
+/// the 8-bit core, degrees; the redesign keeps it within 0.05°.
+const CF1_MEAN_BEFORE: f64 = 1.33;
+
 /// The trials begin with over 30 s at rest, but not level: the default
 /// calibration (the gyroscope only) suits them.
 fn config(mode: Mode, recording: &host_tool::fixture::Fixture) -> PipelineConfig {
@@ -56,7 +61,7 @@ fn kalman_and_cf1_beat_the_per_axis_filters_on_every_trial() {
 }
 
 /// Prints the table for one arithmetic; returns the trials where kalman or
-/// cf1 failed to beat the per-axis filters.
+/// cf1 failed to beat the per-axis filters, and a failed mean.
 fn score(numeric: Numeric) -> Vec<String> {
     let dir = common::broad_dir();
     println!(
@@ -119,5 +124,18 @@ fn score(numeric: Numeric) -> Vec<String> {
         "{:<36} {:>7.2} {:>7.2} {:>7.2} {:>7.2} | {:>5.2} {:>8.2} {:>6.2} {:>9.2} {:>7.2}",
         "mean", sums[0], sums[1], sums[2], sums[3], 0.67, 1.65, 4.08, 20.91, 19.09
     );
+    let [_, cf1, _, kalman] = sums;
+    if kalman > cf1 {
+        failures.push(format!(
+            "mean in {}: kalman {kalman:.3}° worse than cf1 {cf1:.3}°",
+            numeric.name()
+        ));
+    }
+    if cf1 > CF1_MEAN_BEFORE + 0.05 {
+        failures.push(format!(
+            "mean in {}: cf1 {cf1:.3}° against {CF1_MEAN_BEFORE}° before",
+            numeric.name()
+        ));
+    }
     failures
 }

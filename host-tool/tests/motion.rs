@@ -6,8 +6,9 @@ mod common;
 use fusion::direction::Direction;
 use fusion::{PipelineOutput, Quaternion};
 use host_tool::fixture::Fixture;
+use host_tool::generate;
 use host_tool::metrics::{inclination_rmse, index_at};
-use host_tool::replay::{self, Mode, ReplayOptions};
+use host_tool::replay::{self, Mode, Numeric, ReplayOptions};
 
 const ESTIMATORS: [Mode; 4] = [
     Mode::AverageSubtraction,
@@ -240,4 +241,52 @@ fn direction_names_every_move_within_three_tenths_of_a_second() {
             );
         }
     }
+}
+
+#[test]
+fn a_board_resting_on_a_thirty_degree_wedge_is_read_within_a_degree() {
+    // Started on a 30° wedge (tilted about x, then 10° about y), it turns 90°
+    // about its own z and rests again. The default calibration takes only
+    // the gyro's bias, so the estimate starts tilted as the board is. The
+    // sensor has no accelerometer offset here: at rest no calibration can
+    // tell an offset from a tilt, and this is a test of what it assumes.
+    let script = "seed 30\naccel_offset_g 0\ntilt x 30\ntilt y 10\nrest 8\nrotate z 90 2\nrest 4";
+    let fixture = generate::generate(&generate::parse_script(script).unwrap(), "wedge");
+    let largest_inclination_error = |options: &ReplayOptions| {
+        let out = replay::run(&fixture, options);
+        out.iter()
+            .zip(&fixture.rows)
+            .filter(|(o, _)| !o.calibrating)
+            .map(|(o, row)| {
+                o.orientation
+                    .inclination_error_deg(row.truth_quaternion().unwrap())
+            })
+            .fold(0.0, f32::max)
+    };
+    for mode in [
+        Mode::Accelerometer,
+        Mode::Complementary1,
+        Mode::Complementary2,
+        Mode::Kalman,
+    ] {
+        for numeric in [Numeric::Fixed, Numeric::F32] {
+            let options = ReplayOptions {
+                numeric,
+                ..ReplayOptions::new(mode)
+            };
+            let error = largest_inclination_error(&options);
+            println!(
+                "wedge {:<7} {numeric:?}: largest inclination error {error:.3}°",
+                mode.name()
+            );
+            assert!(error <= 1.0, "{} {numeric:?}: {error}°", mode.name());
+        }
+    }
+    // What the level assumption does to it: the wedge becomes "level".
+    let level = largest_inclination_error(&ReplayOptions {
+        assume_level: true,
+        ..ReplayOptions::new(Mode::Complementary1)
+    });
+    println!("wedge cf1 calibrated as if level: {level:.1}° off");
+    assert!(level > 25.0, "{level}°");
 }

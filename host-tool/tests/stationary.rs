@@ -4,8 +4,8 @@
 
 mod common;
 
-use host_tool::metrics::{stationary_drift, StationaryDrift};
-use host_tool::replay::{self, Mode, ReplayOptions};
+use host_tool::metrics::{inclination_rmse, stationary_drift, StationaryDrift};
+use host_tool::replay::{self, Mode, Numeric, ReplayOptions};
 
 fn drift(name: &str, mode: Mode, gate: bool) -> StationaryDrift {
     let fixture = common::load(name);
@@ -120,6 +120,34 @@ fn vibration_does_not_shake_the_fused_angles() {
             "{}: {}",
             mode.name(),
             d.mean_angle_deg()
+        );
+    }
+}
+
+#[test]
+fn on_a_vibrating_table_the_kalman_is_no_worse_than_cf1() {
+    // The vibration's 0.1 g at 25 Hz is linear acceleration the estimators
+    // must not take for gravity; the Kalman's innovation clipping is there for
+    // it, and must do at least as well as cf1's innovation limit.
+    let fixture = common::load("vibration");
+    for numeric in Numeric::ALL {
+        let rmse = |mode: Mode| {
+            let options = ReplayOptions {
+                assume_level: true,
+                numeric,
+                ..ReplayOptions::new(mode)
+            };
+            inclination_rmse(&fixture, &replay::run(&fixture, &options)).unwrap()
+        };
+        let (kalman, cf1) = (rmse(Mode::Kalman), rmse(Mode::Complementary1));
+        println!(
+            "vibration.csv in {}: inclination RMSE kalman {kalman:.4}°, cf1 {cf1:.4}°",
+            numeric.name()
+        );
+        assert!(
+            kalman <= cf1,
+            "{}: kalman {kalman}° > cf1 {cf1}°",
+            numeric.name()
         );
     }
 }
