@@ -3,7 +3,9 @@
 # checks formatting and lints, builds `fusion` for the AVR and a Cortex-M4F,
 # builds the firmware and the on-chip pipeline benchmark and prints their
 # sizes, checks that neither the fixed-point pipeline nor the firmware links
-# a soft-float routine on the AVR, then runs every cargo test: fusion
+# a soft-float routine on the AVR or meets a known code-generation hazard,
+# runs the pipeline benchmark in simavr (cycles, flash and RAM against their
+# budgets and ceilings), then runs every cargo test: fusion
 # unit and property tests, the mpu6050 driver against exact bus transactions,
 # host-tool tests on the fixtures and the BROAD trials, the firmware ELF in
 # simavr against the simulated MPU-6050, and the pipeline on the simulated
@@ -45,6 +47,39 @@ for elf in "$bench_elf" firmware-avr/target/avr-none/release/firmware-avr.elf; d
   fi
   echo "no soft-float routine in $elf"
 done
+
+step "AVR code-generation hazards"
+# 64- and 128-bit arithmetic: slow (__muldi3 is ~10× a 16×16 product) and
+# where rustc's AVR bugs lived (rust#82242, #83281); core::fmt: kilobytes of
+# flash, pulled in by a panic message; a fusion constant in .data: a table
+# copied into RAM instead of read from flash.
+wide='__(mul|div|udiv|mod|umod|ashl|ashr|lshr|neg|cmp|ucmp)[dt]i[23]|__u?divmod[dt]i4'
+for elf in "$bench_elf" firmware-avr/target/avr-none/release/firmware-avr.elf; do
+  if avr-nm "$elf" | grep -E " [TtWU] ($wide)$"; then
+    echo "error: $elf links the 64/128-bit routines above" >&2
+    exit 1
+  fi
+  if avr-nm "$elf" | grep -E "4core3fmt"; then
+    echo "error: $elf links core::fmt" >&2
+    exit 1
+  fi
+  if avr-nm "$elf" | grep -E " [dD] .*6fusion"; then
+    echo "error: $elf copies the fusion constants above into RAM" >&2
+    exit 1
+  fi
+  echo "no 64/128-bit routine, no core::fmt, no fusion table in RAM in $elf"
+done
+# Inline asm: an allocated register pair can land unaligned (r20:r19) and
+# movw on it is then silently mis-encoded, so the kernels name their
+# registers and never give movw an allocated operand.
+if grep -rnE 'reg_pair|reg_iw|reg_ptr|movw[^"]*\{' fusion/src firmware-avr/src; then
+  echo "error: inline asm above lets the compiler pick a register pair" >&2
+  exit 1
+fi
+echo "no inline asm gives movw a register pair the compiler picked"
+
+step "fixed-point pipeline on the ATmega328P: cycles, flash and RAM against their budgets, bit for bit with the host"
+cargo run --quiet -p host-tool --release --example avr_pipeline_bench
 
 step "cargo test"
 log=$(mktemp)

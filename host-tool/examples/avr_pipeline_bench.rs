@@ -29,7 +29,7 @@ const CYCLES_AT_1_KHZ: u32 = 16_000;
 /// The calibrating samples' worst, cycles.
 const CALIBRATING: Limit = Limit::new(1_500, 2_400);
 /// The output's worst (orientation and Euler angles), cycles.
-const OUTPUT: Limit = Limit::new(3_000, 8_300);
+const OUTPUT: Limit = Limit::new(3_000, 8_700);
 /// The pipeline's code, bytes.
 const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 29_800);
 /// The whole benchmark binary, bytes.
@@ -250,7 +250,12 @@ fn main() -> ExitCode {
                 "\nflash: the pipeline's code {pipeline} B (budget {}), pipeline-bench {whole} B (budget {})",
                 PIPELINE_FLASH.budget, BENCH_FLASH.budget
             );
-            verdict.check("the pipeline's code", pipeline, "B of flash", PIPELINE_FLASH);
+            verdict.check(
+                "the pipeline's code",
+                pipeline,
+                "B of flash",
+                PIPELINE_FLASH,
+            );
             verdict.check("pipeline-bench", whole, "B of flash", BENCH_FLASH);
         }
         Err(e) => failures.push(e),

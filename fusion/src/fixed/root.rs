@@ -10,7 +10,15 @@ use super::product::umul;
 
 /// `1/(2√x)` in units of 2⁻¹⁶ at the lower end of each of 24 intervals of
 /// width 2⁻⁵ that cover x ∈ [¼, 1), chosen to halve the largest relative
-/// error over its interval (3.0 %).
+/// error over its interval (3.0 %). On the AVR it stays in flash, where
+/// the kernel reads it with `lpm`, instead of being copied into RAM.
+// (Placing it is `unsafe_code` to the lint: a read from Rust would load RAM
+// at its flash address. Only the kernel's `lpm` reads it on the AVR.)
+#[cfg_attr(
+    target_arch = "avr",
+    allow(unsafe_code),
+    link_section = ".progmem.data"
+)]
 static HALF_INVERSE_ROOT: [u16; 24] = [
     63607, 60161, 57221, 54674, 52439, 50458, 48686, 47089, 45639, 44315, 43100, 41980, 40943,
     39979, 39081, 38240, 37451, 36709, 36010, 35349, 34723, 34129, 33565, 33028,
@@ -157,12 +165,12 @@ mod avr {
         };
     }
 
-    /// See `root_of`, with the table at `table`.
+    /// See `root_of`, with the table at `table` in flash.
     #[inline(never)]
     pub(super) fn root_of(s: u32, table: *const u16) -> (u16, u16, u8) {
         let [s0, s1, s2, s3] = s.to_le_bytes();
         let (root, x, shift): (u16, u16, u8);
-        // SAFETY: reads the 24-entry table; register-only arithmetic
+        // SAFETY: reads the 24-entry table from flash; register-only arithmetic
         // otherwise; every register it writes is declared, r1 is cleared.
         unsafe {
             asm!(
@@ -174,9 +182,9 @@ mod avr {
                 // x: the top half, rounded by bit 15, at most 2¹⁶ − 1
                 "lsl r23\nadc r24, r15\nadc r25, r15\nbrcc 5f\nldi r24, 0xff\nldi r25, 0xff\n5:",
                 "movw r26, r24",
-                // the table entry (x / 2¹¹ − 8)
+                // the table entry (x / 2¹¹ − 8), from flash
                 "mov r21, r25\nlsr r21\nlsr r21\nlsr r21\nsubi r21, 8\nlsl r21\nadd r30, r21\nadc r31, r15",
-                "ld r16, Z+\nld r17, Z",
+                "lpm r16, Z+\nlpm r17, Z",
                 newton_step!(),
                 newton_step!(),
                 "clr r1",
