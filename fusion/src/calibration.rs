@@ -7,7 +7,7 @@
 //! and the bias is kept to 2⁻⁸ LSB: half a unit of a ±250 °/s reading would
 //! drift 0.2° a minute.
 
-use crate::fixed::product::mul;
+use crate::fixed::product::{mul, umul};
 
 /// What a stationary window found, in LSB.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -75,28 +75,85 @@ impl CalibrationWindow {
     /// on the axis closest to up; `None` for an empty window.
     #[inline(never)]
     pub fn finish(&self, lsb_per_g: u16) -> Option<Calibration> {
-        let n = i32::from(self.count);
-        if n == 0 {
+        if self.count == 0 {
             return None;
         }
+        let by_count = Divisor::new(self.count);
         let mut calibration = Calibration::default();
         for i in 0..3 {
             let sum = self.gyro_deviations[i];
-            // Σd·256/n exactly to the rounding toward zero, in 32 bits.
-            let mean_deviation_q8 = (sum / n) * 256 + (sum % n) * 256 / n;
+            // Σd·256/n exactly to the rounding toward zero, in 32 bits:
+            // ⌊|Σd|/n⌋·256 + ⌊(|Σd| mod n)·256/n⌋.
+            let mean = by_count.quotient(sum.unsigned_abs());
+            let remainder = sum.unsigned_abs() - mean * by_count.n;
+            let mean_deviation_q8 =
+                with_sign_of(sum, (mean << 8) + by_count.quotient(remainder << 8));
             calibration.gyro_bias_q8[i] = (i32::from(self.first_gyro[i]) << 8) + mean_deviation_q8;
-            let mean_square = self.gyro_squares[i] / self.count as u32;
-            let mean = (sum / n).unsigned_abs();
+            let mean_square = by_count.quotient(self.gyro_squares[i]);
             let variance = mean_square.saturating_sub(mean.saturating_mul(mean));
             calibration.gyro_variance = calibration.gyro_variance.max(variance);
+            // Rounded to nearest, half away from zero.
             let accel = self.accel_sums[i];
-            calibration.accel_mean[i] = ((accel + accel.signum() * n / 2) / n) as i16;
+            let half = by_count.n / 2;
+            calibration.accel_mean[i] =
+                with_sign_of(accel, by_count.quotient(accel.unsigned_abs() + half)) as i16;
         }
         let ideal = ideal_rest_reading(calibration.accel_mean, lsb_per_g);
         calibration.accel_offset =
             [0, 1, 2].map(|i| calibration.accel_mean[i].saturating_sub(ideal[i]));
         Some(calibration)
     }
+}
+
+/// Exact division of 32-bit values by one count, with a single division
+/// for all of them: the AVR has no divider, and each 32-bit division
+/// takes about 600 cycles where this takes a fraction of that.
+struct Divisor {
+    n: u32,
+    /// ⌊(2³² − 1)/n⌋.
+    inverse: u32,
+}
+
+impl Divisor {
+    fn new(count: u16) -> Self {
+        let n = u32::from(count.max(1));
+        Self {
+            n,
+            inverse: u32::MAX / n,
+        }
+    }
+
+    /// ⌊x/n⌋: the top half of x·inverse is that or one less (the inverse
+    /// is short of 2³²/n by at most 1/n, which costs x/2³² < 1), and one
+    /// comparison of the remainder settles which.
+    #[inline(never)]
+    fn quotient(&self, x: u32) -> u32 {
+        let q = mul_high(x, self.inverse);
+        if x - q * self.n >= self.n {
+            q + 1
+        } else {
+            q
+        }
+    }
+}
+
+/// `magnitude` with the sign of `value`.
+fn with_sign_of(value: i32, magnitude: u32) -> i32 {
+    let magnitude = magnitude as i32;
+    if value < 0 {
+        magnitude.wrapping_neg()
+    } else {
+        magnitude
+    }
+}
+
+/// ⌊a·b / 2³²⌋ from four 16 × 16-bit products (no 64-bit arithmetic).
+fn mul_high(a: u32, b: u32) -> u32 {
+    let (a_high, a_low) = ((a >> 16) as u16, a as u16);
+    let (b_high, b_low) = ((b >> 16) as u16, b as u16);
+    let cross = [umul(a_high, b_low), umul(a_low, b_high)];
+    let middle = (umul(a_low, b_low) >> 16) + (cross[0] & 0xffff) + (cross[1] & 0xffff);
+    umul(a_high, b_high) + (cross[0] >> 16) + (cross[1] >> 16) + (middle >> 16)
 }
 
 /// The reading an ideal accelerometer gives at rest in the orientation
@@ -120,6 +177,32 @@ fn ideal_rest_reading(mean: [i16; 3], lsb_per_g: u16) -> [i16; 3] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_divisor_divides_exactly() {
+        let values = (0..=u32::MAX).step_by(7_919_993).chain([
+            0,
+            1,
+            2,
+            u32::MAX - 1,
+            u32::MAX,
+            1 << 31,
+            (1 << 31) - 1,
+        ]);
+        for x in values {
+            for n in [1u16, 2, 3, 7, 200, 1000, 1001, 4095, 32768, 65534, 65535] {
+                let d = Divisor::new(n);
+                assert_eq!(d.quotient(x), x / u32::from(n), "{x} / {n}");
+            }
+        }
+        for (a, b) in [
+            (u32::MAX, u32::MAX),
+            (0x1234_5678, 0x9abc_def0),
+            (1 << 31, 3),
+        ] {
+            assert_eq!(mul_high(a, b), ((u64::from(a) * u64::from(b)) >> 32) as u32);
+        }
+    }
 
     #[test]
     fn means_become_biases_and_gravity_stays_on_the_up_axis() {

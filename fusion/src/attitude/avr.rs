@@ -197,10 +197,9 @@ pub(super) extern "C" fn to_world(frame: &FixedFrame, accel: &[i16; 3], world: *
         asm!(
             "clr r14",
             "ld r16, X+\nld r17, X+\nld r18, X+\nld r19, X+\nld r20, X+\nld r21, X+",
-            "adiw r30, 8\nmovw r26, r24",
+            "adiw r30, 8\nmovw r26, r24\nldi r24, 3\n20:",
             world_row!(),
-            world_row!(),
-            world_row!(),
+            "dec r24\nbreq 21f\nrjmp 20b\n21:",
             "clr r1",
             inout("r31r30") frame => _,
             inout("r27r26") accel => _,
@@ -345,17 +344,16 @@ pub(super) extern "C" fn gyro_step(
     // end.
     unsafe {
         asm!(
-            "clr r25",
+            "clr r25\nldi r16, 3\nmov r8, r16\n20:",
             step_component!(),
-            step_component!(),
-            step_component!(),
+            "dec r8\nbreq 21f\nrjmp 20b\n21:",
             "clr r1",
             inout("r27r26") gyro_q8 => _,
             inout("r11r10") bias => _,
             in("r7r6") k,
             in("r9") n,
             inout("r5r4") step => _,
-            out("r12") _, out("r13") _, out("r14") _, out("r15") _, out("r16") _, out("r17") _,
+            out("r8") _, out("r12") _, out("r13") _, out("r14") _, out("r15") _, out("r16") _, out("r17") _,
             out("r18") _, out("r19") _, out("r20") _, out("r21") _, out("r22") _, out("r23") _,
             out("r24") _, out("r25") _, out("r30") _, out("r31") _,
             options(nostack),
@@ -438,18 +436,12 @@ pub(super) extern "C" fn half_angles(
         asm!(
             "clr r14\nclr r6\nclr r7\nclr r8\nclr r9",
             // |h|² in 2⁻³², h = (s + 2¹³) / 2¹⁴ a component, into r9‥r6
+            "ldi r24, 3\n20:",
             "ld r16, Z+\nld r17, Z+\nld r18, Z+\nld r19, Z+\n",
             "subi r17, 0xe0\nsbci r18, 0xff\nsbci r19, 0xff\nlsl r17\nrol r18\nrol r19\nlsl r17\nrol r18\nrol r19",
             mul_set!(r20 r21 r22 r23 = r18 r19 * r18 r19, r14),
             add4!(r6 r7 r8 r9 += r20 r21 r22 r23),
-            "ld r16, Z+\nld r17, Z+\nld r18, Z+\nld r19, Z+\n",
-            "subi r17, 0xe0\nsbci r18, 0xff\nsbci r19, 0xff\nlsl r17\nrol r18\nrol r19\nlsl r17\nrol r18\nrol r19",
-            mul_set!(r20 r21 r22 r23 = r18 r19 * r18 r19, r14),
-            add4!(r6 r7 r8 r9 += r20 r21 r22 r23),
-            "ld r16, Z+\nld r17, Z+\nld r18, Z+\nld r19, Z+\n",
-            "subi r17, 0xe0\nsbci r18, 0xff\nsbci r19, 0xff\nlsl r17\nrol r18\nrol r19\nlsl r17\nrol r18\nrol r19",
-            mul_set!(r20 r21 r22 r23 = r18 r19 * r18 r19, r14),
-            add4!(r6 r7 r8 r9 += r20 r21 r22 r23),
+            "dec r24\nbreq 21f\nrjmp 20b\n21:",
             "sbiw r30, 12",
             // |h|² > 2¹⁶: sixth = (|h|² / 2¹⁴ · 43 691) / 2¹⁶ in r11:r10
             "ldi r16, 1\ncp r6, r16\ncpc r7, r14\ncpc r8, r16\ncpc r9, r14\nbrsh 7f\nrjmp 8f\n7:",
@@ -460,9 +452,9 @@ pub(super) extern "C" fn half_angles(
             "mul r21, r17\nadd r23, r0\nadc r10, r1\nadc r11, r14",
             "mul r22, r16\nadd r23, r0\nadc r10, r1\nadc r11, r14",
             "mul r22, r17\nadd r10, r0\nadc r11, r1",
+            "ldi r16, 3\nmov r15, r16\n22:",
             compensate_component!(),
-            compensate_component!(),
-            compensate_component!(),
+            "dec r15\nbreq 23f\nrjmp 22b\n23:",
             "sbiw r30, 12",
             "8:",
             // p0 = ((norm − |h|²/2⁴) / 2¹³) saturated, into r3:r2
@@ -486,8 +478,8 @@ pub(super) extern "C" fn half_angles(
             inout("r2") n0 => _, inout("r3") n1 => _, inout("r4") n2 => _, inout("r5") n3 => _,
             inout("r13r12") p => _,
             out("r6") _, out("r7") _, out("r8") _, out("r9") _, out("r10") _, out("r11") _,
-            out("r14") _, out("r16") _, out("r17") _, out("r18") _, out("r19") _, out("r20") _,
-            out("r21") _, out("r22") _, out("r23") _, out("r24") _,
+            out("r14") _, out("r15") _, out("r16") _, out("r17") _, out("r18") _, out("r19") _,
+            out("r20") _, out("r21") _, out("r22") _, out("r23") _, out("r24") _,
             options(nostack),
         );
     }

@@ -109,10 +109,9 @@ pub(super) extern "C" fn integrate(
     // at the end.
     unsafe {
         asm!(
-            "clr r7",
+            "clr r7\nldi r25, 3\n20:",
             integrate_axis!(),
-            integrate_axis!(),
-            integrate_axis!(),
+            "dec r25\nbreq 21f\nrjmp 20b\n21:",
             "clr r1",
             inout("r9r8") velocity => _,
             inout("r11r10") displacement => _,
@@ -121,7 +120,7 @@ pub(super) extern "C" fn integrate(
             in("r14") u8::from(stop),
             out("r2") _, out("r3") _, out("r4") _, out("r5") _, out("r6") _, out("r7") _,
             out("r16") _, out("r17") _, out("r18") _, out("r19") _, out("r20") _, out("r21") _,
-            out("r22") _, out("r23") _, out("r24") _, out("r30") _, out("r31") _,
+            out("r22") _, out("r23") _, out("r24") _, out("r25") _, out("r30") _, out("r31") _,
             options(nostack),
         );
     }
@@ -168,10 +167,9 @@ pub(super) extern "C" fn low_pass(
     // writes is declared, r1 is cleared at the end.
     unsafe {
         asm!(
-            "clr r9",
+            "clr r9\nldi r25, 3\n20:",
             low_pass_axis!(),
-            low_pass_axis!(),
-            low_pass_axis!(),
+            "dec r25\nbreq 21f\nrjmp 20b\n21:",
             "clr r1",
             inout("r31r30") value => _,
             inout("r27r26") target => _,
@@ -179,7 +177,7 @@ pub(super) extern "C" fn low_pass(
             in("r8") bytes,
             out("r9") _, out("r12") _, out("r13") _, out("r14") _, out("r15") _,
             out("r16") _, out("r17") _, out("r18") _, out("r19") _, out("r20") _, out("r21") _,
-            out("r22") _, out("r23") _, out("r24") _,
+            out("r22") _, out("r23") _, out("r24") _, out("r25") _,
             options(nostack),
         );
     }
