@@ -124,7 +124,7 @@ impl Divisor {
     }
 
     /// ⌊x/n⌋: the top half of x·inverse is that or one less (the inverse
-    /// is short of 2³²/n by at most 1/n, which costs x/2³² < 1), and one
+    /// is short of 2³²/n by at most one, which costs x/2³² < 1), and one
     /// comparison of the remainder settles which.
     #[inline(never)]
     fn quotient(&self, x: u32) -> u32 {

@@ -11,7 +11,8 @@
 //! (default: all of `fixtures/rotations.csv`; SAMPLES limits each run to its
 //! first rows). Each figure has its budget (issue "The fusion pipeline
 //! redesigned for the 8-bit core") and its ceiling, what the code achieved
-//! when the ceiling was last lowered: the benchmark exits with an error if
+//! on the default fixture when the ceiling was last lowered (lower it with
+//! every change that improves a figure): the benchmark exits with an error if
 //! any figure is over its ceiling or any answer differs from the host's
 //! pipeline, bit for bit, and lists what is still over budget. With
 //! `--strict` a figure over its budget is an error too.
