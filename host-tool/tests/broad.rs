@@ -7,11 +7,10 @@
 mod common;
 
 use fusion::PipelineConfig;
-use host_tool::fixture;
 use host_tool::metrics::inclination_rmse;
 use host_tool::replay::{self, Mode, Numeric, ReplayOptions};
 
-/// From `shared/datasets/broad/README.md`: trial, VQF, Madgwick, Fusion,
+/// From `fixtures/broad/README.md`: trial, VQF, Madgwick, Fusion,
 /// per-axis Kalman, per-axis complementary (k = 0.98), degrees.
 const PUBLIC: [(&str, [f64; 5]); 6] = [
     (
@@ -85,8 +84,7 @@ fn score(numeric: Numeric) -> Vec<String> {
     let mut failures = Vec::new();
     let mut sums = [0.0; 4];
     for (trial, public) in PUBLIC {
-        let path = dir.join(format!("{trial}.csv"));
-        let recording = fixture::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let recording = common::load_broad(trial);
         let rmse: Vec<f64> = MODES
             .iter()
             .map(|&mode| {

@@ -26,11 +26,19 @@ pub fn load(name: &str) -> Fixture {
     fixture::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
-/// The BROAD trials: `$IMU_FUSION_BROAD_DIR`, or `shared/datasets/broad` beside
-/// the repository.
+/// The repository's BROAD trials (`fixtures/broad/`, zstd-compressed CSV).
 pub fn broad_dir() -> PathBuf {
-    std::env::var_os("IMU_FUSION_BROAD_DIR").map_or_else(
-        || PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/datasets/broad"),
-        PathBuf::from,
-    )
+    fixtures_dir().join("broad")
+}
+
+/// One BROAD trial by name (without `.csv.zst`).
+pub fn load_broad(trial: &str) -> Fixture {
+    let path = broad_dir().join(format!("{trial}.csv.zst"));
+    let compressed =
+        std::fs::read(&path).unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
+    let text = zstd::decode_all(compressed.as_slice())
+        .ok()
+        .and_then(|bytes| String::from_utf8(bytes).ok())
+        .unwrap_or_else(|| panic!("{}: not zstd-compressed UTF-8", path.display()));
+    fixture::parse(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
