@@ -33,41 +33,39 @@ step "firmware (avr-none, release): lints, build, size"
 (cd firmware-avr && cargo clippy --quiet --release -- -D warnings && cargo build --quiet --release --bin firmware-avr)
 avr-size firmware-avr/target/avr-none/release/firmware-avr.elf
 
-step "fixed-point pipeline on the ATmega328P (pipeline-bench): size; no soft-float routine in it or the firmware"
+step "fixed-point pipeline on the ATmega328P (pipeline-bench): size"
 # The ELFs that --test chip_pipeline and --test chip_arithmetic run in simavr
 # against the host.
 (cd firmware-avr && cargo build --quiet --release --bin pipeline-bench --bin arith-check)
 bench_elf=firmware-avr/target/avr-none/release/pipeline-bench.elf
 avr-size "$bench_elf"
 soft_float='(__(add|sub|mul|div|neg)[sd]f3|__(fix|fixuns)[sd]f[sd]i|__float(un)?[sd]i[sd]f|__(eq|ne|lt|le|gt|ge|cmp|unord)[sd]f2|__extendsfdf2|__truncdfsf2|(atan2|atan|sqrt|sin|cos|exp|log)f?)$'
+
+step "AVR code-generation hazards: soft float, 64/128-bit routines, core::fmt, tables in RAM, movw on allocated pairs"
+# Besides soft float: 64- and 128-bit arithmetic, slow (__muldi3 is ~10× a
+# 16×16 product) and where rustc's AVR bugs lived (rust#82242, #83281);
+# core::fmt, kilobytes of flash pulled in by a panic message; a fusion
+# constant in .data, a table copied into RAM instead of read from flash.
+wide='__(mul|div|udiv|mod|umod|ashl|ashr|lshr|neg|cmp|ucmp)[dt]i[23]|__u?divmod[dt]i4'
 for elf in "$bench_elf" firmware-avr/target/avr-none/release/firmware-avr.elf; do
-  if avr-nm "$elf" | grep -E " [TtWU] $soft_float"; then
+  symbols=$(avr-nm "$elf")
+  if grep -E " [TtWU] $soft_float" <<<"$symbols"; then
     echo "error: $elf links the floating-point routines above" >&2
     exit 1
   fi
-  echo "no soft-float routine in $elf"
-done
-
-step "AVR code-generation hazards"
-# 64- and 128-bit arithmetic: slow (__muldi3 is ~10× a 16×16 product) and
-# where rustc's AVR bugs lived (rust#82242, #83281); core::fmt: kilobytes of
-# flash, pulled in by a panic message; a fusion constant in .data: a table
-# copied into RAM instead of read from flash.
-wide='__(mul|div|udiv|mod|umod|ashl|ashr|lshr|neg|cmp|ucmp)[dt]i[23]|__u?divmod[dt]i4'
-for elf in "$bench_elf" firmware-avr/target/avr-none/release/firmware-avr.elf; do
-  if avr-nm "$elf" | grep -E " [TtWU] ($wide)$"; then
+  if grep -E " [TtWU] ($wide)$" <<<"$symbols"; then
     echo "error: $elf links the 64/128-bit routines above" >&2
     exit 1
   fi
-  if avr-nm "$elf" | grep -E "4core3fmt"; then
+  if grep -E "4core3fmt" <<<"$symbols"; then
     echo "error: $elf links core::fmt" >&2
     exit 1
   fi
-  if avr-nm "$elf" | grep -E " [dD] .*6fusion"; then
+  if grep -E " [dD] .*6fusion" <<<"$symbols"; then
     echo "error: $elf copies the fusion constants above into RAM" >&2
     exit 1
   fi
-  echo "no 64/128-bit routine, no core::fmt, no fusion table in RAM in $elf"
+  echo "no soft-float or 64/128-bit routine, no core::fmt, no fusion table in RAM in $elf"
 done
 # Inline asm: an allocated register pair can land unaligned (r20:r19) and
 # movw on it is then silently mis-encoded, so the kernels name their

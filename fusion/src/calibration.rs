@@ -84,8 +84,9 @@ impl CalibrationWindow {
             let sum = self.gyro_deviations[i];
             // Σd·256/n exactly to the rounding toward zero, in 32 bits:
             // ⌊|Σd|/n⌋·256 + ⌊(|Σd| mod n)·256/n⌋.
-            let mean = by_count.quotient(sum.unsigned_abs());
-            let remainder = sum.unsigned_abs() - mean * by_count.n;
+            let magnitude = sum.unsigned_abs();
+            let mean = by_count.quotient(magnitude);
+            let remainder = magnitude - mean * by_count.n;
             let mean_deviation_q8 =
                 with_sign_of(sum, (mean << 8) + by_count.quotient(remainder << 8));
             calibration.gyro_bias_q8[i] = (i32::from(self.first_gyro[i]) << 8) + mean_deviation_q8;

@@ -80,8 +80,8 @@ impl FromStr for Mode {
 /// The arithmetic the pipeline runs in (`replay --numeric`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Numeric {
-    /// Fixed point, the integer pipeline the firmware
-    /// runs: bit for bit the device's results.
+    /// Fixed point, the integer pipeline the firmware runs: bit for bit
+    /// the device's results.
     #[default]
     Fixed,
     /// `f32`, the reference the fixed-point path is checked against.
