@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # Installs what a fresh machine lacks to build and test imu-fusion, idempotently:
 # the AVR toolchain and simavr (Debian packages), what avr-tester needs to build
-# simavr, the nightly toolchain's rust-src (for -Zbuild-std), rustfmt and clippy.
+# simavr, the pinned nightly toolchain with rust-src (for -Zbuild-std), rustfmt and clippy,
+# and the Python mcap package when python3 is there.
 # Fast when everything is present; stops with a clear message when something
 # cannot be installed. Called by scripts/demo.sh and scripts/test.sh.
 set -euo pipefail
 
-DEBIAN_PACKAGES=(gcc-avr avr-libc binutils-avr simavr libelf-dev libclang-dev clang libzstd-dev zlib1g-dev pkg-config)
+DEBIAN_PACKAGES=(gcc-avr avr-libc binutils-avr avrdude simavr libelf-dev libclang-dev clang libzstd-dev zlib1g-dev pkg-config)
 
 missing=()
 for package in "${DEBIAN_PACKAGES[@]}"; do
@@ -26,17 +27,30 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 command -v rustup >/dev/null 2>&1 || { echo "setup: error: rustup not found; install Rust from rustup first" >&2; exit 1; }
-rustup toolchain list | grep -q '^nightly' || {
-  echo "setup: installing the nightly toolchain"
-  rustup toolchain install nightly --profile minimal || { echo "setup: error: could not install nightly" >&2; exit 1; }
+# The pinned nightly of firmware-avr/rust-toolchain.toml, with rust-src for
+# -Zbuild-std, and rustfmt and clippy for the firmware's checks.
+NIGHTLY=$(sed -n 's/^channel = "\(.*\)"/\1/p' "$(dirname "$0")/../firmware-avr/rust-toolchain.toml")
+rustup toolchain list | grep -q "^$NIGHTLY" || {
+  echo "setup: installing the $NIGHTLY toolchain"
+  rustup toolchain install "$NIGHTLY" --profile minimal || { echo "setup: error: could not install $NIGHTLY" >&2; exit 1; }
 }
-rustup component list --toolchain nightly --installed 2>/dev/null | grep -q '^rust-src' || {
-  echo "setup: adding rust-src to nightly"
-  rustup component add rust-src --toolchain nightly || { echo "setup: error: could not add rust-src" >&2; exit 1; }
-}
+for component in rust-src rustfmt clippy; do
+  rustup component list --toolchain "$NIGHTLY" --installed 2>/dev/null | grep -q "^$component" || {
+    echo "setup: adding $component to $NIGHTLY"
+    rustup component add "$component" --toolchain "$NIGHTLY" || { echo "setup: error: could not add $component" >&2; exit 1; }
+  }
+done
 for component in rustfmt clippy; do
   rustup component list --installed 2>/dev/null | grep -q "^$component" || {
     echo "setup: adding $component to the default toolchain"
     rustup component add "$component" || { echo "setup: error: could not add $component" >&2; exit 1; }
   }
 done
+# The Python `mcap` package: the recording tests also open files with its
+# indexed reader, as users of the mcap tools do. Optional: without it they
+# say so and use the Rust reader alone.
+if command -v python3 >/dev/null 2>&1 && ! python3 -c "import mcap" 2>/dev/null; then
+  echo "setup: installing the Python mcap package (pip)"
+  python3 -m pip install --quiet mcap 2>/dev/null || python3 -m pip install --quiet --user mcap 2>/dev/null \
+    || echo "setup: note: could not install the Python mcap package; the recording tests use the Rust reader alone"
+fi

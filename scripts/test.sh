@@ -13,6 +13,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
+NIGHTLY=$(sed -n 's/^channel = "\(.*\)"/\1/p' firmware-avr/rust-toolchain.toml)
 
 step() { printf '\n== %s\n' "$*"; }
 
@@ -24,9 +25,9 @@ step "lints"
 cargo clippy --workspace --all-targets --quiet -- -D warnings
 
 step "fusion and protocol build for avr-none (ATmega328P) and thumbv7em-none-eabihf"
-RUSTFLAGS="-C target-cpu=atmega328p" cargo +nightly build --quiet -p fusion -p protocol --no-default-features \
+RUSTFLAGS="-C target-cpu=atmega328p" cargo +"$NIGHTLY" build --quiet -p fusion -p protocol --no-default-features \
   --target avr-none -Zbuild-std=core --release --target-dir target/cross
-cargo +nightly build --quiet -p fusion -p protocol --target thumbv7em-none-eabihf -Zbuild-std=core --release \
+cargo +"$NIGHTLY" build --quiet -p fusion -p protocol --target thumbv7em-none-eabihf -Zbuild-std=core --release \
   --target-dir target/cross
 
 step "firmware (avr-none, release): lints, build, size"
@@ -78,6 +79,21 @@ echo "no inline asm gives movw a register pair the compiler picked"
 
 step "fixed-point pipeline on the ATmega328P: cycles, flash and RAM against their budgets, bit for bit with the host"
 cargo run --quiet -p host-tool --release --example avr_pipeline_bench
+
+step "a checkout with nothing beside it: the tests that read data, built and run in a copy of the files git would commit"
+# A user's clone has no folder beside it; nothing may read outside the
+# repository. The copy sits alone in its directory and is built on its own
+# (paths are compiled in), into a target directory kept between runs.
+alone=target/alone/checkout
+rm -rf "$alone/imu-fusion"
+mkdir -p "$alone/imu-fusion"
+# (tar keeps the files' times, so the build stays incremental, and skips a
+# tracked file deleted in the working tree.)
+git ls-files -z --cached --others --exclude-standard \
+  | tar --null --ignore-failed-read -T - -cf - 2>/dev/null | tar -C "$alone/imu-fusion" -xf -
+(cd "$alone/imu-fusion" && CARGO_TARGET_DIR=../../target \
+  cargo test --quiet -p host-tool --test broad --test fixtures --test stationary --test motion --test cli)
+echo "the data tests pass in $alone/imu-fusion, with nothing beside it"
 
 step "cargo test"
 log=$(mktemp)

@@ -450,3 +450,24 @@ fn at_1_mbaud_every_sample_of_1_khz_streams_in_binary() {
 fn every_sample_is_read_at_1_khz_for_a_minute() {
     every_sample_is_read_for_a_minute_at(b"++", 1000); // 200 → 500 → 1000 Hz
 }
+
+#[test]
+fn cargo_run_without_a_board_runs_the_firmware_in_the_simulator() {
+    // What `cargo run --release` in firmware-avr runs (its runner), told
+    // that no board is there: it never flashes one from a test.
+    let runner = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../firmware-avr/flash-or-simulate.sh");
+    let output = std::process::Command::new(runner)
+        .arg(default_elf())
+        .env("IMU_FUSION_PORT", "none")
+        .env("HOST_TOOL", env!("CARGO_BIN_EXE_host-tool"))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{stderr}");
+    assert!(stderr.contains("in the simulator instead"), "{stderr}");
+    assert!(stdout.starts_with("imu-fusion firmware-avr"), "{stdout}");
+    assert!(data_lines(&stdout).len() >= 190, "10 s of lines at 20 Hz");
+    assert!(stderr.contains("10.0 s simulated"), "{stderr}");
+}
