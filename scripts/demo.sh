@@ -23,9 +23,9 @@ printf '\n== The same board on a pseudo-terminal, recorded to MCAP by host-tool 
 board=$!
 for _ in $(seq 50); do grep -q '^pty:' target/demo/pty.txt 2> /dev/null && break; sleep 0.1; done
 port=$(awk '/^pty:/ { print $2 }' target/demo/pty.txt)
-"$tool" record --port "$port" --out target/demo/recording.mcap --duration 8 2> /dev/null
+"$tool" record --port "$port" --out target/demo/recording.mcap --force --duration 8 2> /dev/null
 wait "$board" || true
-printf '  open target/demo/recording.mcap in Foxglove: /imu/raw, /host/orientation/* (3D panel), /host/fused (plots)\n'
+printf '  open target/demo/recording.mcap in Foxglove with the layout docs/foxglove-layout.json: the frame of each estimator in 3D, angles, displacement, direction\n'
 
 printf '\n== The fixed-point fusion pipeline on the ATmega328P itself (simavr), 7 s of the rotations\n'
 cargo run --quiet --release -p host-tool --example avr_pipeline_bench -- fixtures/rotations.csv 1400

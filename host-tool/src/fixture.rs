@@ -56,16 +56,24 @@ impl FixtureRow {
 /// `scale`: rounded to whole LSB and clamped to the 16-bit range; the
 /// temperature reads 33 °C.
 pub fn raw_reading(gyro_dps: [f64; 3], accel_g: [f64; 3], scale: SensorScale) -> RawSample {
-    let lsb = |value: f64, per_unit: f32| {
-        (value * f64::from(per_unit))
-            .round()
-            .clamp(-32768.0, 32767.0) as i16
-    };
+    let lsb = |value: f64, per_unit: f32| to_lsb(value, per_unit).clamp(-32768.0, 32767.0) as i16;
     RawSample {
         accel_lsb: accel_g.map(|g| lsb(g, f32::from(scale.accel_lsb_per_g))),
         temperature_lsb: -1200,
         gyro_lsb: gyro_dps.map(|dps| lsb(dps, scale.gyro_lsb_per_dps())),
     }
+}
+
+/// `value` in whole LSB at `per_unit` LSB a unit, before the sensor's
+/// 16-bit range clamps it.
+fn to_lsb(value: f64, per_unit: f32) -> f64 {
+    (value * f64::from(per_unit)).round()
+}
+
+/// Whether `value` lies beyond the full scale at `per_unit` LSB a unit, so
+/// that the sensor would read its limit instead.
+fn beyond_full_scale(value: f64, per_unit: f32) -> bool {
+    !(-32768.0..=32767.0).contains(&to_lsb(value, per_unit))
 }
 
 /// A whole fixture: metadata and rows.
@@ -366,6 +374,22 @@ impl Fixture {
             .find(|r| f64::from(r.full_scale_g()) >= accel)
             .unwrap_or(AccelRange::G16);
         mpu6050::range::scale(gyro_range, accel_range)
+    }
+
+    /// How many of the rows' rates and forces lie beyond the full scales of
+    /// `scale`: the sensor would read its limit, and [`FixtureRow::to_raw`]
+    /// clamps them so.
+    pub fn values_beyond_full_scale(&self, scale: SensorScale) -> usize {
+        let gyro = scale.gyro_lsb_per_dps();
+        let accel = f32::from(scale.accel_lsb_per_g);
+        self.rows
+            .iter()
+            .map(|row| {
+                let gyro_beyond = row.gyro_dps.iter().filter(|&&v| beyond_full_scale(v, gyro));
+                let accel_beyond = row.accel_g.iter().filter(|&&v| beyond_full_scale(v, accel));
+                gyro_beyond.count() + accel_beyond.count()
+            })
+            .sum()
     }
 
     /// The value of metadata `key`, if present.

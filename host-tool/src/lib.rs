@@ -1,11 +1,15 @@
 //! imu-fusion's host side: the fixture format, the fixture generator, replay of
-//! fixtures through `fusion`, the thesis's error metrics, and the firmware in
-//! the simulator with a simulated MPU-6050.
+//! fixtures through `fusion`, the thesis's error metrics and table, the
+//! firmware in the simulator with a simulated MPU-6050, and recording a
+//! board's stream to MCAP.
 #![deny(missing_docs)]
 
 pub mod fixture;
 pub mod generate;
+pub mod interrupt;
 pub mod metrics;
+pub mod output;
 pub mod record;
 pub mod replay;
+pub mod report;
 pub mod sim;

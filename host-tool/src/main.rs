@@ -1,11 +1,15 @@
 //! `host-tool`: replay fixtures through `fusion`, generate fixtures, report the
-//! thesis's error tables, run the firmware in the simulator (`sim`), and
-//! record a board's binary stream to MCAP (`record`).
+//! thesis's error tables, run the firmware in the simulator (`sim`), record a
+//! board's binary stream to MCAP (`record`) and recover what a killed
+//! recorder left (`recover`). The command line is here; the work is in the
+//! library's modules.
 
 use clap::{Parser, Subcommand};
+use host_tool::record::{self, RecordOptions};
 use host_tool::replay::{self, Mode, Numeric, ReplayOptions};
-use host_tool::{fixture, generate, metrics, sim};
-use std::path::PathBuf;
+use host_tool::report::{self, ReportOptions};
+use host_tool::{fixture, generate, output, sim};
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -62,9 +66,9 @@ enum Command {
     Sim {
         /// Fixture the simulated sensor replays.
         fixture: PathBuf,
-        /// Simulated seconds to run.
-        #[arg(long, default_value_t = 10.0)]
-        seconds: f64,
+        /// Simulated seconds to run (default 10, or with --pty until Ctrl-C).
+        #[arg(long)]
+        seconds: Option<f64>,
         /// Firmware ELF (default: the release build of firmware-avr).
         #[arg(long)]
         elf: Option<PathBuf>,
@@ -93,15 +97,40 @@ enum Command {
         /// Serial port, e.g. /dev/ttyACM0 or /dev/pts/3.
         #[arg(long)]
         port: String,
-        /// Baud rate.
+        /// Baud rate to record at: 115200, 500000 or 1000000. The board
+        /// starts at 115200 and is switched after its banner.
         #[arg(long, default_value_t = 115_200)]
         baud: u32,
+        /// Sample rate to set on the board: 100, 200, 500 or 1000 Hz
+        /// (default: the board's own). Refused when the baud rate cannot
+        /// carry it.
+        #[arg(long)]
+        rate: Option<u16>,
         /// Output MCAP file.
         #[arg(long)]
         out: PathBuf,
-        /// Stop after this many seconds (default: at Ctrl-C).
-        #[arg(long)]
+        /// Stop after this many seconds (default: at Ctrl-C, SIGTERM or SIGHUP).
+        #[arg(long, value_parser = parse_seconds)]
         duration: Option<f64>,
+        /// Wait this many seconds before recording, counting down (time to
+        /// put the board in place).
+        #[arg(long, default_value_t = 0.0, value_parser = parse_seconds)]
+        delay: f64,
+        /// Replace an existing file at --out.
+        #[arg(long)]
+        force: bool,
+    },
+    /// Rewrite the file a recorder left when it was killed or lost power
+    /// into an indexed MCAP file: every complete chunk is kept.
+    Recover {
+        /// The damaged recording.
+        input: PathBuf,
+        /// Output MCAP file.
+        #[arg(long)]
+        out: PathBuf,
+        /// Replace an existing file at --out.
+        #[arg(long)]
+        force: bool,
     },
     /// Print the thesis's error table (Table 4.1) for a stationary fixture, and
     /// the inclination RMSE of every mode when it has ground truth.
@@ -154,9 +183,14 @@ fn run(command: Command) -> Result<(), String> {
                 assume_level: level,
                 numeric,
             };
+            output::check(&out, &[&input])?;
+            warn_of_clamped_values(&input, &fixture);
             let outputs = replay::run(&fixture, &options);
-            replay::write_atomically(&out, &replay::to_csv(&fixture, &outputs))
-                .map_err(|e| format!("cannot write {}: {e}", out.display()))?;
+            output::write_atomically(
+                &out,
+                &[&input],
+                replay::to_csv(&fixture, &outputs).as_bytes(),
+            )?;
             let last = outputs.last().expect("a parsed fixture has rows");
             let e = last.euler();
             let d = last.displacement_m;
@@ -186,8 +220,7 @@ fn run(command: Command) -> Result<(), String> {
                 .file_name()
                 .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
             let recording = generate::generate(&parsed, &name);
-            replay::write_atomically(&out, &recording.to_csv())
-                .map_err(|e| format!("cannot write {}: {e}", out.display()))?;
+            output::write_atomically(&out, &[&script], recording.to_csv().as_bytes())?;
             println!(
                 "{}: {} samples over {:.1} s at {} Hz; wrote {}",
                 script.display(),
@@ -218,16 +251,26 @@ fn run(command: Command) -> Result<(), String> {
             let elf = elf.unwrap_or_else(sim::default_elf);
             let mut simulation = sim::Simulation::new(&elf, recording, faults)?;
             let started = std::time::Instant::now();
-            if pty {
-                let limit = seconds_given(&std::env::args().collect::<Vec<_>>()).then_some(seconds);
-                sim_over_pty(&mut simulation, limit)?;
+            let pty_activity = if pty {
+                Some(sim::pty::run(&mut simulation, seconds, |path| {
+                    use std::io::Write;
+                    println!("pty: {path}");
+                    let _ = std::io::stdout().flush();
+                })?)
             } else {
                 let mut stdout = std::io::stdout();
-                simulation.run_for(seconds, |bytes| {
+                simulation.run_for(seconds.unwrap_or(10.0), |bytes| {
                     use std::io::Write;
                     let _ = stdout.write_all(bytes);
                     let _ = stdout.flush();
                 });
+                None
+            };
+            if let Some(pty) = pty_activity.filter(|a| a.bytes_dropped > 0) {
+                eprintln!(
+                    "host-tool sim: {} bytes were dropped because nothing read the terminal",
+                    pty.bytes_dropped
+                );
             }
             let activity = simulation.sensor().activity().clone();
             eprintln!(
@@ -244,9 +287,43 @@ fn run(command: Command) -> Result<(), String> {
         Command::Record {
             port,
             baud,
+            rate,
             out,
             duration,
-        } => record(&port, baud, &out, duration),
+            delay,
+            force,
+        } => record::record(&RecordOptions {
+            port,
+            baud,
+            rate_hz: rate,
+            out,
+            duration_s: duration,
+            delay_s: delay,
+            force,
+        })
+        .map(|_| ()),
+        Command::Recover { input, out, force } => {
+            let bytes = std::fs::read(&input)
+                .map_err(|e| format!("cannot read {}: {e}", input.display()))?;
+            let file = output::create(&out, &[&input], force)?;
+            let recovered = record::recover::recover(&bytes, std::io::BufWriter::new(file))
+                .map_err(|e| {
+                    let _ = std::fs::remove_file(&out); // no half an output
+                    format!("{}: {e}", input.display())
+                })?;
+            println!(
+                "{}: {} messages and {} metadata records rewritten to {}; {}",
+                input.display(),
+                recovered.messages,
+                recovered.metadata,
+                out.display(),
+                recovered.damage.map_or_else(
+                    || "the input was complete".to_string(),
+                    |damage| format!("the rest was unreadable ({damage})")
+                )
+            );
+            Ok(())
+        }
         Command::Report {
             input,
             calib,
@@ -254,213 +331,45 @@ fn run(command: Command) -> Result<(), String> {
             gate,
         } => {
             let fixture = read_fixture(&input)?;
+            warn_of_clamped_values(&input, &fixture);
             println!("{}: {} samples", input.display(), fixture.rows.len());
-            println!(
-                "{:<8} {:>9} {:>9} {:>9} {:>9} {:>11} {:>12}",
-                "mode", "roll °", "pitch °", "yaw °", "mean °", "displ. m", "incl. RMSE °"
-            );
-            for mode in Mode::ALL {
-                let options = ReplayOptions {
-                    calibration_ms: (calib * 1000.0).round() as u16,
-                    assume_level: level,
-                    gate,
-                    ..ReplayOptions::new(mode)
-                };
-                let outputs = replay::run(&fixture, &options);
-                let drift = metrics::stationary_drift(&fixture, &outputs, calib);
-                let rmse = metrics::inclination_rmse(&fixture, &outputs);
-                let cell = |v: Option<f64>, digits: usize| {
-                    v.map_or_else(|| "-".to_string(), |v| format!("{v:.digits$}"))
-                };
-                println!(
-                    "{:<8} {:>9} {:>9} {:>9} {:>9} {:>11} {:>12}",
-                    mode.name(),
-                    cell(drift.map(|d| d.roll_deg), 3),
-                    cell(drift.map(|d| d.pitch_deg), 3),
-                    cell(drift.map(|d| d.yaw_deg), 3),
-                    cell(drift.map(|d| d.mean_angle_deg()), 3),
-                    cell(drift.map(|d| d.displacement_m), 4),
-                    cell(rmse, 2),
-                );
-            }
-            println!(
-                "drift = |value(calib + 61 s) − value(calib + 1 s)| (thesis Chapter 4); \
-                 RMSE over valid rows with ground truth; noise gate {}",
-                if gate {
-                    "on"
-                } else {
-                    "off (--gate resets the velocity at rest)"
-                }
-            );
+            let options = ReportOptions {
+                calibration_s: calib,
+                assume_level: level,
+                noise_gate: gate,
+            };
+            print!("{}", report::table(&fixture, &options));
             Ok(())
         }
     }
 }
 
-/// Whether `--seconds` was on the command line (in pty mode it otherwise runs
-/// until Ctrl-C).
-fn seconds_given(args: &[String]) -> bool {
-    args.iter()
-        .any(|a| a == "--seconds" || a.starts_with("--seconds="))
-}
-
-/// Set by Ctrl-C.
-static STOP: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
-
-fn stop_on_ctrl_c() -> Result<(), String> {
-    ctrlc::set_handler(|| STOP.store(true, std::sync::atomic::Ordering::SeqCst))
-        .map_err(|e| format!("cannot catch Ctrl-C: {e}"))
-}
-
-fn stopped() -> bool {
-    STOP.load(std::sync::atomic::Ordering::SeqCst)
-}
-
-/// Runs `simulation` paced to real time with its UART on a pseudo-terminal.
-fn sim_over_pty(simulation: &mut sim::Simulation, limit_s: Option<f64>) -> Result<(), String> {
-    use serialport::SerialPort;
-    use std::io::{Read, Write};
-    let (mut master, slave) =
-        serialport::TTYPort::pair().map_err(|e| format!("cannot open a pseudo-terminal: {e}"))?;
-    let path = slave.name().ok_or("the pseudo-terminal has no name")?;
-    println!("pty: {path}");
-    let _ = std::io::stdout().flush();
-    stop_on_ctrl_c()?;
-    let started = std::time::Instant::now();
-    const SLICE_S: f64 = 0.002;
-    while !stopped() && limit_s.is_none_or(|limit| simulation.now_s() < limit) {
-        let mut output = Vec::new();
-        simulation.run_for(SLICE_S, |bytes| output.extend_from_slice(bytes));
-        if !output.is_empty() {
-            master
-                .write_all(&output)
-                .map_err(|e| format!("pty write: {e}"))?;
-        }
-        if master.bytes_to_read().unwrap_or(0) > 0 {
-            let mut typed = [0u8; 64];
-            if let Ok(n) = master.read(&mut typed) {
-                simulation.send(&typed[..n]);
-            }
-        }
-        // Real time: never run ahead of the wall clock.
-        let ahead = simulation.now_s() - started.elapsed().as_secs_f64();
-        if ahead > 0.0 {
-            std::thread::sleep(std::time::Duration::from_secs_f64(ahead));
-        }
+/// Says how many of a fixture's values the sensor could not have read, and
+/// that they are clamped to its full scale as it would clamp them.
+fn warn_of_clamped_values(input: &Path, fixture: &fixture::Fixture) {
+    let scale = fixture.sensor_scale();
+    let beyond = fixture.values_beyond_full_scale(scale);
+    if beyond > 0 {
+        eprintln!(
+            "host-tool: warning: {}: values beyond the sensor's full scale (±{:.0} °/s, \
+             ±{:.0} g): {beyond}; they are clamped to it, as the MPU-6050 would read them",
+            input.display(),
+            32768.0 / scale.gyro_lsb_per_dps(),
+            32768.0 / f32::from(scale.accel_lsb_per_g),
+        );
     }
-    drop(slave);
-    Ok(())
 }
 
-/// `host-tool record`.
-fn record(
-    port: &str,
-    baud: u32,
-    out: &std::path::Path,
-    duration: Option<f64>,
-) -> Result<(), String> {
-    use host_tool::record::Recorder;
-    use std::io::{Read, Write};
-    let mut serial = serialport::new(port, baud)
-        .timeout(std::time::Duration::from_millis(100))
-        .open()
-        .map_err(|e| format!("cannot open {port}: {e}"))?;
-    let file =
-        std::fs::File::create(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
-    let mut recorder = Recorder::new(std::io::BufWriter::new(file)).map_err(|e| e.to_string())?;
-    stop_on_ctrl_c()?;
-    let mut decoder = protocol::Decoder::new();
-    // Ask for frames, and ask again while none come: opening the port resets
-    // an Uno (DTR), whose bootloader then swallows the first key for a second
-    // or two, and a board that reset is back in text mode.
-    let mut asked_at: Option<std::time::Instant> = None;
-    let mut last_frame_at: Option<std::time::Instant> = None;
-    const ASK_AGAIN: std::time::Duration = std::time::Duration::from_secs(1);
-    let started = std::time::Instant::now();
-    let mut last_status = started;
-    let mut last_raw = (0u64, started);
-    let mut rate_hz = 0.0;
-    let spinner = ['|', '/', '-', '\\'];
-    let mut buffer = [0u8; 1024];
-    let mut ending = None;
-    while !stopped() && duration.is_none_or(|d| started.elapsed().as_secs_f64() < d) {
-        let silent = last_frame_at.is_none_or(|at| at.elapsed() > ASK_AGAIN);
-        if silent && asked_at.is_none_or(|at| at.elapsed() > ASK_AGAIN) {
-            serial
-                .write_all(b"X")
-                .map_err(|e| format!("cannot write to {port}: {e}"))?;
-            asked_at = Some(std::time::Instant::now());
-        }
-        let n = match serial.read(&mut buffer) {
-            Ok(0) => continue,
-            Ok(n) => n,
-            Err(e) if e.kind() == std::io::ErrorKind::TimedOut => 0,
-            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
-            Err(e) => {
-                ending = Some(format!("{port} went away ({e}); the recording ends here"));
-                break;
-            }
-        };
-        let mut failure = None;
-        decoder.feed(&buffer[..n], |frame| {
-            if let Ok(frame) = frame {
-                last_frame_at = Some(std::time::Instant::now());
-                if let Err(e) = recorder.record(&frame) {
-                    failure = Some(e.to_string());
-                }
-            }
-        });
-        if let Some(e) = failure {
-            ending = Some(format!("cannot write {}: {e}", out.display()));
-            break;
-        }
-        recorder.flush_if_due().map_err(|e| e.to_string())?;
-        if last_status.elapsed().as_millis() >= 500 {
-            let counts = recorder.counts();
-            let window = last_raw.1.elapsed().as_secs_f64();
-            rate_hz = (counts.raw - last_raw.0) as f64 / window.max(1e-9);
-            last_raw = (counts.raw, std::time::Instant::now());
-            last_status = std::time::Instant::now();
-            let stats = decoder.stats();
-            let turn = spinner[(started.elapsed().as_millis() / 500) as usize % 4];
-            eprint!(
-                "\r{turn} recording {}: {rate_hz:.0} Hz, {} frames, {} dropped, {} CRC errors, {:.1} s   ",
-                out.display(),
-                stats.frames,
-                stats.dropped,
-                stats.crc_errors,
-                started.elapsed().as_secs_f64()
-            );
-        }
+/// A duration in seconds: finite and not negative.
+fn parse_seconds(text: &str) -> Result<f64, String> {
+    let seconds: f64 = text.parse().map_err(|e| format!("{e}"))?;
+    if seconds.is_finite() && seconds >= 0.0 {
+        Ok(seconds)
+    } else {
+        Err(format!("{seconds} is not a number of seconds"))
     }
-    let _ = serial.write_all(b"T"); // back to text for the next terminal
-    if let Some(message) = &ending {
-        let _ = recorder.log(4, message);
-    }
-    let counts = recorder.finish().map_err(|e| e.to_string())?;
-    let stats = decoder.stats();
-    eprintln!();
-    if let Some(message) = ending {
-        eprintln!("host-tool: {message}");
-    }
-    println!(
-        "recorded {:.1} s to {}: {} raw samples ({rate_hz:.0} Hz), {} fused, {} events, {} device info; \
-         {} frames dropped, {} CRC errors, {} malformed, {} bytes skipped while synchronising",
-        started.elapsed().as_secs_f64(),
-        out.display(),
-        counts.raw,
-        counts.fused,
-        counts.events,
-        counts.device_info,
-        stats.dropped,
-        stats.crc_errors,
-        stats.malformed,
-        stats.discarded_bytes
-    );
-    Ok(())
 }
 
-/// `FROM,TO` in seconds.
 /// A calibration window in seconds: 0 to 65 (the pipeline counts it in ms).
 fn parse_calibration_s(text: &str) -> Result<f64, String> {
     let seconds: f64 = text.parse().map_err(|e| format!("{e}"))?;
@@ -471,6 +380,7 @@ fn parse_calibration_s(text: &str) -> Result<f64, String> {
     }
 }
 
+/// `FROM,TO` in seconds.
 fn parse_span(text: &str) -> Result<(f64, f64), String> {
     let (from, to) = text.split_once(',').ok_or("expected FROM,TO")?;
     let number = |s: &str| s.trim().parse::<f64>().map_err(|e| format!("{s:?}: {e}"));
@@ -486,6 +396,6 @@ fn parse_byte(text: &str) -> Result<u8, String> {
     .map_err(|e| format!("{text:?}: {e}"))
 }
 
-fn read_fixture(path: &std::path::Path) -> Result<fixture::Fixture, String> {
+fn read_fixture(path: &Path) -> Result<fixture::Fixture, String> {
     fixture::read(path).map_err(|e| format!("{}: {e}", path.display()))
 }

@@ -5,8 +5,6 @@ use crate::fixture::Fixture;
 use fusion::pipeline::Fusion;
 use fusion::{EstimatorKind, Fixed, Float, Pipeline, PipelineConfig, PipelineOutput};
 use std::fmt::Write as _;
-use std::io;
-use std::path::Path;
 use std::str::FromStr;
 
 /// The thesis's modes (3.1) as `replay --mode` names them.
@@ -228,22 +226,4 @@ pub fn to_csv(fixture: &Fixture, outputs: &[PipelineOutput]) -> String {
         );
     }
     out
-}
-
-/// Writes `contents` to `path` whole or not at all: into a temporary file
-/// beside it, then renamed over it.
-pub fn write_atomically(path: &Path, contents: &str) -> io::Result<()> {
-    let file_name = path.file_name().ok_or_else(|| {
-        io::Error::new(io::ErrorKind::InvalidInput, "output path has no file name")
-    })?;
-    let mut temporary_name = std::ffi::OsString::from(".");
-    temporary_name.push(file_name);
-    temporary_name.push(format!(".{}.tmp", std::process::id()));
-    let temporary = path.with_file_name(temporary_name);
-    let result =
-        std::fs::write(&temporary, contents).and_then(|()| std::fs::rename(&temporary, path));
-    if result.is_err() {
-        let _ = std::fs::remove_file(&temporary);
-    }
-    result
 }

@@ -2,6 +2,7 @@
 
 mod common;
 
+use std::os::unix::fs::FileTypeExt;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -137,4 +138,78 @@ fn generate_then_report_on_a_small_script() {
         .output()
         .unwrap();
     assert!(String::from_utf8_lossy(&output.stderr).contains("line 2: unknown command"));
+}
+
+#[test]
+fn values_beyond_the_full_scale_are_counted_and_clamped_as_the_sensor_would() {
+    let dir = scratch("full-scale");
+    let input = dir.join("spike.csv");
+    let mut text = String::from("t,gx,gy,gz,ax,ay,az\n");
+    for i in 0..400 {
+        // Level and still, with one absurd reading after calibration.
+        let ax = if i == 300 { "1e30" } else { "0" };
+        text.push_str(&format!("{:.3},0,0,0,{ax},0,1\n", f64::from(i) * 0.005));
+    }
+    write(&input, &text);
+    let out = dir.join("out.csv");
+    let output = host_tool()
+        .arg("replay")
+        .arg(&input)
+        .args(["--mode", "accel", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("values beyond the sensor's full scale (±250 °/s, ±16 g): 1;"),
+        "{stderr}"
+    );
+    // Clamped to +16 g, the spike tilts one accelerometer estimate (as a
+    // saturated sensor would) and nothing after it.
+    let rows: Vec<Vec<f64>> = std::fs::read_to_string(&out)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').take(3).map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let pitch = |row: usize| rows[row][2].abs();
+    assert!(pitch(300) > 80.0, "{}", pitch(300));
+    assert!(pitch(301) < 0.5 && pitch(399) < 0.5);
+
+    // An ordinary fixture says nothing.
+    let output = replay(&common::fixtures_dir().join("rotations.csv"), &out);
+    assert!(!String::from_utf8_lossy(&output.stderr).contains("beyond"));
+}
+
+#[test]
+fn replay_never_writes_over_its_input_a_device_or_a_symlink() {
+    let dir = scratch("outputs");
+    let input = dir.join("in.csv");
+    std::fs::copy(common::fixtures_dir().join("stationary.csv"), &input).unwrap();
+    let original = std::fs::read(&input).unwrap();
+    let link = dir.join("link.csv");
+    let _ = std::fs::remove_file(&link);
+    std::os::unix::fs::symlink(&input, &link).unwrap();
+    for (out, why) in [
+        (input.clone(), "is also the input"),
+        (dir.join(".").join("in.csv"), "is also the input"),
+        (link.clone(), "not a regular file"),
+        (PathBuf::from("/dev/null"), "not a regular file"),
+        (dir.clone(), "not a regular file"),
+    ] {
+        let output = replay(&input, &out);
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(!output.status.success(), "{}", out.display());
+        assert!(stderr.contains(why), "{}: {stderr}", out.display());
+    }
+    assert_eq!(std::fs::read(&input).unwrap(), original);
+    assert!(std::fs::symlink_metadata(&link)
+        .unwrap()
+        .file_type()
+        .is_symlink());
+    assert!(std::fs::metadata("/dev/null")
+        .unwrap()
+        .file_type()
+        .is_char_device());
 }

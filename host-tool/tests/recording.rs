@@ -1,6 +1,7 @@
 //! Recording to MCAP: in-process from the simulated firmware's frames (with
-//! corruption injected), and end to end through a pseudo-terminal with the
-//! real binaries, including a recorder killed mid-run.
+//! corruption injected), the schemas against Foxglove's rules, and end to end
+//! through a pseudo-terminal with the real binaries: signals, a recorder
+//! killed mid-run and its file recovered, a silent port, refused overwrites.
 
 mod common;
 
@@ -10,6 +11,7 @@ use host_tool::sim::{default_elf, Faults, Simulation};
 use mcap::read::Options;
 use mcap::MessageStream;
 use protocol::{Decoder, Message};
+use serialport::SerialPort;
 use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader, Cursor};
 use std::path::{Path, PathBuf};
@@ -90,9 +92,10 @@ fn frames_become_foxglove_messages_with_monotonic_device_times() {
     for (message, frame) in raw.iter().zip(&raw_frames) {
         let value = json(message);
         assert_eq!(value["t_us"], frame.t_us);
-        assert_eq!(value["accel_lsb"][2], frame.accel_lsb[2]);
+        assert_eq!(value["accel_lsb"]["z"], frame.accel_lsb[2]);
         assert!(
-            (value["accel_g"][2].as_f64().unwrap() - f64::from(frame.accel_lsb[2]) / 16384.0).abs()
+            (value["accel_g"]["z"].as_f64().unwrap() - f64::from(frame.accel_lsb[2]) / 16384.0)
+                .abs()
                 < 1e-6
         );
     }
@@ -152,11 +155,12 @@ fn frames_become_foxglove_messages_with_monotonic_device_times() {
                 let e = out.euler();
                 let angles = ["roll_deg", "pitch_deg", "yaw_deg"].map(|k| number(&value[k]));
                 assert_eq!(angles, [e.roll, e.pitch, e.yaw]);
-                let displacement: Vec<f32> = (0..3)
-                    .map(|i| number(&value["displacement_m"][i]))
-                    .collect();
+                let displacement = ["x", "y", "z"].map(|k| number(&value["displacement_m"][k]));
                 assert_eq!(displacement, out.displacement_m.to_array());
-                assert_eq!(value["direction"], u64::from(out.direction.code()));
+                assert_eq!(value["direction"], out.direction.label());
+                assert_eq!(value["estimator"], "kalman");
+                assert_eq!(value["flags"]["noise_gate"], true);
+                assert_eq!(value["flags"]["median"], false);
             }
         }
     }
@@ -219,14 +223,21 @@ fn fused_frames_from_the_device_become_plottable_messages_and_transforms() {
     for ((message, transform), frame) in fused.iter().zip(orientation).zip(&frames) {
         let value = json(message);
         assert_eq!(value["t_us"], frame.t_us);
-        assert_eq!(value["estimator"], EstimatorKind::Kalman.code());
+        assert_eq!(value["estimator"], "kalman");
+        assert_eq!(value["flags"]["subtract_average"], true);
+        assert_eq!(value["flags"]["calibrating"], false);
         assert_eq!(value["roll_deg"], -1.5);
         assert_eq!(value["yaw_deg"], f64::from(frame.euler_mdeg[2]) / 1000.0);
-        assert_eq!(value["velocity_mps"][1], 0.001);
-        assert_eq!(value["displacement_m"][2], -7e-6);
-        assert_eq!(value["direction"], 3);
+        assert_eq!(value["velocity_mps"]["y"], 0.001);
+        assert_eq!(value["displacement_m"]["z"], -7e-6);
+        assert_eq!(value["direction"], "+y");
         let t = json(transform);
-        assert_eq!(t["child_frame_id"], "imu_device");
+        assert_eq!(t["child_frame_id"], "device_kalman");
+        assert_eq!(
+            t["translation"]["x"],
+            f64::from(frame.displacement_um[0]) / 1e6
+        );
+        assert_eq!(t["translation"]["z"], -7e-6);
         let q = frame.quaternion_q30.map(|c| c as f32 / (1u32 << 30) as f32);
         let recorded = ["w", "x", "y", "z"].map(|k| t["rotation"][k].as_f64().unwrap() as f32);
         assert_eq!(recorded, q);
@@ -306,9 +317,14 @@ fn scratch(name: &str) -> PathBuf {
 
 /// `host-tool sim --pty` in the background, and the pseudo-terminal's path.
 fn simulated_board(seconds: f64) -> (Child, String) {
+    simulated_board_replaying(&common::fixtures_dir().join("rotations.csv"), seconds)
+}
+
+/// `host-tool sim --pty` on `fixture` in the background, and the pty's path.
+fn simulated_board_replaying(fixture: &Path, seconds: f64) -> (Child, String) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_host-tool"))
         .args(["sim", "--pty", "--seconds", &seconds.to_string()])
-        .arg(common::fixtures_dir().join("rotations.csv"))
+        .arg(fixture)
         .stdout(Stdio::piped())
         .stderr(Stdio::null())
         .spawn()
@@ -369,48 +385,288 @@ fn a_board_on_a_pseudo_terminal_is_recorded_end_to_end() {
     );
 }
 
+fn nanoseconds_now() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_nanos() as u64
+}
+
+/// Raw samples of a recording, with no sample missing between the first and
+/// the last (the simulated board sends every one at 200 Hz; the device clock
+/// puts them 5 ms apart to a few µs).
+fn contiguous_raw_samples(topics: &BTreeMap<String, Vec<mcap::Message<'static>>>) -> usize {
+    contiguous_raw_samples_every(topics, 5_000)
+}
+
+/// Raw samples of a recording, `interval_us` apart with none missing.
+fn contiguous_raw_samples_every(
+    topics: &BTreeMap<String, Vec<mcap::Message<'static>>>,
+    interval_us: u32,
+) -> usize {
+    let raw = &topics["/imu/raw"];
+    let t_us: Vec<u32> = raw
+        .iter()
+        .map(|m| json(m)["t_us"].as_u64().unwrap() as u32)
+        .collect();
+    let gaps: Vec<_> = t_us
+        .windows(2)
+        .enumerate()
+        .filter(|(_, w)| w[1].wrapping_sub(w[0]).abs_diff(interval_us) > 10)
+        .collect();
+    assert!(gaps.is_empty(), "samples missing in between: {gaps:?}");
+    raw.len()
+}
+
 #[test]
-fn a_killed_recorder_leaves_a_file_readable_up_to_its_last_chunk() {
+fn a_killed_recorder_leaves_a_file_that_recover_makes_whole() {
     let (mut board, port) = simulated_board(8.0);
     std::thread::sleep(Duration::from_millis(300));
     let out = scratch("killed.mcap");
+    let _ = std::fs::remove_file(&out);
     let mut recorder = record(&port, &out, None);
     std::thread::sleep(Duration::from_millis(3500));
     recorder.kill().unwrap(); // SIGKILL: no chance to finish the file
+    let killed_at_ns = nanoseconds_now();
     recorder.wait().unwrap();
     let _ = board.kill();
     let _ = board.wait();
     let bytes = std::fs::read(&out).unwrap();
-    let (topics, _) = read_back(&bytes, Options::IgnoreEndMagic.into());
-    let raw = topics.get("/imu/raw").map_or(0, Vec::len);
-    println!("killed after 3.5 s: {raw} raw samples readable");
     assert!(
-        raw >= 400,
-        "at most about a second lost: {raw} samples of ~700"
+        !matches!(mcap::Summary::read(&bytes), Ok(Some(_))),
+        "an indexed reader finds no summary in what was left"
+    );
+    let (left, _) = read_back(&bytes, Options::IgnoreEndMagic.into());
+    let readable = left.get("/imu/raw").map_or(0, Vec::len);
+
+    let recovered_path = scratch("recovered.mcap");
+    let _ = std::fs::remove_file(&recovered_path);
+    let recover = Command::new(env!("CARGO_BIN_EXE_host-tool"))
+        .arg("recover")
+        .arg(&out)
+        .arg("--out")
+        .arg(&recovered_path)
+        .output()
+        .unwrap();
+    let said = String::from_utf8_lossy(&recover.stdout);
+    assert!(recover.status.success(), "{said}");
+    let recovered = std::fs::read(&recovered_path).unwrap();
+    let (topics, errors) = read_back(&recovered, enumset::EnumSet::empty());
+    assert_eq!(errors, 0, "the recovered file reads whole, magic to magic");
+    let summary = mcap::Summary::read(&recovered).unwrap().expect("indexed");
+    let total: usize = topics.values().map(Vec::len).sum();
+    assert_eq!(summary.stats.unwrap().message_count, total as u64);
+    assert!(said.contains(&format!("{total} messages")), "{said}");
+    assert_eq!(
+        summary.metadata_indexes.len(),
+        1,
+        "the device info came back"
+    );
+    let raw = contiguous_raw_samples(&topics);
+    assert_eq!(raw, readable, "every complete chunk, and only those");
+    let last_ns = topics["/imu/raw"].last().unwrap().log_time;
+    let lost_s = killed_at_ns.saturating_sub(last_ns) as f64 / 1e9;
+    println!("killed after 3.5 s: {raw} raw samples recovered, the last {lost_s:.2} s lost");
+    assert!(raw >= 400, "{raw} samples of ~700");
+    assert!(
+        lost_s <= 1.3,
+        "at most about the last second is lost: {lost_s:.2} s"
+    );
+}
+
+/// Ends a recording with `signal` and checks that the file was finished.
+fn a_signal_finishes_the_file(signal: i32, name: &str) {
+    let (mut board, port) = simulated_board(6.0);
+    std::thread::sleep(Duration::from_millis(300));
+    let out = scratch(&format!("{name}.mcap"));
+    let _ = std::fs::remove_file(&out);
+    let recorder = record(&port, &out, None);
+    std::thread::sleep(Duration::from_millis(2000));
+    // SAFETY: sending a signal to our own child process.
+    unsafe { libc::kill(recorder.id() as i32, signal) };
+    let output = recorder.wait_with_output().unwrap();
+    assert!(output.status.success(), "{name}: {:?}", output.status);
+    let _ = board.kill();
+    let _ = board.wait();
+    let summary = String::from_utf8_lossy(&output.stdout);
+    assert!(summary.contains("stopped: interrupted"), "{summary}");
+    let bytes = std::fs::read(&out).unwrap();
+    let (topics, errors) = read_back(&bytes, enumset::EnumSet::empty());
+    assert_eq!(errors, 0, "{name}");
+    assert!(topics["/imu/raw"].len() > 300, "{name}");
+    assert!(
+        mcap::Summary::read(&bytes).unwrap().is_some(),
+        "{name}: the summary was written"
     );
 }
 
 #[test]
 fn ctrl_c_finishes_the_file_properly() {
-    let (mut board, port) = simulated_board(6.0);
+    a_signal_finishes_the_file(libc::SIGINT, "sigint");
+}
+
+#[test]
+fn sigterm_finishes_the_file_properly() {
+    a_signal_finishes_the_file(libc::SIGTERM, "sigterm");
+}
+
+#[test]
+fn sighup_finishes_the_file_properly() {
+    a_signal_finishes_the_file(libc::SIGHUP, "sighup");
+}
+
+/// `host-tool record` with `args`, its stdout and stderr captured.
+fn record_with(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_host-tool"))
+        .arg("record")
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn a_silent_port_is_warned_about_and_the_stop_is_explained() {
+    // A port where nothing answers: the wrong device, or a board at
+    // another baud rate.
+    let (_quiet_master, slave) = serialport::TTYPort::pair().unwrap();
+    let port = slave.name().unwrap();
+    let out = scratch("silent.mcap");
+    let _ = std::fs::remove_file(&out);
+    let output = record_with(&[
+        "--port",
+        &port,
+        "--duration",
+        "3",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(output.status.success(), "{stderr}");
+    assert!(
+        stderr.contains(&format!("no frames from {port} for 2 s")),
+        "{stderr}"
+    );
+    assert!(stderr.contains("--baud 115200"), "{stderr}");
+    assert!(stdout.contains("0 raw samples"), "{stdout}");
+    assert!(
+        stdout.contains("stopped: the duration was reached"),
+        "{stdout}"
+    );
+    let (topics, errors) = read_back(&std::fs::read(&out).unwrap(), enumset::EnumSet::empty());
+    assert_eq!(errors, 0);
+    assert!(json(&topics["/log"][0])["message"]
+        .as_str()
+        .unwrap()
+        .contains("no frames"));
+}
+
+#[test]
+fn every_recording_of_a_running_board_has_its_device_info_and_the_delay_counts_down() {
+    let (mut board, port) = simulated_board(12.0);
     std::thread::sleep(Duration::from_millis(300));
-    let out = scratch("interrupted.mcap");
-    let recorder = record(&port, &out, None);
-    std::thread::sleep(Duration::from_millis(2000));
-    // SAFETY: sending SIGINT to our own child process.
-    unsafe { libc::kill(recorder.id() as i32, libc::SIGINT) };
-    let output = recorder.wait_with_output().unwrap();
-    assert!(output.status.success());
+    // The first recorder is killed: the board goes on sending frames.
+    let first = scratch("first.mcap");
+    let _ = std::fs::remove_file(&first);
+    let mut killed = record(&port, &first, None);
+    std::thread::sleep(Duration::from_millis(1500));
+    killed.kill().unwrap();
+    killed.wait().unwrap();
+    let second = scratch("second.mcap");
+    let _ = std::fs::remove_file(&second);
+    let started = std::time::Instant::now();
+    let output = record_with(&[
+        "--port",
+        &port,
+        "--delay",
+        "1",
+        "--duration",
+        "2",
+        "--out",
+        second.to_str().unwrap(),
+    ]);
+    let took = started.elapsed().as_secs_f64();
     let _ = board.kill();
     let _ = board.wait();
-    let bytes = std::fs::read(&out).unwrap();
-    let (topics, errors) = read_back(&bytes, enumset::EnumSet::empty());
-    assert_eq!(errors, 0);
-    assert!(topics["/imu/raw"].len() > 300);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{stderr}");
+    assert!(stderr.contains("starting in 1 s"), "{stderr}");
     assert!(
-        mcap::Summary::read(&bytes).unwrap().is_some(),
-        "the summary was written"
+        took >= 3.0,
+        "the delay comes before the duration: {took:.1} s"
     );
+    let bytes = std::fs::read(&second).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    assert!(!summary.metadata_indexes.is_empty(), "device info recorded");
+    let (topics, _) = read_back(&bytes, enumset::EnumSet::empty());
+    let raw = contiguous_raw_samples(&topics);
+    assert!(
+        (340..=440).contains(&raw),
+        "2 s at 200 Hz, after the delay: {raw}"
+    );
+}
+
+#[test]
+fn an_existing_recording_is_never_overwritten_without_force() {
+    let out = scratch("precious.mcap");
+    std::fs::write(&out, b"an earlier recording").unwrap();
+    let (_master, slave) = serialport::TTYPort::pair().unwrap();
+    let port = slave.name().unwrap();
+    let path = out.to_str().unwrap();
+    let output = record_with(&["--port", &port, "--duration", "1", "--out", path]);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!output.status.success());
+    assert!(
+        stderr.contains("exists; refusing to overwrite it (--force replaces it)"),
+        "{stderr}"
+    );
+    assert_eq!(std::fs::read(&out).unwrap(), b"an earlier recording");
+    let output = record_with(&["--port", &port, "--duration", "1", "--force", "--out", path]);
+    assert!(output.status.success());
+    assert!(mcap::Summary::read(&std::fs::read(&out).unwrap())
+        .unwrap()
+        .is_some());
+    // recover refuses to write over its input, or over a device.
+    for target in [path, "/dev/null"] {
+        let output = Command::new(env!("CARGO_BIN_EXE_host-tool"))
+            .args(["recover", path, "--force", "--out", target])
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(!output.status.success(), "{target}");
+        assert!(stderr.contains("refusing"), "{stderr}");
+    }
+    // Nor does it leave half an output when the input is no recording.
+    let garbage = scratch("garbage.mcap");
+    std::fs::write(&garbage, b"not a recording at all").unwrap();
+    let never = scratch("never-written.mcap");
+    let _ = std::fs::remove_file(&never);
+    let output = Command::new(env!("CARGO_BIN_EXE_host-tool"))
+        .arg("recover")
+        .arg(&garbage)
+        .arg("--out")
+        .arg(&never)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!output.status.success());
+    assert!(stderr.contains("not an MCAP file"), "{stderr}");
+    assert!(!never.exists());
+}
+
+#[test]
+fn a_simulated_board_left_unread_keeps_running() {
+    // Nobody opens the terminal for 30 s: the user is still typing the
+    // picocom command.
+    let output = Command::new(env!("CARGO_BIN_EXE_host-tool"))
+        .args(["sim", "--pty", "--seconds", "31"])
+        .arg(common::fixtures_dir().join("rotations.csv"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{stderr}");
+    assert!(stderr.contains("31.0 s simulated"), "{stderr}");
+    assert!(!stderr.contains("error"), "{stderr}");
 }
 
 #[test]
@@ -452,8 +708,397 @@ fn a_port_that_disappears_ends_the_recording_cleanly() {
     assert_eq!(errors, 0, "the file was finished");
     assert!(topics["/imu/raw"].len() > 250);
     let log = &topics["/log"];
-    assert!(json(&log[0])["message"]
+    assert!(log.iter().any(|line| json(line)["message"]
         .as_str()
         .unwrap()
-        .contains("went away"));
+        .contains("went away")));
+}
+
+/// Why `schema` would be refused by Foxglove's JSON-schema parser, which
+/// needs a `type` on every property (or a `oneOf` of numeric constants, an
+/// enumeration), knows only `base64` as a string's encoding, and reads
+/// arrays of primitives or objects. `at` names the field.
+fn foxglove_schema_errors(schema: &serde_json::Value, at: &str, errors: &mut Vec<String>) {
+    use serde_json::Value;
+    if let Some(alternatives) = schema.get("oneOf") {
+        let numeric = alternatives
+            .as_array()
+            .is_some_and(|a| a.iter().all(|alt| alt["const"].is_number()));
+        if !numeric {
+            errors.push(format!(
+                "{at}: oneOf alternatives must be numeric constants"
+            ));
+        }
+        return;
+    }
+    match schema.get("type").and_then(Value::as_str) {
+        Some("boolean" | "number" | "integer") => {}
+        Some("string") => {
+            if let Some(encoding) = schema.get("contentEncoding") {
+                if encoding != "base64" {
+                    errors.push(format!("{at}: unknown contentEncoding {encoding}"));
+                }
+            }
+            if let Some(values) = schema.get("enum") {
+                if !values
+                    .as_array()
+                    .is_some_and(|v| !v.is_empty() && v.iter().all(Value::is_string))
+                {
+                    errors.push(format!("{at}: a string enum must list strings"));
+                }
+            }
+        }
+        Some("object") => match schema.get("properties").and_then(Value::as_object) {
+            Some(properties) if !properties.is_empty() => {
+                for (name, property) in properties {
+                    foxglove_schema_errors(property, &format!("{at}.{name}"), errors);
+                }
+            }
+            _ => errors.push(format!("{at}: an object needs its properties")),
+        },
+        Some("array") => match schema.get("items") {
+            Some(items) if items["type"] != "array" => {
+                foxglove_schema_errors(items, &format!("{at}[]"), errors)
+            }
+            _ => errors.push(format!("{at}: an array needs items that are not arrays")),
+        },
+        other => errors.push(format!("{at}: unsupported or missing type {other:?}")),
+    }
+}
+
+#[test]
+fn the_schema_checker_refuses_what_foxglove_refuses() {
+    let mut errors = Vec::new();
+    let untyped = serde_json::json!({"type": "object", "properties": {"a": {}, "b": {"type": "string", "contentEncoding": "hex"}, "c": {"type": ["number", "null"]}}});
+    foxglove_schema_errors(&untyped, "t", &mut errors);
+    assert_eq!(errors.len(), 3, "{errors:?}");
+}
+
+/// A recording with a message on every channel: the firmware's frames,
+/// fused frames and an event as a fusing board sends them, and a log line.
+fn recording_with_every_channel() -> Vec<u8> {
+    let mut wire = binary_stream(6.0);
+    wire.push(0); // ends the frame that was still on the wire
+    let fused = protocol::FusedFrame {
+        t_us: 7_000_000,
+        estimator: EstimatorKind::Complementary1,
+        quaternion_q30: [1 << 30, 0, 0, 0],
+        direction: 1,
+        ..Default::default()
+    };
+    let event = protocol::EventFrame {
+        t_us: 7_000_100,
+        kind: protocol::EventKind::CalibrationDone,
+        value: 0,
+    };
+    let mut frame = [0u8; protocol::MAX_FRAME];
+    for (sequence, message) in [Message::Fused(fused), Message::Event(event)]
+        .into_iter()
+        .enumerate()
+    {
+        let len = message.encode(60_000 + sequence as u16, &mut frame);
+        wire.extend_from_slice(&frame[..len]);
+    }
+    let path = scratch("every-channel.mcap");
+    let file = std::io::BufWriter::new(std::fs::File::create(&path).unwrap());
+    let mut recorder = Recorder::new(file).unwrap();
+    Decoder::new().feed(&wire, |frame| {
+        if let Ok(frame) = frame {
+            recorder.record(&frame).unwrap();
+        }
+    });
+    recorder.log(2, "a line").unwrap();
+    recorder.finish().unwrap();
+    std::fs::read(&path).unwrap()
+}
+
+#[test]
+fn every_schema_is_typed_as_foxglove_requires_and_indexed_readers_read_every_message() {
+    let bytes = recording_with_every_channel();
+    let (topics, errors) = read_back(&bytes, enumset::EnumSet::empty());
+    assert_eq!(errors, 0);
+    let expected_topics = [
+        "/imu/raw",
+        "/device/fused",
+        "/device/orientation",
+        "/host/orientation/kalman",
+        "/host/orientation/cf1",
+        "/host/orientation/cf2",
+        "/host/fused",
+        "/events",
+        "/log",
+    ];
+    for topic in expected_topics {
+        assert!(topics.contains_key(topic), "no message on {topic}");
+    }
+    let mut schemas = BTreeMap::new();
+    for messages in topics.values() {
+        let schema = messages[0].channel.schema.as_ref().unwrap();
+        assert_eq!(schema.encoding, "jsonschema");
+        assert_eq!(messages[0].channel.message_encoding, "json");
+        let value: serde_json::Value = serde_json::from_slice(&schema.data).unwrap();
+        schemas.insert(schema.name.clone(), value);
+    }
+    assert_eq!(schemas.len(), 5, "{:?}", schemas.keys());
+    for (name, schema) in &schemas {
+        let mut errors = Vec::new();
+        foxglove_schema_errors(schema, name, &mut errors);
+        assert!(errors.is_empty(), "{errors:?}");
+    }
+    // Every message holds exactly the fields its schema declares, each of
+    // its declared type, enumerations included.
+    fn conforms(value: &serde_json::Value, schema: &serde_json::Value) -> bool {
+        match schema["type"].as_str() {
+            Some("object") => {
+                let properties = schema["properties"].as_object().unwrap();
+                value.as_object().is_some_and(|fields| {
+                    fields.len() == properties.len()
+                        && properties
+                            .iter()
+                            .all(|(k, s)| fields.get(k).is_some_and(|v| conforms(v, s)))
+                })
+            }
+            Some("integer") => value.is_i64() || value.is_u64(),
+            Some("number") => value.is_number(),
+            Some("boolean") => value.is_boolean(),
+            Some("string") => {
+                value.is_string()
+                    && schema["enum"]
+                        .as_array()
+                        .is_none_or(|allowed| allowed.contains(value))
+            }
+            _ => false,
+        }
+    }
+    for (topic, messages) in &topics {
+        let schema = &schemas[&schema_name(messages)];
+        for message in messages {
+            let value = json(message);
+            assert!(conforms(&value, schema), "{topic}: {value}");
+        }
+    }
+    // The index: the summary's statistics and chunk indexes find every
+    // message the linear reader found.
+    let total: usize = topics.values().map(Vec::len).sum();
+    let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary");
+    assert_eq!(summary.stats.as_ref().unwrap().message_count, total as u64);
+    let mut indexed = 0;
+    for chunk in &summary.chunk_indexes {
+        indexed += summary.stream_chunk(&bytes, chunk).unwrap().count();
+    }
+    assert_eq!(indexed, total);
+    // The Python `mcap` package's indexed (seeking) reader, where it is
+    // installed (scripts/setup.sh installs it).
+    let path = scratch("every-channel-python.mcap");
+    std::fs::write(&path, &bytes).unwrap();
+    let script = "import sys\n\
+        from mcap.reader import make_reader, SeekingReader\n\
+        with open(sys.argv[1], 'rb') as f:\n\
+        \x20   reader = make_reader(f)\n\
+        \x20   assert isinstance(reader, SeekingReader)\n\
+        \x20   count = sum(1 for _ in reader.iter_messages())\n\
+        \x20   print(count, reader.get_summary().statistics.message_count)\n";
+    match Command::new("python3")
+        .args(["-c", script])
+        .arg(&path)
+        .output()
+    {
+        Ok(out) if out.status.success() => {
+            let printed = String::from_utf8_lossy(&out.stdout);
+            assert_eq!(printed.trim(), format!("{total} {total}"));
+        }
+        Ok(out) if String::from_utf8_lossy(&out.stderr).contains("No module named 'mcap'") => {
+            println!("the Python mcap package is not installed: its reader was not tried");
+        }
+        Ok(out) => panic!(
+            "python's mcap reader refused the file: {}",
+            String::from_utf8_lossy(&out.stderr)
+        ),
+        Err(e) => println!("no python3 ({e}): the Python mcap reader was not tried"),
+    }
+}
+
+#[test]
+fn the_shipped_foxglove_layout_names_only_what_a_recording_holds() {
+    let layout: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(common::fixtures_dir().join("../docs/foxglove-layout.json"))
+            .unwrap(),
+    )
+    .unwrap();
+    // Every panel of the mosaic is configured.
+    fn panels(node: &serde_json::Value, out: &mut Vec<String>) {
+        match node {
+            serde_json::Value::String(id) => out.push(id.clone()),
+            node => {
+                panels(&node["first"], out);
+                panels(&node["second"], out);
+            }
+        }
+    }
+    let mut ids = Vec::new();
+    panels(&layout["layout"], &mut ids);
+    let configs = layout["configById"].as_object().unwrap();
+    assert_eq!(ids.len(), configs.len());
+    assert!(ids.iter().all(|id| configs.contains_key(id)), "{ids:?}");
+    assert!(ids.iter().any(|id| id.starts_with("3D!")));
+
+    // Every plotted path is a field of a topic a recording has, and every
+    // frame the 3D panel shows is one its transforms name.
+    let bytes = recording_with_every_channel();
+    let (topics, _) = read_back(&bytes, enumset::EnumSet::empty());
+    let mut paths = 0;
+    for config in configs.values() {
+        for path in config["paths"].as_array().into_iter().flatten() {
+            let value = path["value"].as_str().unwrap();
+            let (topic, fields) = value.split_once('.').unwrap();
+            let message = json(&topics.get(topic).unwrap_or_else(|| panic!("{topic}"))[0]);
+            let field = fields.split('.').fold(&message, |v, f| &v[f]);
+            assert!(!field.is_null(), "{value} is not in {message}");
+            paths += 1;
+        }
+    }
+    assert!(paths >= 14, "{paths}");
+    let frames: Vec<String> = topics
+        .iter()
+        .filter(|(_, m)| schema_name(m) == "foxglove.FrameTransform")
+        .flat_map(|(_, m)| {
+            m.iter()
+                .map(|m| json(m)["child_frame_id"].as_str().unwrap().to_string())
+        })
+        .collect();
+    let shown: Vec<&str> = configs["3D!imu"]["transforms"]
+        .as_object()
+        .unwrap()
+        .keys()
+        .map(|k| k.strip_prefix("frame:").unwrap())
+        .collect();
+    for frame in &frames {
+        assert!(
+            shown.contains(&frame.as_str()),
+            "{frame} is not in the layout"
+        );
+    }
+    for estimator in EstimatorKind::ALL {
+        assert!(shown.contains(&host_tool::record::device_frame(estimator).as_str()));
+    }
+}
+
+#[test]
+fn a_board_moved_while_the_host_calibrates_is_told_to_hold_still() {
+    // Turned 45° a second after start, inside the host's first window.
+    let script = scratch("moved.motion");
+    std::fs::write(&script, "seed 3\nrest 1\nrotate z 45 1\nrest 14\n").unwrap();
+    let fixture = scratch("moved.csv");
+    let generated = Command::new(env!("CARGO_BIN_EXE_host-tool"))
+        .arg("generate")
+        .arg(&script)
+        .arg("--out")
+        .arg(&fixture)
+        .output()
+        .unwrap();
+    assert!(generated.status.success());
+    let (mut board, port) = simulated_board_replaying(&fixture, 15.0);
+    let out = scratch("moved.mcap");
+    let _ = std::fs::remove_file(&out);
+    let output = record_with(&[
+        "--port",
+        &port,
+        "--duration",
+        "12",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let _ = board.kill();
+    let _ = board.wait();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{stderr}");
+    let restarted = stderr
+        .find("the board moved while the host estimators calibrated; calibration restarted (restart 1)")
+        .unwrap_or_else(|| panic!("{stderr}"));
+    let calibrated = stderr
+        .find("the host estimators are calibrated")
+        .unwrap_or_else(|| panic!("{stderr}"));
+    assert!(restarted < calibrated, "{stderr}");
+    let (topics, _) = read_back(&std::fs::read(&out).unwrap(), enumset::EnumSet::empty());
+    let logged: Vec<String> = topics["/log"]
+        .iter()
+        .map(|m| json(m)["message"].as_str().unwrap().to_string())
+        .collect();
+    assert!(
+        logged.iter().any(|m| m.contains("hold the board still")),
+        "{logged:?}"
+    );
+    assert!(
+        !topics["/host/orientation/kalman"].is_empty(),
+        "fused after the second window"
+    );
+}
+
+#[test]
+fn the_board_is_set_to_1_khz_at_1_mbaud_and_recorded_without_a_gap() {
+    let (mut board, port) = simulated_board(9.0);
+    std::thread::sleep(Duration::from_millis(300));
+    let out = scratch("fast.mcap");
+    let _ = std::fs::remove_file(&out);
+    let output = record_with(&[
+        "--port",
+        &port,
+        "--rate",
+        "1000",
+        "--baud",
+        "1000000",
+        "--duration",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let _ = board.kill();
+    let _ = board.wait();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(output.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("the board samples at 1000 Hz and sends at 1000000 baud; recording"),
+        "{stderr}"
+    );
+    assert!(
+        stdout.contains("0 frames dropped, 0 CRC errors"),
+        "{stdout}"
+    );
+    let bytes = std::fs::read(&out).unwrap();
+    let (topics, errors) = read_back(&bytes, enumset::EnumSet::empty());
+    assert_eq!(errors, 0);
+    let raw = contiguous_raw_samples_every(&topics, 1_000);
+    assert!((1700..=2200).contains(&raw), "2 s at 1 kHz: {raw}");
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    let device = mcap::read::metadata(&bytes, &summary.metadata_indexes[0]).unwrap();
+    assert_eq!(device.metadata["sample_rate_hz"], "1000");
+}
+
+#[test]
+fn a_rate_the_link_cannot_carry_is_refused_with_what_fits() {
+    let (_master, slave) = serialport::TTYPort::pair().unwrap();
+    let port = slave.name().unwrap();
+    for (args, expected) in [
+        (
+            vec!["--rate", "500"],
+            "500 Hz of raw frames (28 bytes each) needs 14000 B/s; 115200 baud carries 11520 B/s, \
+             so at most 370 Hz with room for the rest (--baud 500000 carries it)",
+        ),
+        (vec!["--rate", "300"], "100, 200, 500 or 1000 Hz, not 300"),
+        (
+            vec!["--baud", "9600"],
+            "115200, 500000 or 1000000 baud, not 9600",
+        ),
+    ] {
+        let out = scratch("refused.mcap");
+        let _ = std::fs::remove_file(&out);
+        let mut all = vec!["--port", port.as_str(), "--out", out.to_str().unwrap()];
+        all.extend(args);
+        let output = record_with(&all);
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(!output.status.success());
+        assert!(stderr.contains(expected), "{stderr}");
+        assert!(!out.exists(), "nothing is written");
+    }
 }

@@ -91,16 +91,30 @@ pub enum EventKind {
 }
 
 impl EventKind {
+    /// Every kind, in code order.
+    pub const ALL: [EventKind; 6] = [
+        Self::ModeChanged,
+        Self::CalibrationStarted,
+        Self::CalibrationDone,
+        Self::SensorReady,
+        Self::SensorLost,
+        Self::Error,
+    ];
+
+    /// Its name in recordings: `mode_changed`, `calibration_started`, ….
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::ModeChanged => "mode_changed",
+            Self::CalibrationStarted => "calibration_started",
+            Self::CalibrationDone => "calibration_done",
+            Self::SensorReady => "sensor_ready",
+            Self::SensorLost => "sensor_lost",
+            Self::Error => "error",
+        }
+    }
+
     fn from_byte(byte: u8) -> Option<Self> {
-        Some(match byte {
-            1 => Self::ModeChanged,
-            2 => Self::CalibrationStarted,
-            3 => Self::CalibrationDone,
-            4 => Self::SensorReady,
-            5 => Self::SensorLost,
-            6 => Self::Error,
-            _ => return None,
-        })
+        Self::ALL.into_iter().find(|kind| *kind as u8 == byte)
     }
 }
 

@@ -1,18 +1,21 @@
-//! Recording the firmware's binary stream to MCAP, in schemas Foxglove
-//! understands: raw IMU samples (LSB and units), the device's fused output,
-//! orientation as `foxglove.FrameTransform` (the device's estimator and, from
-//! the raw samples, every estimator run on the host), events, log lines, and
+//! The MCAP file of a recording, in schemas Foxglove understands
+//! (`schemas.rs`): raw IMU samples (LSB and units), the device's fused
+//! output, orientation as `foxglove.FrameTransform` (one frame per
+//! estimator, the device's and, from the raw samples, each one the host
+//! runs, with the displacement as its translation), events, log lines, and
 //! the device info as a metadata record.
 //!
 //! Log times are the device clock anchored to the host clock at the first
 //! frame. The file is flushed (its chunk closed) about once a second, so a
-//! recorder that is killed loses at most that much.
+//! recorder that is killed loses at most that much (`recover.rs` rewrites
+//! the rest into an indexed file).
 
-use fusion::{EstimatorKind, Float, Pipeline, PipelineConfig, Quaternion, Reading};
+use super::schemas::{self, flags_object, timestamp, xyz};
+use fusion::{Direction, EstimatorKind, Float, Pipeline, PipelineConfig, Quaternion, Reading};
 use mcap::records::{MessageHeader, Metadata};
 use mpu6050::range::temperature_c;
 use mpu6050::{AccelRange, GyroRange};
-use protocol::{Decoded, DeviceInfo, EventKind, Message};
+use protocol::{Decoded, DeviceInfo, Message};
 use serde_json::{json, Value};
 use std::collections::BTreeMap;
 use std::io::{Seek, Write};
@@ -37,6 +40,28 @@ pub fn host_pipeline_config(estimator: EstimatorKind, config: PipelineConfig) ->
         noise_gate: true,
         ..config
     }
+}
+
+/// The frame the transforms hang from (East-North-Up).
+const WORLD_FRAME: &str = "world";
+
+/// The 3D frame of the device's estimate by `estimator`, e.g. `device_kalman`.
+pub fn device_frame(estimator: EstimatorKind) -> String {
+    format!("device_{}", estimator.name())
+}
+
+/// The 3D frame of the host's estimate by `estimator`, e.g. `host_cf1`.
+fn host_frame(estimator: EstimatorKind) -> String {
+    format!("host_{}", estimator.name())
+}
+
+/// The host estimators' calibration, as the recorder sees it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct HostCalibration {
+    /// 0–100 % while the window is recorded, `None` once calibrated.
+    pub progress_percent: Option<u8>,
+    /// Windows thrown away because the board moved.
+    pub restarts: u16,
 }
 
 /// Counts of what was recorded.
@@ -111,51 +136,6 @@ pub struct Recorder<W: Write + Seek> {
     last_flush: Instant,
 }
 
-/// The JSON schema of `foxglove.FrameTransform`.
-fn frame_transform_schema() -> Value {
-    let vector = json!({"type": "object", "properties": {"x": {"type": "number"}, "y": {"type": "number"}, "z": {"type": "number"}}});
-    json!({
-        "title": "foxglove.FrameTransform",
-        "type": "object",
-        "properties": {
-            "timestamp": {"type": "object", "properties": {"sec": {"type": "integer"}, "nsec": {"type": "integer"}}},
-            "parent_frame_id": {"type": "string"},
-            "child_frame_id": {"type": "string"},
-            "translation": vector,
-            "rotation": {"type": "object", "properties": {"x": {"type": "number"}, "y": {"type": "number"}, "z": {"type": "number"}, "w": {"type": "number"}}}
-        }
-    })
-}
-
-/// The JSON schema of `foxglove.Log`.
-fn log_schema() -> Value {
-    json!({
-        "title": "foxglove.Log",
-        "type": "object",
-        "properties": {
-            "timestamp": {"type": "object", "properties": {"sec": {"type": "integer"}, "nsec": {"type": "integer"}}},
-            "level": {"type": "integer"},
-            "message": {"type": "string"},
-            "name": {"type": "string"},
-            "file": {"type": "string"},
-            "line": {"type": "integer"}
-        }
-    })
-}
-
-/// A plain object schema with numeric fields named `fields`.
-fn plain_schema(title: &str, fields: &[&str]) -> Value {
-    let properties: serde_json::Map<String, Value> = fields
-        .iter()
-        .map(|f| ((*f).to_string(), json!({})))
-        .collect();
-    json!({"title": title, "type": "object", "properties": properties})
-}
-
-fn timestamp(ns: u64) -> Value {
-    json!({"sec": ns / 1_000_000_000, "nsec": ns % 1_000_000_000})
-}
-
 fn now_ns() -> u64 {
     SystemTime::now()
         .duration_since(UNIX_EPOCH)
@@ -191,44 +171,11 @@ impl<W: Write + Seek> Recorder<W> {
         let mut schema = |name: &str, value: Value| {
             writer.add_schema(name, "jsonschema", value.to_string().as_bytes())
         };
-        let raw_schema = schema(
-            "imu_fusion.RawImu",
-            plain_schema(
-                "imu_fusion.RawImu",
-                &[
-                    "timestamp",
-                    "t_us",
-                    "accel_lsb",
-                    "gyro_lsb",
-                    "temperature_lsb",
-                    "accel_g",
-                    "gyro_dps",
-                    "temperature_c",
-                ],
-            ),
-        )?;
-        let fused_fields = [
-            "timestamp",
-            "t_us",
-            "estimator",
-            "roll_deg",
-            "pitch_deg",
-            "yaw_deg",
-            "velocity_mps",
-            "displacement_m",
-            "direction",
-            "flags",
-        ];
-        let fused_schema = schema(
-            "imu_fusion.Fused",
-            plain_schema("imu_fusion.Fused", &fused_fields),
-        )?;
-        let transform_schema = schema("foxglove.FrameTransform", frame_transform_schema())?;
-        let event_schema = schema(
-            "imu_fusion.Event",
-            plain_schema("imu_fusion.Event", &["timestamp", "t_us", "kind", "value"]),
-        )?;
-        let log = schema("foxglove.Log", log_schema())?;
+        let raw_schema = schema("imu_fusion.RawImu", schemas::raw_imu())?;
+        let fused_schema = schema("imu_fusion.Fused", schemas::fused())?;
+        let transform_schema = schema("foxglove.FrameTransform", schemas::frame_transform())?;
+        let event_schema = schema("imu_fusion.Event", schemas::event())?;
+        let log = schema("foxglove.Log", schemas::log())?;
         let none = BTreeMap::new();
         let mut channel =
             |schema_id: u16, topic: &str| writer.add_channel(schema_id, topic, "json", &none);
@@ -292,15 +239,47 @@ impl<W: Write + Seek> Recorder<W> {
             .collect()
     }
 
-    /// A transform from `world` to `child_frame` (each source has its own
-    /// child frame: Foxglove keeps one transform per frame pair).
-    fn transform(log_time: u64, child_frame: &str, q: Quaternion) -> Value {
+    /// A transform from `world` to `child_frame` (each estimator has its own
+    /// child frame: Foxglove keeps one transform per frame pair), with the
+    /// displacement as its translation.
+    fn transform(
+        log_time: u64,
+        child_frame: &str,
+        q: Quaternion,
+        displacement_m: [f64; 3],
+    ) -> Value {
         json!({
             "timestamp": timestamp(log_time),
-            "parent_frame_id": "world",
+            "parent_frame_id": WORLD_FRAME,
             "child_frame_id": child_frame,
-            "translation": {"x": 0.0, "y": 0.0, "z": 0.0},
+            "translation": xyz(displacement_m),
             "rotation": {"x": q.x, "y": q.y, "z": q.z, "w": q.w},
+        })
+    }
+
+    /// An `imu_fusion.Fused` message.
+    #[allow(clippy::too_many_arguments)]
+    fn fused_message(
+        log_time: u64,
+        t_us: u32,
+        estimator: EstimatorKind,
+        euler_deg: [f64; 3],
+        velocity_mps: [f64; 3],
+        displacement_m: [f64; 3],
+        direction: Direction,
+        flags: u8,
+    ) -> Value {
+        json!({
+            "timestamp": timestamp(log_time),
+            "t_us": t_us,
+            "estimator": estimator.name(),
+            "roll_deg": euler_deg[0],
+            "pitch_deg": euler_deg[1],
+            "yaw_deg": euler_deg[2],
+            "velocity_mps": xyz(velocity_mps),
+            "displacement_m": xyz(displacement_m),
+            "direction": direction.label(),
+            "flags": flags_object(flags),
         })
     }
 
@@ -318,37 +297,35 @@ impl<W: Write + Seek> Recorder<W> {
                 let log_time = self.clock.log_time_ns(fused.t_us, host_now);
                 let q = fused.quaternion_q30.map(|c| c as f32 / (1u32 << 30) as f32);
                 let orientation = Quaternion::new(q[0], q[1], q[2], q[3]);
-                let message = json!({
-                    "timestamp": timestamp(log_time),
-                    "t_us": fused.t_us,
-                    "estimator": fused.estimator.code(),
-                    "roll_deg": fused.euler_mdeg[0] as f64 / 1000.0,
-                    "pitch_deg": fused.euler_mdeg[1] as f64 / 1000.0,
-                    "yaw_deg": fused.euler_mdeg[2] as f64 / 1000.0,
-                    "velocity_mps": fused.velocity_um_s.map(|v| v as f64 / 1e6),
-                    "displacement_m": fused.displacement_um.map(|v| v as f64 / 1e6),
-                    "direction": fused.direction,
-                    "flags": fused.flags,
-                });
+                let micro = |v: [i32; 3]| v.map(|c| f64::from(c) / 1e6);
+                let displacement_m = micro(fused.displacement_um);
+                let message = Self::fused_message(
+                    log_time,
+                    fused.t_us,
+                    fused.estimator,
+                    fused.euler_mdeg.map(|c| f64::from(c) / 1000.0),
+                    micro(fused.velocity_um_s),
+                    displacement_m,
+                    Direction::from_code(fused.direction).unwrap_or_default(),
+                    fused.flags,
+                );
                 self.write(self.channels.fused, log_time, &message)?;
+                let frame = device_frame(fused.estimator);
                 self.write(
                     self.channels.device_orientation,
                     log_time,
-                    &Self::transform(log_time, "imu_device", orientation),
+                    &Self::transform(log_time, &frame, orientation, displacement_m),
                 )?;
                 self.counts.fused += 1;
             }
             Message::Event(event) => {
                 let log_time = self.clock.log_time_ns(event.t_us, host_now);
-                let kind = match event.kind {
-                    EventKind::ModeChanged => "mode_changed",
-                    EventKind::CalibrationStarted => "calibration_started",
-                    EventKind::CalibrationDone => "calibration_done",
-                    EventKind::SensorReady => "sensor_ready",
-                    EventKind::SensorLost => "sensor_lost",
-                    EventKind::Error => "error",
-                };
-                let message = json!({"timestamp": timestamp(log_time), "t_us": event.t_us, "kind": kind, "value": event.value});
+                let message = json!({
+                    "timestamp": timestamp(log_time),
+                    "t_us": event.t_us,
+                    "kind": event.kind.name(),
+                    "value": event.value,
+                });
                 self.write(self.channels.events, log_time, &message)?;
                 self.counts.events += 1;
             }
@@ -369,11 +346,11 @@ impl<W: Write + Seek> Recorder<W> {
         let message = json!({
             "timestamp": timestamp(log_time),
             "t_us": raw.t_us,
-            "accel_lsb": raw.accel_lsb,
-            "gyro_lsb": raw.gyro_lsb,
+            "accel_lsb": xyz(raw.accel_lsb),
+            "gyro_lsb": xyz(raw.gyro_lsb),
             "temperature_lsb": raw.temperature_lsb,
-            "accel_g": accel_g,
-            "gyro_dps": gyro_dps,
+            "accel_g": xyz(accel_g),
+            "gyro_dps": xyz(gyro_dps),
             "temperature_c": temperature_c(raw.temperature_lsb),
         });
         self.write(self.channels.raw, log_time, &message)?;
@@ -396,30 +373,43 @@ impl<W: Write + Seek> Recorder<W> {
             if out.calibrating {
                 continue;
             }
-            let child = format!("imu_{}", HOST_ESTIMATORS[index].name());
+            let estimator = HOST_ESTIMATORS[index];
+            let displacement_m = out.displacement_m.to_array().map(f64::from);
             self.write(
                 channel,
                 log_time,
-                &Self::transform(log_time, &child, out.orientation),
+                &Self::transform(
+                    log_time,
+                    &host_frame(estimator),
+                    out.orientation,
+                    displacement_m,
+                ),
             )?;
             if index == 0 {
                 let e = out.euler();
-                let message = json!({
-                    "timestamp": timestamp(log_time),
-                    "t_us": raw.t_us,
-                    "estimator": HOST_ESTIMATORS[index].code(),
-                    "roll_deg": e.roll,
-                    "pitch_deg": e.pitch,
-                    "yaw_deg": e.yaw,
-                    "velocity_mps": out.velocity_mps.to_array(),
-                    "displacement_m": out.displacement_m.to_array(),
-                    "direction": out.direction.code(),
-                    "flags": protocol::flags::SUBTRACT_AVERAGE | protocol::flags::NOISE_GATE,
-                });
+                let message = Self::fused_message(
+                    log_time,
+                    raw.t_us,
+                    estimator,
+                    [e.roll, e.pitch, e.yaw].map(f64::from),
+                    out.velocity_mps.to_array().map(f64::from),
+                    displacement_m,
+                    out.direction,
+                    protocol::flags::SUBTRACT_AVERAGE | protocol::flags::NOISE_GATE,
+                );
                 self.write(self.channels.host_fused, log_time, &message)?;
             }
         }
         Ok(())
+    }
+
+    /// How far the host estimators' calibration is.
+    pub fn host_calibration(&self) -> HostCalibration {
+        let pipeline = &self.host_pipelines[0];
+        HostCalibration {
+            progress_percent: pipeline.calibration_progress_percent(),
+            restarts: pipeline.calibration_restarts(),
+        }
     }
 
     fn record_device_info(&mut self, info: &DeviceInfo) -> Result<(), RecordError> {

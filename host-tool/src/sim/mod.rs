@@ -4,6 +4,7 @@
 
 pub mod chip_pipeline;
 pub mod mpu6050;
+pub mod pty;
 
 use crate::fixture::Fixture;
 use avr_tester::{AvrTester, TwiPacket};
