@@ -6,8 +6,9 @@
 # arithmetic routines how often. Instructions, not cycles: for cycles per
 # sample use the benchmark (README, "Fusion on the chip").
 #
-#   scripts/profile-avr.sh [gyro|accel|cf1|cf2|kalman|output]   (default kalman;
-#   output: the tilt and Euler angles shown while calibrating)
+#   scripts/profile-avr.sh [gyro|accel|cf1|cf2|kalman|output|calibration-end]
+#   (default kalman; output: the tilt and Euler angles shown while
+#   calibrating; calibration-end: the sample that ends the window)
 #
 # About a minute and a half per run (gdb steps some 80,000 instructions).
 # Needs what scripts/setup.sh installs, and gdb-avr, which it installs.
@@ -17,7 +18,8 @@ cd "$(dirname "$0")/.."
 estimator=${1:-kalman}
 case "$estimator" in
   gyro) index=0 ;; accel) index=1 ;; cf1) index=2 ;; cf2) index=3 ;; kalman) index=4 ;; output) index=5 ;;
-  *) echo "profile-avr: unknown estimator '$estimator' (gyro, accel, cf1, cf2, kalman, output)" >&2; exit 2 ;;
+  calibration-end) index=6 ;;
+  *) echo "profile-avr: unknown estimator '$estimator' (gyro, accel, cf1, cf2, kalman, output, calibration-end)" >&2; exit 2 ;;
 esac
 
 bash scripts/setup.sh

@@ -70,45 +70,90 @@ impl CalibrationWindow {
             self.accel_sums[i] += i32::from(accel[i]);
         }
     }
+}
 
-    /// The calibration, with the ideal accelerometer reading `lsb_per_g`
-    /// on the axis closest to up; `None` for an empty window.
+/// A recorded window turned into its [`Calibration`] one quotient a sample
+/// ([`step`](Self::step)): the AVR has no divider, and the thirteen
+/// divisions of a whole calibration in one sample made it the slowest the
+/// pipeline had (10,000 cycles against 6,000); a part costs about what a
+/// sample of the window does.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Finishing {
+    by_count: Divisor,
+    calibration: Calibration,
+    /// ⌊|Σd|/n⌋ of the axis in hand.
+    mean_deviation: u32,
+    /// The next part: 0 the reciprocal, then four quotients an axis, then
+    /// the offsets.
+    next: u8,
+}
+
+impl Finishing {
+    /// Parts [`step`](Self::step) takes.
+    pub const STEPS: u8 = 14;
+
+    /// Does the next part of `window`'s calibration (a window with at least
+    /// one reading); true once the last is done and
+    /// [`calibration`](Self::calibration) is complete, with the ideal
+    /// accelerometer reading `lsb_per_g` on the axis closest to up.
     #[inline(never)]
-    pub fn finish(&self, lsb_per_g: u16) -> Option<Calibration> {
-        if self.count == 0 {
-            return None;
+    pub fn step(&mut self, window: &CalibrationWindow, lsb_per_g: u16) -> bool {
+        let part = self.next;
+        self.next = self.next.saturating_add(1);
+        let by_count = self.by_count;
+        let c = &mut self.calibration;
+        if part == 0 {
+            self.by_count = Divisor::new(window.count);
+            return false;
         }
-        let by_count = Divisor::new(self.count);
-        let mut calibration = Calibration::default();
-        for i in 0..3 {
-            let sum = self.gyro_deviations[i];
+        if part + 1 >= Self::STEPS {
+            let ideal = ideal_rest_reading(c.accel_mean, lsb_per_g);
+            c.accel_offset = [0, 1, 2].map(|i| c.accel_mean[i].saturating_sub(ideal[i]));
+            return true;
+        }
+        let axis = usize::from((part - 1) >> 2);
+        let sum = window.gyro_deviations[axis];
+        let magnitude = sum.unsigned_abs();
+        match (part - 1) & 3 {
             // Σd·256/n exactly to the rounding toward zero, in 32 bits:
             // ⌊|Σd|/n⌋·256 + ⌊(|Σd| mod n)·256/n⌋.
-            let magnitude = sum.unsigned_abs();
-            let mean = by_count.quotient(magnitude);
-            let remainder = magnitude - mean * by_count.n;
-            let mean_deviation_q8 =
-                with_sign_of(sum, (mean << 8) + by_count.quotient(remainder << 8));
-            calibration.gyro_bias_q8[i] = (i32::from(self.first_gyro[i]) << 8) + mean_deviation_q8;
-            let mean_square = by_count.quotient(self.gyro_squares[i]);
-            let variance = mean_square.saturating_sub(mean.saturating_mul(mean));
-            calibration.gyro_variance = calibration.gyro_variance.max(variance);
-            // Rounded to nearest, half away from zero.
-            let accel = self.accel_sums[i];
-            let half = by_count.n / 2;
-            calibration.accel_mean[i] =
-                with_sign_of(accel, by_count.quotient(accel.unsigned_abs() + half)) as i16;
+            0 => self.mean_deviation = by_count.quotient(magnitude),
+            1 => {
+                let mean = self.mean_deviation;
+                let remainder = magnitude - mean * by_count.n;
+                let mean_deviation_q8 =
+                    with_sign_of(sum, (mean << 8) + by_count.quotient(remainder << 8));
+                c.gyro_bias_q8[axis] =
+                    (i32::from(window.first_gyro[axis]) << 8) + mean_deviation_q8;
+            }
+            2 => {
+                // The mean deviation is below 2¹⁵, its square exact in 32 bits.
+                let mean = self.mean_deviation as u16;
+                let mean_square = by_count.quotient(window.gyro_squares[axis]);
+                let variance = mean_square.saturating_sub(umul(mean, mean));
+                c.gyro_variance = c.gyro_variance.max(variance);
+            }
+            _ => {
+                // Rounded to nearest, half away from zero.
+                let accel = window.accel_sums[axis];
+                let half = by_count.n / 2;
+                c.accel_mean[axis] =
+                    with_sign_of(accel, by_count.quotient(accel.unsigned_abs() + half)) as i16;
+            }
         }
-        let ideal = ideal_rest_reading(calibration.accel_mean, lsb_per_g);
-        calibration.accel_offset =
-            [0, 1, 2].map(|i| calibration.accel_mean[i].saturating_sub(ideal[i]));
-        Some(calibration)
+        false
+    }
+
+    /// The calibration, complete once [`step`](Self::step) said so.
+    pub fn calibration(&self) -> &Calibration {
+        &self.calibration
     }
 }
 
 /// Exact division of 32-bit values by one count, with a single division
 /// for all of them: the AVR has no divider, and each 32-bit division
 /// takes about 600 cycles where this takes a fraction of that.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 struct Divisor {
     n: u32,
     /// ⌊(2³² − 1)/n⌋.
@@ -178,6 +223,18 @@ fn ideal_rest_reading(mean: [i16; 3], lsb_per_g: u16) -> [i16; 3] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    impl CalibrationWindow {
+        /// Every step of a [`Finishing`] at once.
+        fn finish(&self, lsb_per_g: u16) -> Option<Calibration> {
+            if self.count == 0 {
+                return None;
+            }
+            let mut finishing = Finishing::default();
+            while !finishing.step(self, lsb_per_g) {}
+            Some(*finishing.calibration())
+        }
+    }
 
     #[test]
     fn the_divisor_divides_exactly() {

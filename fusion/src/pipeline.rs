@@ -15,7 +15,7 @@
 //! not every reading: the firmware asks at its display rate.
 
 use crate::average::Average2;
-use crate::calibration::{Calibration, CalibrationWindow};
+use crate::calibration::{Calibration, CalibrationWindow, Finishing};
 use crate::config::{DirectionSettings, EstimatorKind, PipelineConfig};
 use crate::direction::{Direction, DirectionDetector};
 use crate::estimators::kalman::Covariance;
@@ -184,8 +184,20 @@ impl<N: Fusion> Fusing<N> {
 /// Where the pipeline is in its life.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Stage<N: Fusion> {
-    /// Recording the stationary window.
-    Calibrating(CalibrationWindow),
+    /// Recording the stationary window; then, once it is complete, turning
+    /// it into a calibration, a part a reading ([`Finishing::STEPS`] of
+    /// them), with the readings meanwhile unused. (One variant for both: a
+    /// change of stage copies the window, and the copy alone cost the
+    /// sample that completes the window some 1,200 cycles.)
+    Calibrating {
+        /// The sums.
+        window: CalibrationWindow,
+        /// Whether the window is complete and being worked out.
+        complete: bool,
+        /// The parts done (ready from the start: setting it up in the
+        /// sample that completes the window cost 250 cycles).
+        finishing: Finishing,
+    },
     /// The next reading starts the orientation from the accelerometer: from
     /// its mean over the window, calibrated and kept as the latest reading,
     /// when a calibration was just recorded (`from_rest`), else from the
@@ -216,13 +228,24 @@ pub struct Pipeline<N: Fusion = Fixed> {
     clamped_gaps: u16,
 }
 
+impl<N: Fusion> Stage<N> {
+    /// A new, empty calibration window.
+    fn calibrating() -> Self {
+        Stage::Calibrating {
+            window: CalibrationWindow::default(),
+            complete: false,
+            finishing: Finishing::default(),
+        }
+    }
+}
+
 impl<N: Fusion> Pipeline<N> {
     /// A pipeline that has seen no reading yet.
     #[inline(never)]
     pub fn new(config: PipelineConfig) -> Self {
         Self {
             stage: if config.subtract_average {
-                Stage::Calibrating(CalibrationWindow::default())
+                Stage::calibrating()
             } else {
                 Stage::Starting { from_rest: false }
             },
@@ -271,15 +294,15 @@ impl<N: Fusion> Pipeline<N> {
         self.calibration.as_ref()
     }
 
-    /// Whether the calibration window is being recorded.
+    /// Whether the calibration window is being recorded or worked out.
     pub fn is_calibrating(&self) -> bool {
-        matches!(self.stage, Stage::Calibrating(_))
+        matches!(self.stage, Stage::Calibrating { .. })
     }
 
     /// How far the calibration window is, 0–100 %, while it is recorded.
     pub fn calibration_progress_percent(&self) -> Option<u8> {
         match &self.stage {
-            Stage::Calibrating(window) => {
+            Stage::Calibrating { window, .. } => {
                 let per_percent = (u32::from(self.constants.calibration_ms) * 10).max(1);
                 Some((window.elapsed_us() / per_percent).min(100) as u8)
             }
@@ -307,7 +330,7 @@ impl<N: Fusion> Pipeline<N> {
 
     /// Starts recording a new calibration window with the next reading.
     pub fn recalibrate(&mut self) {
-        self.stage = Stage::Calibrating(CalibrationWindow::default());
+        self.stage = Stage::calibrating();
     }
 
     /// Switches the estimator live; the new one continues from the current
@@ -381,12 +404,19 @@ impl<N: Fusion> Pipeline<N> {
             self.average.smooth(&mut channels, &mut gyro_q8);
         }
         match &mut self.stage {
-            Stage::Calibrating(window) => {
-                window.add(&reading.gyro, &reading.accel, dt_us);
+            Stage::Calibrating {
+                window,
+                complete,
+                finishing,
+            } => {
                 self.accel = reading.accel;
-                let window_us = u32::from(self.constants.calibration_ms) * 1000;
-                if window.elapsed_us() >= window_us || window.is_full() {
-                    self.finish_calibration();
+                if !*complete {
+                    window.add(&reading.gyro, &reading.accel, dt_us);
+                    let window_us = u32::from(self.constants.calibration_ms) * 1000;
+                    *complete = window.elapsed_us() >= window_us || window.is_full();
+                } else if finishing.step(window, self.constants.lsb_per_g) {
+                    let calibration = *finishing.calibration();
+                    self.conclude_calibration(&calibration);
                 }
             }
             &mut Stage::Starting { from_rest } => {
@@ -430,34 +460,23 @@ impl<N: Fusion> Pipeline<N> {
         self.stage = Stage::Running(Fusing::start(orientation, self.estimator, from_rest));
     }
 
-    /// The end of the calibration window: accept it, or start over if the
-    /// device moved.
+    /// The calibration of a finished window: taken, or the window started
+    /// over if the device moved.
     #[inline(never)]
-    fn finish_calibration(&mut self) {
-        let Stage::Calibrating(window) = &self.stage else {
-            return;
-        };
-        match window.finish(self.constants.lsb_per_g) {
-            Some(c) if c.gyro_variance > self.constants.calibration_variance_limit => {
-                self.calibration_restarts = self.calibration_restarts.saturating_add(1);
-                self.recalibrate();
-            }
-            calibration => {
-                self.calibration = calibration;
-                if let Some(c) = calibration {
-                    self.accel = c.accel_mean;
-                    calibrate(
-                        &self.calibration,
-                        self.switches,
-                        &mut [0; 3],
-                        &mut self.accel,
-                    );
-                }
-                self.stage = Stage::Starting {
-                    from_rest: calibration.is_some(),
-                };
-            }
+    fn conclude_calibration(&mut self, calibration: &Calibration) {
+        if calibration.gyro_variance > self.constants.calibration_variance_limit {
+            self.calibration_restarts = self.calibration_restarts.saturating_add(1);
+            return self.recalibrate();
         }
+        self.calibration = Some(*calibration);
+        self.accel = calibration.accel_mean;
+        calibrate(
+            &self.calibration,
+            self.switches,
+            &mut [0; 3],
+            &mut self.accel,
+        );
+        self.stage = Stage::Starting { from_rest: true };
     }
 
     /// Time since the previous reading, µs (0 for the first), at most the
@@ -593,7 +612,8 @@ mod tests {
         let mut previous_percent = 0;
         while p.is_calibrating() {
             let percent = p.calibration_progress_percent().unwrap();
-            assert!(percent >= previous_percent && percent < 100, "{percent}");
+            // 100 % while the recorded window is worked out.
+            assert!(percent >= previous_percent && percent <= 100, "{percent}");
             previous_percent = percent;
             p.update(level(t, [131, -262, 393]));
             assert!(p.output().calibrating || !p.is_calibrating());
@@ -617,8 +637,9 @@ mod tests {
     fn a_window_taken_while_moving_is_recorded_again() {
         let mut p: Pipeline = Pipeline::new(config(EstimatorKind::Kalman, true));
         let mut t = 0;
-        // One second of shaking (±5 °/s), then one second at rest.
-        for i in 0..101 {
+        // One second of shaking (±5 °/s), worked out, then one second at
+        // rest.
+        for i in 0..101 + u16::from(crate::calibration::Finishing::STEPS) {
             let shake = if i % 2 == 0 { 655 } else { -655 };
             p.update(level(t, [shake, 0, 0]));
             t += 10_000;

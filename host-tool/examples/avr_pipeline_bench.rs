@@ -32,9 +32,9 @@ const CALIBRATING: Limit = Limit::new(1_500, 2_400);
 /// The output's worst (orientation and Euler angles), cycles.
 const OUTPUT: Limit = Limit::new(3_000, 8_700);
 /// The pipeline's code, bytes.
-const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 27_400);
+const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 27_200);
 /// The whole benchmark binary, bytes.
-const BENCH_FLASH: Limit = Limit::new(16 * 1024, 30_700);
+const BENCH_FLASH: Limit = Limit::new(16 * 1024, 30_550);
 /// The pipeline's state, bytes.
 const STATE: Limit = Limit::new(160, 300);
 
@@ -126,19 +126,19 @@ fn main() -> ExitCode {
             name: "average subtraction",
             estimator: EstimatorKind::GyroIntegration,
             flags: average,
-            cycles: Limit::new(4_000, 10_300),
+            cycles: Limit::new(4_000, 6_400),
         },
         Run {
             name: "accelerometer",
             estimator: EstimatorKind::Accelerometer,
             flags: average,
-            cycles: Limit::new(4_000, 10_300),
+            cycles: Limit::new(4_000, 6_400),
         },
         Run {
             name: "complementary 1st",
             estimator: EstimatorKind::Complementary1,
             flags: average,
-            cycles: Limit::new(5_000, 10_300),
+            cycles: Limit::new(5_000, 9_550),
         },
         Run {
             name: "complementary 2nd",

@@ -43,7 +43,18 @@ fn main() -> ! {
         profile(estimator);
     }
     profile_output();
+    profile_calibration_end();
     drivers::halt::halt()
+}
+
+/// Synthetic reading `i`: a slow turn with some noise, 5 ms apart.
+fn wobbling(i: u16) -> Reading {
+    let wobble = (i % 7) as i16;
+    Reading {
+        t_us: u32::from(i) * 5_000,
+        gyro: [1_300 + wobble, -600, 200 - wobble],
+        accel: [300 + 7 * wobble, -200 - 3 * wobble, 16_100],
+    }
 }
 
 /// Warms a pipeline with `estimator` up and profiles one more sample.
@@ -56,12 +67,7 @@ fn profile(estimator: EstimatorKind) {
     };
     let mut pipeline: Pipeline = Pipeline::new(config);
     for i in 0..=WARM_UP {
-        let wobble = (i % 7) as i16;
-        let reading = Reading {
-            t_us: u32::from(i) * 5_000,
-            gyro: [1_300 + wobble, -600, 200 - wobble],
-            accel: [300 + 7 * wobble, -200 - 3 * wobble, 16_100],
-        };
+        let reading = wobbling(i);
         let profiled = i == WARM_UP;
         if profiled {
             profile_start();
@@ -86,5 +92,23 @@ fn profile_output() {
     });
     profile_start();
     black_box(black_box(&pipeline).euler());
+    profile_end();
+}
+
+/// Profiles the sample that ends a calibration window (the default
+/// pipeline, with a window of WARM_UP samples).
+#[inline(never)]
+fn profile_calibration_end() {
+    let config = PipelineConfig {
+        calibration_ms: WARM_UP * 5,
+        ..PipelineConfig::default()
+    };
+    let mut pipeline: Pipeline = Pipeline::new(config);
+    for i in 0..WARM_UP {
+        pipeline.update(black_box(wobbling(i)));
+    }
+    profile_start();
+    pipeline.update(black_box(wobbling(WARM_UP)));
+    black_box(&pipeline);
     profile_end();
 }
