@@ -5,7 +5,8 @@
 # sizes, checks that neither the fixed-point pipeline nor the firmware links
 # a soft-float routine on the AVR or meets a known code-generation hazard,
 # runs the pipeline benchmark in simavr (cycles, flash and RAM against their
-# budgets and ceilings), then runs every cargo test: fusion
+# budgets and ceilings), then runs every cargo test, in a copy of the
+# checkout alone in a directory outside the repository: fusion
 # unit and property tests, the mpu6050 driver against exact bus transactions,
 # host-tool tests on the fixtures and the BROAD trials, the firmware ELF in
 # simavr against the simulated MPU-6050, and the pipeline on the simulated
@@ -80,26 +81,25 @@ echo "no inline asm gives movw a register pair the compiler picked"
 step "fixed-point pipeline on the ATmega328P: cycles, flash and RAM against their budgets, bit for bit with the host"
 cargo run --quiet -p host-tool --release --example avr_pipeline_bench
 
-step "a checkout with nothing beside it: the tests that read data, built and run in a copy of the files git would commit"
-# A user's clone has no folder beside it; nothing may read outside the
-# repository. The copy sits alone in its directory and is built on its own
-# (paths are compiled in), into a target directory kept between runs.
-alone=target/alone/checkout
-rm -rf "$alone/imu-fusion"
-mkdir -p "$alone/imu-fusion"
+step "cargo test, in a copy of the checkout with nothing beside it"
+# A user's clone has no folder beside it, so every test runs in a copy of
+# the files git would commit (tracked and new ones, not ignored ones), alone
+# in a directory outside the repository, built on its own (paths are
+# compiled in) into a target directory kept between runs. The AVR ELFs the
+# simulator tests load are the ones built above, from the same sources.
+cache=${XDG_CACHE_HOME:-$HOME/.cache}/imu-fusion-checkout
+alone=$cache/alone/imu-fusion
+rm -rf "$cache/alone"
+mkdir -p "$alone/firmware-avr/target/avr-none/release"
 # (tar keeps the files' times, so the build stays incremental, and skips a
 # tracked file deleted in the working tree.)
 git ls-files -z --cached --others --exclude-standard \
-  | tar --null --ignore-failed-read -T - -cf - 2>/dev/null | tar -C "$alone/imu-fusion" -xf -
-(cd "$alone/imu-fusion" && CARGO_TARGET_DIR=../../target \
-  cargo test --quiet -p host-tool --test broad --test fixtures --test stationary --test motion --test cli)
-echo "the data tests pass in $alone/imu-fusion, with nothing beside it"
-
-step "cargo test"
+  | tar --null --ignore-failed-read -T - -cf - | tar -C "$alone" -xf -
+cp firmware-avr/target/avr-none/release/*.elf "$alone/firmware-avr/target/avr-none/release/"
 log=$(mktemp)
 trap 'rm -f "$log"' EXIT
 status=0
-cargo test --workspace --all-targets 2>&1 | tee "$log" || status=$?
+(cd "$alone" && CARGO_TARGET_DIR="$cache/target" cargo test --workspace --all-targets) 2>&1 | tee "$log" || status=$?
 # One closing line for the whole run, summed over every test binary.
-awk '/^test result:/ { passed += $4; failed += $6 } END { printf "\ntests: %d passed, %d failed\n", passed, failed }' "$log"
+awk '/^test result:/ { passed += $4; failed += $6 } END { printf "\ntests: %d passed, %d failed (in %s)\n", passed, failed, "'"$alone"'" }' "$log"
 exit "$status"
