@@ -11,13 +11,27 @@
 # avrdude, which scripts/setup.sh installs.
 set -euo pipefail
 elf=${1:?usage: flash-or-simulate.sh FIRMWARE.elf}
+elf="$(cd "$(dirname "$elf")" && pwd)/$(basename "$elf")"
 here=$(cd "$(dirname "$0")" && pwd)
 
 port=${IMU_FUSION_PORT:-}
 if [ -z "$port" ]; then
+  candidates=()
   for candidate in /dev/ttyACM* /dev/ttyUSB*; do
-    if [ -e "$candidate" ]; then port=$candidate; break; fi
+    [ -e "$candidate" ] && candidates+=("$candidate")
   done
+  if [ ${#candidates[@]} -gt 1 ]; then
+    echo "flash: error: several serial ports (${candidates[*]}); say which is the Uno with IMU_FUSION_PORT=/dev/…" >&2
+    exit 1
+  fi
+  port=${candidates[0]:-}
+fi
+
+# Only the firmware goes on a board; the benches run in the simulator from
+# host-tool (README, "Fusion on the chip").
+if [ "$(basename "$elf")" != firmware-avr.elf ]; then
+  echo "flash: $(basename "$elf") is not the firmware; it runs through host-tool (cargo run -p host-tool --release --example avr_pipeline_bench)" >&2
+  exit 1
 fi
 
 if [ -n "$port" ] && [ "$port" != none ]; then
@@ -38,9 +52,11 @@ if [ "$port" != none ]; then
   echo "flash: no board found (looked for /dev/ttyACM* and /dev/ttyUSB*; set IMU_FUSION_PORT=/dev/… for another port)." >&2
 fi
 echo "flash: running $(basename "$elf") in the simulator instead (simavr, a simulated MPU-6050 replaying fixtures/rotations.csv), 10 s:" >&2
-tool=${HOST_TOOL:-}
-if [ -z "$tool" ]; then
-  (cd "$here/.." && cargo build --quiet --release -p host-tool)
-  tool="$here/../target/release/host-tool"
+if [ -n "${HOST_TOOL:-}" ]; then
+  exec "$HOST_TOOL" sim "$here/../fixtures/rotations.csv" --elf "$elf" --seconds 10
 fi
-exec "$tool" sim "$here/../fixtures/rotations.csv" --elf "$elf" --seconds 10
+# The host tool builds with the workspace's stable toolchain, not the
+# firmware's nightly that cargo run hands its runner.
+cd "$here/.."
+exec env -u RUSTUP_TOOLCHAIN -u RUSTUP_TOOLCHAIN_SOURCE -u CARGO -u RUSTC -u RUSTDOC \
+  cargo run --quiet --release -p host-tool -- sim fixtures/rotations.csv --elf "$elf" --seconds 10

@@ -5,10 +5,11 @@
 //! library's modules.
 
 use clap::{Parser, Subcommand};
-use host_tool::record::{self, RecordOptions};
+use host_tool::record::{self, RecordOptions, StopReason};
 use host_tool::replay::{self, Mode, Numeric, ReplayOptions};
 use host_tool::report::{self, ReportOptions};
 use host_tool::{fixture, generate, output, sim};
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -154,7 +155,8 @@ fn main() -> ExitCode {
     match run(Cli::parse().command) {
         Ok(()) => ExitCode::SUCCESS,
         Err(message) => {
-            eprintln!("host-tool: error: {message}");
+            // Not eprintln!: after a closed terminal (SIGHUP) it would panic.
+            let _ = writeln!(std::io::stderr(), "host-tool: error: {message}");
             ExitCode::FAILURE
         }
     }
@@ -253,27 +255,27 @@ fn run(command: Command) -> Result<(), String> {
             let started = std::time::Instant::now();
             let pty_activity = if pty {
                 Some(sim::pty::run(&mut simulation, seconds, |path| {
-                    use std::io::Write;
                     println!("pty: {path}");
                     let _ = std::io::stdout().flush();
                 })?)
             } else {
                 let mut stdout = std::io::stdout();
                 simulation.run_for(seconds.unwrap_or(10.0), |bytes| {
-                    use std::io::Write;
                     let _ = stdout.write_all(bytes);
                     let _ = stdout.flush();
                 });
                 None
             };
             if let Some(pty) = pty_activity.filter(|a| a.bytes_dropped > 0) {
-                eprintln!(
+                let _ = writeln!(
+                    std::io::stderr(),
                     "host-tool sim: {} bytes were dropped because nothing read the terminal",
                     pty.bytes_dropped
                 );
             }
             let activity = simulation.sensor().activity().clone();
-            eprintln!(
+            let _ = writeln!(
+                std::io::stderr(),
                 "host-tool sim: {:.1} s simulated in {:.1} s; sensor made {} samples, the firmware read {} ({} overwritten unread); {} resets",
                 simulation.now_s(),
                 started.elapsed().as_secs_f64(),
@@ -301,16 +303,22 @@ fn run(command: Command) -> Result<(), String> {
             delay_s: delay,
             force,
         })
-        .map(|_| ()),
+        .and_then(|reason| match reason {
+            // The file is finished either way; a failed setup or write is
+            // the run's failure.
+            StopReason::SetupFailed(why) => Err(format!("the board could not be set up ({why})")),
+            StopReason::WriteFailed(why) => {
+                Err(format!("the recording could not be written ({why})"))
+            }
+            _ => Ok(()),
+        }),
         Command::Recover { input, out, force } => {
             let bytes = std::fs::read(&input)
                 .map_err(|e| format!("cannot read {}: {e}", input.display()))?;
-            let file = output::create(&out, &[&input], force)?;
-            let recovered = record::recover::recover(&bytes, std::io::BufWriter::new(file))
-                .map_err(|e| {
-                    let _ = std::fs::remove_file(&out); // no half an output
-                    format!("{}: {e}", input.display())
-                })?;
+            let recovered = output::write_whole(&out, &[&input], force, |file| {
+                record::recover::recover(&bytes, std::io::BufWriter::new(file))
+                    .map_err(|e| format!("{}: {e}", input.display()))
+            })?;
             println!(
                 "{}: {} messages and {} metadata records rewritten to {}; {}",
                 input.display(),
@@ -360,13 +368,16 @@ fn warn_of_clamped_values(input: &Path, fixture: &fixture::Fixture) {
     }
 }
 
-/// A duration in seconds: finite and not negative.
+/// A duration in seconds: from 0 to a year.
 fn parse_seconds(text: &str) -> Result<f64, String> {
+    const YEAR_S: f64 = 365.0 * 24.0 * 3600.0;
     let seconds: f64 = text.parse().map_err(|e| format!("{e}"))?;
-    if seconds.is_finite() && seconds >= 0.0 {
+    if (0.0..=YEAR_S).contains(&seconds) {
         Ok(seconds)
     } else {
-        Err(format!("{seconds} is not a number of seconds"))
+        Err(format!(
+            "{seconds} s is not between 0 and a year ({YEAR_S} s)"
+        ))
     }
 }
 

@@ -1,10 +1,13 @@
 //! Writing output files without losing anything: an output is never one of
-//! the inputs, never a device, a directory or a symlink, and is written whole
-//! or not at all.
+//! the inputs (by path or by hard link), never a device, a directory or a
+//! symlink; a recording, written as it comes so that a killed recorder
+//! leaves its chunks, never replaces a file without `--force`; every other
+//! output is written whole or not at all.
 
 use std::fs::File;
 use std::io;
-use std::path::Path;
+use std::os::unix::fs::MetadataExt;
+use std::path::{Path, PathBuf};
 
 /// Refuses `path` as an output when it exists and is not a regular file, or
 /// when it is the same file as one of `inputs`.
@@ -18,9 +21,8 @@ pub fn check(path: &Path, inputs: &[&Path]) -> Result<(), String> {
             "{shown} exists and is not a regular file; refusing to replace it"
         ));
     }
-    let same = |input: &&Path| match (path.canonicalize(), input.canonicalize()) {
-        (Ok(a), Ok(b)) => a == b,
-        _ => false,
+    let same = |input: &&Path| {
+        std::fs::metadata(input).is_ok_and(|i| i.dev() == meta.dev() && i.ino() == meta.ino())
     };
     if inputs.iter().any(same) {
         return Err(format!(
@@ -30,10 +32,22 @@ pub fn check(path: &Path, inputs: &[&Path]) -> Result<(), String> {
     Ok(())
 }
 
-/// Opens a new file at `path` for a recording, after [`check`]: an existing
-/// file is refused unless `force`.
-pub fn create(path: &Path, inputs: &[&Path], force: bool) -> Result<File, String> {
+/// [`check`], and an existing file refused unless `force`.
+pub fn check_new(path: &Path, inputs: &[&Path], force: bool) -> Result<(), String> {
     check(path, inputs)?;
+    if !force && std::fs::symlink_metadata(path).is_ok() {
+        return Err(format!(
+            "{} exists; refusing to overwrite it (--force replaces it)",
+            path.display()
+        ));
+    }
+    Ok(())
+}
+
+/// Opens `path` for a recording, written in place as it comes, after
+/// [`check_new`].
+pub fn create(path: &Path, inputs: &[&Path], force: bool) -> Result<File, String> {
+    check_new(path, inputs, force)?;
     let mut options = std::fs::OpenOptions::new();
     options.write(true);
     if force {
@@ -50,25 +64,48 @@ pub fn create(path: &Path, inputs: &[&Path], force: bool) -> Result<File, String
     })
 }
 
-/// Writes `contents` to `path` whole or not at all, after [`check`]: into a
-/// temporary file beside it, then renamed over it.
-pub fn write_atomically(path: &Path, inputs: &[&Path], contents: &[u8]) -> Result<(), String> {
-    check(path, inputs)?;
-    let failed = |e: io::Error| format!("cannot write {}: {e}", path.display());
-    let file_name = path.file_name().ok_or_else(|| {
-        failed(io::Error::new(
-            io::ErrorKind::InvalidInput,
-            "the path has no file name",
-        ))
-    })?;
+/// A temporary file beside `path`, hidden, named after it and this process.
+fn temporary_beside(path: &Path) -> Result<PathBuf, String> {
+    let file_name = path
+        .file_name()
+        .ok_or_else(|| format!("cannot write {}: the path has no file name", path.display()))?;
     let mut temporary_name = std::ffi::OsString::from(".");
     temporary_name.push(file_name);
     temporary_name.push(format!(".{}.tmp", std::process::id()));
-    let temporary = path.with_file_name(temporary_name);
-    let result =
-        std::fs::write(&temporary, contents).and_then(|()| std::fs::rename(&temporary, path));
+    Ok(path.with_file_name(temporary_name))
+}
+
+/// Writes `path` whole or not at all, after [`check`] (and [`check_new`]
+/// when not `replace`): `write` fills a temporary file beside it, which
+/// then is renamed over it; on an error the temporary file goes.
+pub fn write_whole<T>(
+    path: &Path,
+    inputs: &[&Path],
+    replace: bool,
+    write: impl FnOnce(File) -> Result<T, String>,
+) -> Result<T, String> {
+    check_new(path, inputs, replace)?;
+    let temporary = temporary_beside(path)?;
+    let result = File::create(&temporary)
+        .map_err(|e| format!("cannot write {}: {e}", path.display()))
+        .and_then(write)
+        .and_then(|value| {
+            std::fs::rename(&temporary, path)
+                .map(|()| value)
+                .map_err(|e| format!("cannot write {}: {e}", path.display()))
+        });
     if result.is_err() {
         let _ = std::fs::remove_file(&temporary);
     }
-    result.map_err(failed)
+    result
+}
+
+/// Writes `contents` to `path` whole or not at all ([`write_whole`]),
+/// replacing an earlier one.
+pub fn write_atomically(path: &Path, inputs: &[&Path], contents: &[u8]) -> Result<(), String> {
+    write_whole(path, inputs, true, |mut file| {
+        io::Write::write_all(&mut file, contents)
+            .and_then(|()| file.sync_all())
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))
+    })
 }

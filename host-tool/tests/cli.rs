@@ -191,11 +191,22 @@ fn replay_never_writes_over_its_input_a_device_or_a_symlink() {
     let link = dir.join("link.csv");
     let _ = std::fs::remove_file(&link);
     std::os::unix::fs::symlink(&input, &link).unwrap();
+    let hard_link = dir.join("hard.csv");
+    let _ = std::fs::remove_file(&hard_link);
+    std::fs::hard_link(&input, &hard_link).unwrap();
+    // A special file of our own, not /dev/null: should the check regress,
+    // a test run as root must not replace a device.
+    let fifo = dir.join("fifo");
+    let _ = std::fs::remove_file(&fifo);
+    let fifo_name = std::ffi::CString::new(fifo.to_str().unwrap()).unwrap();
+    // SAFETY: a NUL-terminated path.
+    assert_eq!(unsafe { libc::mkfifo(fifo_name.as_ptr(), 0o600) }, 0);
     for (out, why) in [
         (input.clone(), "is also the input"),
         (dir.join(".").join("in.csv"), "is also the input"),
+        (hard_link.clone(), "is also the input"),
         (link.clone(), "not a regular file"),
-        (PathBuf::from("/dev/null"), "not a regular file"),
+        (fifo.clone(), "not a regular file"),
         (dir.clone(), "not a regular file"),
     ] {
         let output = replay(&input, &out);
@@ -208,8 +219,8 @@ fn replay_never_writes_over_its_input_a_device_or_a_symlink() {
         .unwrap()
         .file_type()
         .is_symlink());
-    assert!(std::fs::metadata("/dev/null")
+    assert!(std::fs::symlink_metadata(&fifo)
         .unwrap()
         .file_type()
-        .is_char_device());
+        .is_fifo());
 }

@@ -457,7 +457,7 @@ fn cargo_run_without_a_board_runs_the_firmware_in_the_simulator() {
     // that no board is there: it never flashes one from a test.
     let runner = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../firmware-avr/flash-or-simulate.sh");
-    let output = std::process::Command::new(runner)
+    let output = std::process::Command::new(&runner)
         .arg(default_elf())
         .env("IMU_FUSION_PORT", "none")
         .env("HOST_TOOL", env!("CARGO_BIN_EXE_host-tool"))
@@ -470,4 +470,13 @@ fn cargo_run_without_a_board_runs_the_firmware_in_the_simulator() {
     assert!(stdout.starts_with("imu-fusion firmware-avr"), "{stdout}");
     assert!(data_lines(&stdout).len() >= 190, "10 s of lines at 20 Hz");
     assert!(stderr.contains("10.0 s simulated"), "{stderr}");
+    // A bench is never flashed or run as if it were the firmware.
+    let bench = default_elf().with_file_name("pipeline-bench.elf");
+    let output = std::process::Command::new(&runner)
+        .arg(bench)
+        .env("IMU_FUSION_PORT", "none")
+        .output()
+        .unwrap();
+    assert!(!output.status.success());
+    assert!(String::from_utf8_lossy(&output.stderr).contains("is not the firmware"));
 }

@@ -372,6 +372,8 @@ fn a_board_on_a_pseudo_terminal_is_recorded_end_to_end() {
     let bytes = std::fs::read(&out).unwrap();
     let (topics, errors) = read_back(&bytes, enumset::EnumSet::empty());
     assert_eq!(errors, 0, "a finished file reads whole");
+    // What the real binary wrote, against Foxglove's rules too.
+    assert_foxglove_readable(&topics);
     let raw = &topics["/imu/raw"];
     assert!(
         (560..=640).contains(&raw.len()),
@@ -544,10 +546,9 @@ fn a_silent_port_is_warned_about_and_the_stop_is_explained() {
     let stdout = String::from_utf8_lossy(&output.stdout);
     assert!(output.status.success(), "{stderr}");
     assert!(
-        stderr.contains(&format!("no frames from {port} for 2 s")),
+        stderr.contains(&format!("no frames from {port} for 2 s at 115200 baud")),
         "{stderr}"
     );
-    assert!(stderr.contains("--baud 115200"), "{stderr}");
     assert!(stdout.contains("0 raw samples"), "{stdout}");
     assert!(
         stdout.contains("stopped: the duration was reached"),
@@ -626,8 +627,29 @@ fn an_existing_recording_is_never_overwritten_without_force() {
     assert!(mcap::Summary::read(&std::fs::read(&out).unwrap())
         .unwrap()
         .is_some());
-    // recover refuses to write over its input, or over a device.
-    for target in [path, "/dev/null"] {
+    // --force replaces it only once the countdown is over: interrupted
+    // before, the earlier recording stays.
+    let kept = std::fs::read(&out).unwrap();
+    let interrupted = Command::new(env!("CARGO_BIN_EXE_host-tool"))
+        .args([
+            "record", "--port", &port, "--force", "--delay", "5", "--out", path,
+        ])
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1000));
+    // SAFETY: sending SIGINT to our own child process.
+    unsafe { libc::kill(interrupted.id() as i32, libc::SIGINT) };
+    let output = interrupted.wait_with_output().unwrap();
+    assert!(String::from_utf8_lossy(&output.stderr).contains("nothing written"));
+    assert_eq!(std::fs::read(&out).unwrap(), kept);
+    // recover refuses to write over its input, or over a special file.
+    let fifo = scratch("a-fifo");
+    let _ = std::fs::remove_file(&fifo);
+    let fifo_name = std::ffi::CString::new(fifo.to_str().unwrap()).unwrap();
+    // SAFETY: a NUL-terminated path.
+    assert_eq!(unsafe { libc::mkfifo(fifo_name.as_ptr(), 0o600) }, 0);
+    for target in [path, fifo.to_str().unwrap()] {
         let output = Command::new(env!("CARGO_BIN_EXE_host-tool"))
             .args(["recover", path, "--force", "--out", target])
             .output()
@@ -766,6 +788,58 @@ fn foxglove_schema_errors(schema: &serde_json::Value, at: &str, errors: &mut Vec
     }
 }
 
+/// Checks every channel's schema against Foxglove's rules and every
+/// message against its schema (exactly the declared fields, each of its
+/// declared type, enumerations included); the schemas by name.
+fn assert_foxglove_readable(
+    topics: &BTreeMap<String, Vec<mcap::Message<'static>>>,
+) -> BTreeMap<String, serde_json::Value> {
+    fn conforms(value: &serde_json::Value, schema: &serde_json::Value) -> bool {
+        match schema["type"].as_str() {
+            Some("object") => {
+                let properties = schema["properties"].as_object().unwrap();
+                value.as_object().is_some_and(|fields| {
+                    fields.len() == properties.len()
+                        && properties
+                            .iter()
+                            .all(|(k, s)| fields.get(k).is_some_and(|v| conforms(v, s)))
+                })
+            }
+            Some("integer") => value.is_i64() || value.is_u64(),
+            Some("number") => value.is_number(),
+            Some("boolean") => value.is_boolean(),
+            Some("string") => {
+                value.is_string()
+                    && schema["enum"]
+                        .as_array()
+                        .is_none_or(|allowed| allowed.contains(value))
+            }
+            _ => false,
+        }
+    }
+    let mut schemas = BTreeMap::new();
+    for messages in topics.values() {
+        let schema = messages[0].channel.schema.as_ref().unwrap();
+        assert_eq!(schema.encoding, "jsonschema");
+        assert_eq!(messages[0].channel.message_encoding, "json");
+        let value: serde_json::Value = serde_json::from_slice(&schema.data).unwrap();
+        schemas.insert(schema.name.clone(), value);
+    }
+    for (name, schema) in &schemas {
+        let mut errors = Vec::new();
+        foxglove_schema_errors(schema, name, &mut errors);
+        assert!(errors.is_empty(), "{errors:?}");
+    }
+    for (topic, messages) in topics {
+        let schema = &schemas[&schema_name(messages)];
+        for message in messages {
+            let value = json(message);
+            assert!(conforms(&value, schema), "{topic}: {value}");
+        }
+    }
+    schemas
+}
+
 #[test]
 fn the_schema_checker_refuses_what_foxglove_refuses() {
     let mut errors = Vec::new();
@@ -791,10 +865,20 @@ fn recording_with_every_channel() -> Vec<u8> {
         kind: protocol::EventKind::CalibrationDone,
         value: 0,
     };
+    let mode = protocol::EventFrame {
+        t_us: 7_000_200,
+        kind: protocol::EventKind::ModeChanged,
+        value: u16::from(EstimatorKind::Kalman.code())
+            | u16::from(protocol::flags::SUBTRACT_AVERAGE | protocol::flags::NOISE_GATE) << 8,
+    };
     let mut frame = [0u8; protocol::MAX_FRAME];
-    for (sequence, message) in [Message::Fused(fused), Message::Event(event)]
-        .into_iter()
-        .enumerate()
+    for (sequence, message) in [
+        Message::Fused(fused),
+        Message::Event(event),
+        Message::Event(mode),
+    ]
+    .into_iter()
+    .enumerate()
     {
         let len = message.encode(60_000 + sequence as u16, &mut frame);
         wire.extend_from_slice(&frame[..len]);
@@ -831,52 +915,16 @@ fn every_schema_is_typed_as_foxglove_requires_and_indexed_readers_read_every_mes
     for topic in expected_topics {
         assert!(topics.contains_key(topic), "no message on {topic}");
     }
-    let mut schemas = BTreeMap::new();
-    for messages in topics.values() {
-        let schema = messages[0].channel.schema.as_ref().unwrap();
-        assert_eq!(schema.encoding, "jsonschema");
-        assert_eq!(messages[0].channel.message_encoding, "json");
-        let value: serde_json::Value = serde_json::from_slice(&schema.data).unwrap();
-        schemas.insert(schema.name.clone(), value);
-    }
+    let schemas = assert_foxglove_readable(&topics);
     assert_eq!(schemas.len(), 5, "{:?}", schemas.keys());
-    for (name, schema) in &schemas {
-        let mut errors = Vec::new();
-        foxglove_schema_errors(schema, name, &mut errors);
-        assert!(errors.is_empty(), "{errors:?}");
-    }
-    // Every message holds exactly the fields its schema declares, each of
-    // its declared type, enumerations included.
-    fn conforms(value: &serde_json::Value, schema: &serde_json::Value) -> bool {
-        match schema["type"].as_str() {
-            Some("object") => {
-                let properties = schema["properties"].as_object().unwrap();
-                value.as_object().is_some_and(|fields| {
-                    fields.len() == properties.len()
-                        && properties
-                            .iter()
-                            .all(|(k, s)| fields.get(k).is_some_and(|v| conforms(v, s)))
-                })
-            }
-            Some("integer") => value.is_i64() || value.is_u64(),
-            Some("number") => value.is_number(),
-            Some("boolean") => value.is_boolean(),
-            Some("string") => {
-                value.is_string()
-                    && schema["enum"]
-                        .as_array()
-                        .is_none_or(|allowed| allowed.contains(value))
-            }
-            _ => false,
-        }
-    }
-    for (topic, messages) in &topics {
-        let schema = &schemas[&schema_name(messages)];
-        for message in messages {
-            let value = json(message);
-            assert!(conforms(&value, schema), "{topic}: {value}");
-        }
-    }
+    let details: Vec<String> = topics["/events"]
+        .iter()
+        .map(|m| json(m)["detail"].as_str().unwrap().to_string())
+        .collect();
+    assert!(
+        details.contains(&"estimator kalman; subtract_average, noise_gate".to_string()),
+        "{details:?}"
+    );
     // The index: the summary's statistics and chunk indexes find every
     // message the linear reader found.
     let total: usize = topics.values().map(Vec::len).sum();
@@ -908,13 +956,13 @@ fn every_schema_is_typed_as_foxglove_requires_and_indexed_readers_read_every_mes
             assert_eq!(printed.trim(), format!("{total} {total}"));
         }
         Ok(out) if String::from_utf8_lossy(&out.stderr).contains("No module named 'mcap'") => {
-            println!("the Python mcap package is not installed: its reader was not tried");
+            eprintln!("the Python mcap package is not installed: its reader was not tried");
         }
         Ok(out) => panic!(
             "python's mcap reader refused the file: {}",
             String::from_utf8_lossy(&out.stderr)
         ),
-        Err(e) => println!("no python3 ({e}): the Python mcap reader was not tried"),
+        Err(e) => eprintln!("no python3 ({e}): the Python mcap reader was not tried"),
     }
 }
 
@@ -1101,4 +1149,31 @@ fn a_rate_the_link_cannot_carry_is_refused_with_what_fits() {
         assert!(stderr.contains(expected), "{stderr}");
         assert!(!out.exists(), "nothing is written");
     }
+}
+
+#[test]
+fn a_board_that_never_answers_the_setup_fails_the_run_with_why() {
+    let (_quiet_master, slave) = serialport::TTYPort::pair().unwrap();
+    let port = slave.name().unwrap();
+    let out = scratch("never-set-up.mcap");
+    let _ = std::fs::remove_file(&out);
+    let output = record_with(&[
+        "--port",
+        &port,
+        "--rate",
+        "100",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!output.status.success(), "{stderr}");
+    assert!(
+        stderr.contains(
+            "the board could not be set up (after 10 s it sent no device info at 115200 baud)"
+        ),
+        "{stderr}"
+    );
+    let (topics, errors) = read_back(&std::fs::read(&out).unwrap(), enumset::EnumSet::empty());
+    assert_eq!(errors, 0, "the file is finished, with why in its log");
+    assert!(!topics.contains_key("/imu/raw"));
 }

@@ -134,27 +134,55 @@ fn say(text: &str) {
 /// recorded (the port or the file cannot be opened).
 pub fn record(options: &RecordOptions) -> Result<StopReason, String> {
     check_link(options.rate_hz, options.baud)?;
+    // Refused before anything else, but created (or, with --force,
+    // replaced) only once the countdown is over.
+    crate::output::check_new(&options.out, &[], options.force)?;
     let port = &options.port;
     let mut serial = serialport::new(port, START_BAUD)
         .timeout(Duration::from_millis(100))
         .open()
         .map_err(|e| format!("cannot open {port}: {e}"))?;
-    let file = crate::output::create(&options.out, &[], options.force)?;
     interrupt::catch()?;
     if !count_down(options.delay_s) {
-        drop(file);
-        let _ = std::fs::remove_file(&options.out);
         say("host-tool record: stopped before the recording began; nothing written");
         return Ok(StopReason::Interrupted);
     }
     // What arrived during the countdown is not part of the recording.
     let _ = serial.clear(serialport::ClearBuffer::Input);
-    let mut recorder = Recorder::new(BufWriter::new(file)).map_err(|e| e.to_string())?;
+    let file = crate::output::create(&options.out, &[], options.force)?;
+    let mut recorder = match Recorder::new(BufWriter::new(DurableFile(file))) {
+        Ok(recorder) => recorder,
+        Err(e) => {
+            let _ = std::fs::remove_file(&options.out);
+            return Err(e.to_string());
+        }
+    };
     let mut session = Session::new(options);
     let reason = session.run(&mut *serial, &mut recorder);
     // Back to text, at the start-up baud, for the next terminal.
     let _ = serial.write_all(if session.baud_switched { b"T0" } else { b"T" });
     session.finish(recorder, reason)
+}
+
+/// The recording's file, whose `flush` (once a second, after a chunk is
+/// closed) also reaches the disk: after a power cut, `recover` finds every
+/// chunk but the last second's.
+struct DurableFile(std::fs::File);
+
+impl Write for DurableFile {
+    fn write(&mut self, bytes: &[u8]) -> std::io::Result<usize> {
+        self.0.write(bytes)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.0.sync_data()
+    }
+}
+
+impl std::io::Seek for DurableFile {
+    fn seek(&mut self, to: std::io::SeekFrom) -> std::io::Result<u64> {
+        self.0.seek(to)
+    }
 }
 
 /// Counts down `seconds` on stderr; false when interrupted meanwhile.
@@ -335,7 +363,12 @@ impl<'a> Session<'a> {
     ) -> Result<(), StopReason> {
         let began = self.setting_up.unwrap_or_else(Instant::now);
         let Some(board_rate) = self.board_rate_hz else {
-            return self.set_up_in_time(began, "it sent no device info");
+            let baud = if self.baud_switched {
+                self.options.baud
+            } else {
+                START_BAUD
+            };
+            return self.set_up_in_time(began, &format!("it sent no device info at {baud} baud"));
         };
         let port_gone = |e: std::io::Error| StopReason::PortGone(e.to_string());
         if self.options.baud != START_BAUD && !self.baud_switched {
@@ -353,6 +386,9 @@ impl<'a> Session<'a> {
             let _ = serial.clear(serialport::ClearBuffer::Input);
             self.decoder = protocol::Decoder::new();
             self.baud_switched = true;
+            // Only device info that arrives at the new baud confirms it.
+            self.board_rate_hz = None;
+            self.asked_at = None;
             return Ok(());
         }
         if let Some(wanted) = self.options.rate_hz.filter(|&r| r != board_rate) {
@@ -361,6 +397,9 @@ impl<'a> Session<'a> {
                     .write_all(if wanted > board_rate { b"+" } else { b"-" })
                     .map_err(port_gone)?;
                 self.stepped_at = Some(Instant::now());
+                // The next step waits for the device info of this one.
+                self.board_rate_hz = None;
+                self.asked_at = Some(Instant::now());
             }
             return self.set_up_in_time(began, &format!("it stayed at {board_rate} Hz"));
         }
@@ -391,13 +430,16 @@ impl<'a> Session<'a> {
         let since = self.last_frame_at.unwrap_or(self.started);
         if !self.warned_silent && since.elapsed() >= SILENCE_WARNING {
             self.warned_silent = true;
+            let baud = if self.baud_switched {
+                self.options.baud
+            } else {
+                START_BAUD
+            };
             let text = format!(
-                "no frames from {} for {} s: check that it is the board's port, that the baud rate is \
-                 the board's (--baud {}), and that the firmware runs (it is asked for binary frames \
-                 every second)",
+                "no frames from {} for {} s at {baud} baud: check that it is the board's port and \
+                 that the firmware runs (it is asked for binary frames every second)",
                 self.options.port,
                 SILENCE_WARNING.as_secs(),
-                self.options.baud
             );
             self.tell(recorder, 3, &text);
         }
@@ -468,15 +510,16 @@ impl<'a> Session<'a> {
             .finish()
             .map_err(|e| format!("cannot finish {}: {e}", self.options.out.display()))?;
         let stats = self.decoder.stats();
+        let seconds = self.started.elapsed().as_secs_f64();
         let _ = writeln!(
             std::io::stdout(),
             "recorded {:.1} s to {}: {} raw samples ({:.0} Hz), {} fused, {} events, {} device info; \
              {} frames dropped, {} CRC errors, {} malformed, {} bytes skipped while synchronising; \
              stopped: {reason}",
-            self.started.elapsed().as_secs_f64(),
+            seconds,
             self.options.out.display(),
             counts.raw,
-            self.rate_hz,
+            counts.raw as f64 / seconds.max(1e-9),
             counts.fused,
             counts.events,
             counts.device_info,

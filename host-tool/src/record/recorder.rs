@@ -325,6 +325,7 @@ impl<W: Write + Seek> Recorder<W> {
                     "t_us": event.t_us,
                     "kind": event.kind.name(),
                     "value": event.value,
+                    "detail": schemas::event_detail(event.kind, event.value),
                 });
                 self.write(self.channels.events, log_time, &message)?;
                 self.counts.events += 1;

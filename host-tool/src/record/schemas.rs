@@ -27,6 +27,36 @@ pub fn flags_object(flags: u8) -> Value {
         .into()
 }
 
+/// An event's value in words: the estimator and smoothing of a mode
+/// change, the WHO_AM_I of a sensor, the code of an error.
+pub fn event_detail(kind: EventKind, value: u16) -> String {
+    match kind {
+        EventKind::ModeChanged => {
+            let estimator = EstimatorKind::from_code((value & 0xff) as u8)
+                .map_or("unknown estimator", EstimatorKind::name);
+            let flags = (value >> 8) as u8;
+            let on: Vec<&str> = FLAGS
+                .iter()
+                .filter(|&&(_, bit)| flags & bit != 0)
+                .map(|&(name, _)| name)
+                .collect();
+            format!(
+                "estimator {estimator}; {}",
+                if on.is_empty() {
+                    "no smoothing".to_string()
+                } else {
+                    on.join(", ")
+                }
+            )
+        }
+        EventKind::SensorReady => format!("WHO_AM_I 0x{value:02x}"),
+        EventKind::Error => format!("error code {value}"),
+        EventKind::CalibrationStarted | EventKind::CalibrationDone | EventKind::SensorLost => {
+            String::new()
+        }
+    }
+}
+
 /// `{x, y, z}` of a vector.
 pub fn xyz<T: Into<Value> + Copy>(v: [T; 3]) -> Value {
     json!({"x": v[0].into(), "y": v[1].into(), "z": v[2].into()})
@@ -136,6 +166,10 @@ pub fn event() -> Value {
             "value": typed(
                 "integer",
                 "mode_changed: estimator code | flags << 8; sensor_ready: WHO_AM_I; error: the error code",
+            ),
+            "detail": typed(
+                "string",
+                "The value in words, e.g. \"estimator kalman; subtract_average, noise_gate\"",
             ),
         }),
     )

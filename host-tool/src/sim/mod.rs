@@ -132,6 +132,12 @@ impl Simulation {
         &self.output
     }
 
+    /// Forgets the output kept so far ([`output`](Self::output)): a
+    /// simulation that runs for hours hands its output on and keeps none.
+    pub fn discard_output(&mut self) {
+        self.output.clear();
+    }
+
     /// The output as text (lossy UTF-8).
     pub fn output_text(&self) -> String {
         String::from_utf8_lossy(&self.output).into_owned()

@@ -9,14 +9,15 @@ use std::time::{Duration, Instant};
 
 /// Simulated time run between looks at the terminal, s.
 const SLICE_S: f64 = 0.002;
-/// Output kept while nothing reads the terminal, bytes (about 5 s at
-/// 115200 baud); older bytes are dropped beyond it.
-const UNREAD_LIMIT: usize = 64 * 1024;
+/// Output kept while nothing reads the terminal, bytes (about 1.4 s at
+/// 115200 baud, so that a reader that comes late is not fed stale seconds);
+/// older bytes are dropped beyond it.
+const UNREAD_LIMIT: usize = 16 * 1024;
 
 /// What happened on the terminal.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct PtyActivity {
-    /// Bytes the firmware sent that nothing read within about 5 s: a
+    /// Bytes the firmware sent that nothing read in time: a
     /// board's USB serial bridge drops them the same way when no program
     /// reads the port.
     pub bytes_dropped: u64,
@@ -45,6 +46,7 @@ pub fn run(
     let started = Instant::now();
     while !interrupt::requested() && limit_s.is_none_or(|limit| simulation.now_s() < limit) {
         simulation.run_for(SLICE_S, |bytes| pending.extend(bytes));
+        simulation.discard_output();
         while !pending.is_empty() {
             let (front, _) = pending.as_slices();
             match master.write(front) {
