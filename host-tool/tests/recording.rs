@@ -1177,3 +1177,64 @@ fn a_board_that_never_answers_the_setup_fails_the_run_with_why() {
     assert_eq!(errors, 0, "the file is finished, with why in its log");
     assert!(!topics.contains_key("/imu/raw"));
 }
+
+#[test]
+fn a_closed_terminal_finishes_the_file_properly() {
+    use std::os::fd::AsRawFd;
+    use std::os::unix::process::CommandExt;
+    let (mut board, port) = simulated_board(6.0);
+    std::thread::sleep(Duration::from_millis(300));
+    let out = scratch("hangup.mcap");
+    let _ = std::fs::remove_file(&out);
+    // The recorder's own terminal: a pty whose slave is its stdin, stdout,
+    // stderr and controlling terminal; closing the master is closing the
+    // terminal window.
+    let (master, slave) = serialport::TTYPort::pair().unwrap();
+    let tty = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .open(slave.name().unwrap())
+        .unwrap();
+    let fd = tty.as_raw_fd();
+    let master_fd = master.as_raw_fd();
+    let mut command = Command::new(env!("CARGO_BIN_EXE_host-tool"));
+    command.args(["record", "--port", &port, "--out"]).arg(&out);
+    // SAFETY: only async-signal-safe calls between fork and exec.
+    unsafe {
+        command.pre_exec(move || {
+            // The child must not hold the master open, or it never closes.
+            libc::close(master_fd);
+            if libc::setsid() < 0
+                || libc::ioctl(fd, libc::TIOCSCTTY, 0) < 0
+                || libc::dup2(fd, 0) < 0
+                || libc::dup2(fd, 1) < 0
+                || libc::dup2(fd, 2) < 0
+            {
+                return Err(std::io::Error::last_os_error());
+            }
+            Ok(())
+        });
+    }
+    let mut recorder = command.spawn().unwrap();
+    drop(tty);
+    drop(slave);
+    std::thread::sleep(Duration::from_millis(2000));
+    drop(master); // the terminal closes: SIGHUP, and every write to it fails
+    let status = recorder.wait().unwrap();
+    let _ = board.kill();
+    let _ = board.wait();
+    assert!(status.success(), "{status:?}");
+    let bytes = std::fs::read(&out).unwrap();
+    let (topics, errors) = read_back(&bytes, enumset::EnumSet::empty());
+    assert_eq!(errors, 0);
+    assert!(topics["/imu/raw"].len() > 300);
+    assert!(mcap::Summary::read(&bytes).unwrap().is_some());
+    let logged: Vec<String> = topics["/log"]
+        .iter()
+        .map(|m| json(m)["message"].as_str().unwrap().to_string())
+        .collect();
+    assert!(
+        logged.iter().any(|m| m.contains("stopped: interrupted")),
+        "{logged:?}"
+    );
+}
