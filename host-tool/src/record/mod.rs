@@ -214,6 +214,9 @@ struct Session<'a> {
     asked_at: Option<Instant>,
     last_frame_at: Option<Instant>,
     warned_silent: bool,
+    /// The host calibration as last told: its generation, restarts, and
+    /// whether it was still calibrating.
+    host_generation_seen: u32,
     host_restarts_seen: u16,
     host_was_calibrating: bool,
     last_status: Instant,
@@ -239,6 +242,7 @@ impl<'a> Session<'a> {
             asked_at: None,
             last_frame_at: None,
             warned_silent: false,
+            host_generation_seen: 0,
             host_restarts_seen: 0,
             host_was_calibrating: true,
             last_status: now,
@@ -449,6 +453,12 @@ impl<'a> Session<'a> {
     /// board moves, and when it is done.
     fn follow_host_calibration<W: Write + std::io::Seek>(&mut self, recorder: &mut Recorder<W>) {
         let calibration = recorder.host_calibration();
+        if calibration.generation != self.host_generation_seen {
+            // The device's rate or ranges changed: a new calibration.
+            self.host_generation_seen = calibration.generation;
+            self.host_restarts_seen = 0;
+            self.host_was_calibrating = true;
+        }
         if calibration.restarts > self.host_restarts_seen {
             self.host_restarts_seen = calibration.restarts;
             let text = format!(

@@ -62,6 +62,9 @@ pub struct HostCalibration {
     pub progress_percent: Option<u8>,
     /// Windows thrown away because the board moved.
     pub restarts: u16,
+    /// How many times the host pipelines were started afresh (a device
+    /// whose rate or ranges changed): progress and restarts count anew.
+    pub generation: u32,
 }
 
 /// Counts of what was recorded.
@@ -131,6 +134,8 @@ pub struct Recorder<W: Write + Seek> {
     /// The device's rate and sensitivities, as its information says.
     device: PipelineConfig,
     host_pipelines: Vec<Pipeline<Float>>,
+    /// Times the host pipelines were started afresh.
+    host_generation: u32,
     sequence: u32,
     counts: Counts,
     last_flush: Instant,
@@ -202,6 +207,7 @@ impl<W: Write + Seek> Recorder<W> {
             clock: ClockAnchor::default(),
             device,
             host_pipelines: Self::host_pipelines(device),
+            host_generation: 0,
             sequence: 0,
             counts: Counts::default(),
             last_flush: Instant::now(),
@@ -410,6 +416,7 @@ impl<W: Write + Seek> Recorder<W> {
         HostCalibration {
             progress_percent: pipeline.calibration_progress_percent(),
             restarts: pipeline.calibration_restarts(),
+            generation: self.host_generation,
         }
     }
 
@@ -426,6 +433,7 @@ impl<W: Write + Seek> Recorder<W> {
             if device != self.device {
                 self.device = device;
                 self.host_pipelines = Self::host_pipelines(device);
+                self.host_generation += 1;
             }
         }
         let [major, minor, patch] = info.firmware_version;
