@@ -352,10 +352,21 @@ impl Fixture {
         }
     }
 
-    /// The sensitivities the rows are read at, as an MPU-6050 set to the
-    /// smallest full scales that hold them (with 5 % to spare): ±250 °/s and
-    /// ±2 g for the simulated fixtures, wider for the real recordings.
+    /// The sensitivities the rows are read at: the full scales of metadata
+    /// `gyro_fs_dps` and `accel_fs_g` (a generated fixture, an exported
+    /// recording), else those of an MPU-6050 set to the smallest full scales
+    /// that hold the rows (with 5 % to spare): wider ones for the real
+    /// recordings.
     pub fn sensor_scale(&self) -> SensorScale {
+        let stated = |key: &str| {
+            self.metadata_value(key)
+                .and_then(|v| v.trim().parse::<u32>().ok())
+        };
+        let gyro_stated = stated("gyro_fs_dps").and_then(GyroRange::from_full_scale_dps);
+        let accel_stated = stated("accel_fs_g").and_then(AccelRange::from_full_scale_g);
+        if let (Some(gyro), Some(accel)) = (gyro_stated, accel_stated) {
+            return mpu6050::range::scale(gyro, accel);
+        }
         let largest = |values: fn(&FixtureRow) -> [f64; 3]| {
             self.rows
                 .iter()

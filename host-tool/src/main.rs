@@ -1,14 +1,14 @@
 //! `host-tool`: replay fixtures through `fusion`, generate fixtures, report the
 //! thesis's error tables, run the firmware in the simulator (`sim`), record a
-//! board's binary stream to MCAP (`record`) and recover what a killed
-//! recorder left (`recover`). The command line is here; the work is in the
+//! board's binary stream to MCAP (`record`), recover what a killed
+//! recorder left (`recover`) and export a recording as CSV (`export`). The command line is here; the work is in the
 //! library's modules.
 
 use clap::{Parser, Subcommand};
 use host_tool::record::{self, RecordOptions, StopReason};
 use host_tool::replay::{self, Mode, Numeric, ReplayOptions};
 use host_tool::report::{self, ReportOptions};
-use host_tool::{fixture, generate, output, sim};
+use host_tool::{fixture, generate, output, recording, sim};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -24,7 +24,8 @@ struct Cli {
 enum Command {
     /// Run a fixture CSV through the fusion pipeline and write the estimates.
     Replay {
-        /// Input fixture (t,gx,gy,gz,ax,ay,az[,truth…]).
+        /// Input fixture (t,gx,gy,gz,ax,ay,az[,truth…]), or a recording
+        /// (.mcap) whose raw samples it replays.
         input: PathBuf,
         /// raw, avgsub, accel, cf1, cf2 or kalman.
         #[arg(long, default_value = "kalman")]
@@ -118,6 +119,18 @@ enum Command {
         #[arg(long, default_value_t = 0.0, value_parser = parse_seconds)]
         delay: f64,
         /// Replace an existing file at --out.
+        #[arg(long)]
+        force: bool,
+    },
+    /// Write every channel of a recording as CSV into a new folder, and the
+    /// raw samples as a fixture (`fixture.csv`) that replay and report take.
+    Export {
+        /// The recording (MCAP).
+        input: PathBuf,
+        /// Output folder (created; refused if it exists, unless --force).
+        #[arg(long)]
+        out: PathBuf,
+        /// Replace an existing folder at --out.
         #[arg(long)]
         force: bool,
     },
@@ -312,6 +325,43 @@ fn run(command: Command) -> Result<(), String> {
             }
             _ => Ok(()),
         }),
+        Command::Export { input, out, force } => {
+            let bytes = std::fs::read(&input)
+                .map_err(|e| format!("cannot read {}: {e}", input.display()))?;
+            let recording =
+                recording::read(&bytes).map_err(|e| format!("{}: {e}", input.display()))?;
+            let source = input.display().to_string();
+            let files = output::write_folder(&out, force, |folder| {
+                let mut files = Vec::new();
+                if recording.topics.contains_key(recording::RAW_TOPIC) {
+                    let fixture = recording
+                        .raw_fixture(&source)
+                        .map_err(|e| format!("{source}: {e}"))?;
+                    std::fs::write(folder.join("fixture.csv"), fixture.to_csv())
+                        .map_err(|e| format!("cannot write {}: {e}", out.display()))?;
+                    files.push("fixture.csv".to_string());
+                }
+                for topic in recording.topics.keys() {
+                    let name = recording::channel_file_name(topic);
+                    std::fs::write(folder.join(&name), recording.channel_csv(topic))
+                        .map_err(|e| format!("cannot write {}: {e}", out.display()))?;
+                    files.push(name);
+                }
+                Ok(files)
+            })?;
+            let messages: usize = recording.topics.values().map(Vec::len).sum();
+            println!(
+                "{}: {messages} messages on {} channels written to {}: {}{}",
+                input.display(),
+                recording.topics.len(),
+                out.display(),
+                files.join(", "),
+                recording.damage.map_or_else(String::new, |damage| format!(
+                    "; the file ends early ({damage}): host-tool recover makes it whole"
+                ))
+            );
+            Ok(())
+        }
         Command::Recover { input, out, force } => {
             let bytes = std::fs::read(&input)
                 .map_err(|e| format!("cannot read {}: {e}", input.display()))?;
@@ -407,6 +457,22 @@ fn parse_byte(text: &str) -> Result<u8, String> {
     .map_err(|e| format!("{text:?}: {e}"))
 }
 
+/// A fixture, or the raw samples of a recording (`.mcap`) as one.
 fn read_fixture(path: &Path) -> Result<fixture::Fixture, String> {
+    if path.extension().is_some_and(|e| e == "mcap") {
+        let bytes =
+            std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        let shown = path.display().to_string();
+        let recording = recording::read(&bytes).map_err(|e| format!("{shown}: {e}"))?;
+        if let Some(damage) = &recording.damage {
+            let _ = writeln!(
+                std::io::stderr(),
+                "host-tool: warning: {shown} ends early ({damage}); its complete chunks are used"
+            );
+        }
+        return recording
+            .raw_fixture(&shown)
+            .map_err(|e| format!("{shown}: {e}"));
+    }
     fixture::read(path).map_err(|e| format!("{}: {e}", path.display()))
 }

@@ -109,3 +109,52 @@ pub fn write_atomically(path: &Path, inputs: &[&Path], contents: &[u8]) -> Resul
             .map_err(|e| format!("cannot write {}: {e}", path.display()))
     })
 }
+
+/// Writes a new folder at `path` whole or not at all: `write` fills a
+/// temporary folder beside it, which then takes its place (an existing
+/// one only when `replace`, and only once the new one is complete).
+pub fn write_folder<T>(
+    path: &Path,
+    replace: bool,
+    write: impl FnOnce(&Path) -> Result<T, String>,
+) -> Result<T, String> {
+    let shown = path.display();
+    match std::fs::symlink_metadata(path) {
+        Ok(meta) if !meta.file_type().is_dir() => {
+            return Err(format!(
+                "{shown} exists and is not a folder; refusing to replace it"
+            ))
+        }
+        Ok(_) if !replace => {
+            return Err(format!(
+                "{shown} exists; refusing to overwrite it (--force replaces it)"
+            ))
+        }
+        _ => {}
+    }
+    let temporary = temporary_beside(path)?;
+    let _ = std::fs::remove_dir_all(&temporary);
+    std::fs::create_dir(&temporary).map_err(|e| format!("cannot create {shown}: {e}"))?;
+    let result = write(&temporary).and_then(|value| {
+        let old = temporary.with_extension("old");
+        let had_one = std::fs::rename(path, &old).is_ok();
+        match std::fs::rename(&temporary, path) {
+            Ok(()) => {
+                if had_one {
+                    let _ = std::fs::remove_dir_all(&old);
+                }
+                Ok(value)
+            }
+            Err(e) => {
+                if had_one {
+                    let _ = std::fs::rename(&old, path);
+                }
+                Err(format!("cannot write {shown}: {e}"))
+            }
+        }
+    });
+    if result.is_err() {
+        let _ = std::fs::remove_dir_all(&temporary);
+    }
+    result
+}

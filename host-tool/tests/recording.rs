@@ -1238,3 +1238,116 @@ fn a_closed_terminal_finishes_the_file_properly() {
         "{logged:?}"
     );
 }
+
+#[test]
+fn a_recording_exports_to_csv_and_replays_as_its_raw_samples_bit_for_bit() {
+    let (mut board, port) = simulated_board(8.0);
+    std::thread::sleep(Duration::from_millis(300));
+    let recorded = scratch("to-export.mcap");
+    let _ = std::fs::remove_file(&recorded);
+    let output = record_with(&[
+        "--port",
+        &port,
+        "--duration",
+        "6",
+        "--out",
+        recorded.to_str().unwrap(),
+    ]);
+    let _ = board.kill();
+    let _ = board.wait();
+    assert!(output.status.success());
+    let (topics, _) = read_back(
+        &std::fs::read(&recorded).unwrap(),
+        enumset::EnumSet::empty(),
+    );
+    let raw = &topics["/imu/raw"];
+
+    let folder = scratch("exported");
+    let _ = std::fs::remove_dir_all(&folder);
+    let host_tool = || Command::new(env!("CARGO_BIN_EXE_host-tool"));
+    let export = host_tool()
+        .arg("export")
+        .arg(&recorded)
+        .arg("--out")
+        .arg(&folder)
+        .output()
+        .unwrap();
+    let said = String::from_utf8_lossy(&export.stdout);
+    assert!(
+        export.status.success(),
+        "{}",
+        String::from_utf8_lossy(&export.stderr)
+    );
+    assert!(said.contains("fixture.csv"), "{said}");
+    // A CSV per channel, a line per message under its header.
+    for (topic, messages) in &topics {
+        let name = host_tool::recording::channel_file_name(topic);
+        let text = std::fs::read_to_string(folder.join(&name)).unwrap();
+        assert_eq!(text.lines().count(), messages.len() + 1, "{name}");
+        assert!(text.starts_with("log_time_ns,"), "{name}");
+    }
+    let header = std::fs::read_to_string(folder.join("imu_raw.csv")).unwrap();
+    assert!(header.lines().next().unwrap().contains("accel_lsb.z"));
+    // The fixture reads back as exactly the recorded LSB.
+    let fixture = host_tool::fixture::read(&folder.join("fixture.csv")).unwrap();
+    assert_eq!(fixture.rows.len(), raw.len());
+    let scale = fixture.sensor_scale();
+    for (row, message) in fixture.rows.iter().zip(raw) {
+        let value = json(message);
+        let lsb = |key: &str| ["x", "y", "z"].map(|k| value[key][k].as_i64().unwrap() as i16);
+        let read = row.to_raw(scale);
+        assert_eq!(
+            (read.accel_lsb, read.gyro_lsb),
+            (lsb("accel_lsb"), lsb("gyro_lsb"))
+        );
+    }
+    // Replaying the recording is replaying its samples.
+    let replayed = |input: &Path, name: &str| {
+        let out = scratch(name);
+        let run = host_tool()
+            .arg("replay")
+            .arg(input)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        std::fs::read_to_string(out).unwrap()
+    };
+    let from_recording = replayed(&recorded, "from-recording.csv");
+    assert_eq!(
+        from_recording,
+        replayed(&folder.join("fixture.csv"), "from-export.csv")
+    );
+    assert_eq!(from_recording.lines().count(), raw.len() + 1);
+
+    // A second export into the same folder is refused, and garbage leaves
+    // no folder behind.
+    let again = host_tool()
+        .arg("export")
+        .arg(&recorded)
+        .arg("--out")
+        .arg(&folder)
+        .output()
+        .unwrap();
+    assert!(!again.status.success());
+    assert!(String::from_utf8_lossy(&again.stderr).contains("refusing"));
+    let garbage = scratch("garbage-export.mcap");
+    std::fs::write(&garbage, b"nothing like a recording").unwrap();
+    let nowhere = scratch("never-exported");
+    let _ = std::fs::remove_dir_all(&nowhere);
+    let refused = host_tool()
+        .arg("export")
+        .arg(&garbage)
+        .arg("--out")
+        .arg(&nowhere)
+        .output()
+        .unwrap();
+    assert!(!refused.status.success());
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("not an MCAP file"));
+    assert!(!nowhere.exists());
+}
