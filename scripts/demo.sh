@@ -41,6 +41,11 @@ printf '\n== Moves of 0.3 m along each axis, Kalman with the noise gate\n'
 awk -F, 'NR > 1 && $15 != previous { printf "  %5.2f s  direction %-4s  displacement (%6.3f, %6.3f, %6.3f) m\n", $1, $15, $12, $13, $14; previous = $15 }' \
   target/demo/translation-kalman.csv
 
+printf '\n== The rotations and the moves plotted (Kalman and cf1 against the truth; the host estimate of the recording)\n'
+"$tool" plot fixtures/rotations.csv --mode kalman --mode cf1 --out target/demo/rotations.png
+"$tool" plot fixtures/translation.csv --mode kalman --out target/demo/translation.svg
+"$tool" plot target/demo/recording.mcap --out target/demo/recording.png
+
 printf '\n== Thesis stationary test, 3 minutes flat (Table 4.1)\n'
 "$tool" report fixtures/stationary.csv
 printf '\nFull outputs in target/demo/.\n'

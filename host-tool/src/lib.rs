@@ -9,6 +9,7 @@ pub mod generate;
 pub mod interrupt;
 pub mod metrics;
 pub mod output;
+pub mod plot;
 pub mod record;
 pub mod recording;
 pub mod replay;

@@ -1,14 +1,15 @@
 //! `host-tool`: replay fixtures through `fusion`, generate fixtures, report the
 //! thesis's error tables, run the firmware in the simulator (`sim`), record a
 //! board's binary stream to MCAP (`record`), recover what a killed
-//! recorder left (`recover`) and export a recording as CSV (`export`). The command line is here; the work is in the
+//! recorder left (`recover`), export a recording as CSV (`export`) and
+//! plot any of these (`plot`). The command line is here; the work is in the
 //! library's modules.
 
 use clap::{Parser, Subcommand};
 use host_tool::record::{self, RecordOptions, StopReason};
 use host_tool::replay::{self, Mode, Numeric, ReplayOptions};
 use host_tool::report::{self, ReportOptions};
-use host_tool::{fixture, generate, output, recording, sim};
+use host_tool::{fixture, generate, output, plot, recording, sim};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -121,6 +122,21 @@ enum Command {
         /// Replace an existing file at --out.
         #[arg(long)]
         force: bool,
+    },
+    /// Plot angles, displacement and direction over time: every estimate the
+    /// file holds (a replay's output, a recording's fused channels) or the
+    /// --mode ones replayed on its samples, with ground truth where it has
+    /// one. PNG or SVG by --out's extension.
+    Plot {
+        /// A fixture, a replay's output CSV, or a recording (.mcap).
+        input: PathBuf,
+        /// Output image (.png or .svg).
+        #[arg(long)]
+        out: PathBuf,
+        /// Modes to replay on the file's samples (repeatable; a fixture
+        /// gets kalman without one).
+        #[arg(long)]
+        mode: Vec<Mode>,
     },
     /// Write every channel of a recording as CSV into a new folder, and the
     /// raw samples as a fixture (`fixture.csv`) that replay and report take.
@@ -325,6 +341,21 @@ fn run(command: Command) -> Result<(), String> {
             }
             _ => Ok(()),
         }),
+        Command::Plot { input, out, mode } => {
+            let series = plot_series(&input, &mode)?;
+            let title = input
+                .file_name()
+                .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+            plot::draw(&series, &title, &out).map_err(|e| format!("{}: {e}", input.display()))?;
+            let names: Vec<&str> = series.iter().map(|s| s.name.as_str()).collect();
+            println!(
+                "{}: {} plotted to {}",
+                input.display(),
+                names.join(", "),
+                out.display()
+            );
+            Ok(())
+        }
         Command::Export { input, out, force } => {
             let bytes = std::fs::read(&input)
                 .map_err(|e| format!("cannot read {}: {e}", input.display()))?;
@@ -455,6 +486,43 @@ fn parse_byte(text: &str) -> Result<u8, String> {
         None => text.parse(),
     }
     .map_err(|e| format!("{text:?}: {e}"))
+}
+
+/// What `plot` draws from `input`: see [`Command::Plot`].
+fn plot_series(input: &Path, modes: &[Mode]) -> Result<Vec<plot::Series>, String> {
+    let shown = input.display();
+    if input.extension().is_some_and(|e| e == "mcap") {
+        let bytes = std::fs::read(input).map_err(|e| format!("cannot read {shown}: {e}"))?;
+        let recording = recording::read(&bytes).map_err(|e| format!("{shown}: {e}"))?;
+        let mut series = plot::from_recording(&recording);
+        if !modes.is_empty() {
+            let fixture = recording
+                .raw_fixture(&shown.to_string())
+                .map_err(|e| format!("{shown}: {e}"))?;
+            series.extend(plot::from_fixture(&fixture, modes));
+        }
+        if series.is_empty() {
+            return Err(format!(
+                "{shown}: no fused channel to plot; --mode kalman replays its raw samples"
+            ));
+        }
+        return Ok(series);
+    }
+    let text = std::fs::read_to_string(input).map_err(|e| format!("cannot read {shown}: {e}"))?;
+    let header = text.lines().find(|l| !l.trim_start().starts_with('#'));
+    if header.is_some_and(|h| h.trim() == replay::OUTPUT_HEADER) {
+        let name = input
+            .file_stem()
+            .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+        return plot::from_replay_output(&text, &name).map_err(|e| format!("{shown}: {e}"));
+    }
+    let fixture = fixture::parse(&text).map_err(|e| format!("{shown}: {e}"))?;
+    let modes = if modes.is_empty() {
+        &[Mode::Kalman][..]
+    } else {
+        modes
+    };
+    Ok(plot::from_fixture(&fixture, modes))
 }
 
 /// A fixture, or the raw samples of a recording (`.mcap`) as one.

@@ -224,3 +224,87 @@ fn replay_never_writes_over_its_input_a_device_or_a_symlink() {
         .file_type()
         .is_fifo());
 }
+
+#[test]
+fn plots_are_drawn_with_every_panel_and_estimate_in_png_and_svg() {
+    let dir = scratch("plots");
+    let png = dir.join("rotations.png");
+    let said = run_ok(
+        host_tool()
+            .arg("plot")
+            .arg(common::fixtures_dir().join("rotations.csv"))
+            .args(["--mode", "kalman", "--mode", "cf1", "--out"])
+            .arg(&png),
+    );
+    assert!(said.contains("kalman, cf1, truth plotted"), "{said}");
+    let image = image::open(&png).unwrap().to_rgb8();
+    assert_eq!(image.dimensions(), host_tool::plot::SIZE);
+    // Not blank: the white page, the black text and grid, and the lines of
+    // three estimates in their own colours.
+    let colours: std::collections::HashSet<[u8; 3]> = image.pixels().map(|p| p.0).collect();
+    assert!(colours.len() > 20, "{} colours", colours.len());
+    let white = image.pixels().filter(|p| p.0 == [255, 255, 255]).count();
+    assert!(white > image.pixels().len() / 2, "mostly page");
+    // Each of the five panels holds ink.
+    let band = image.height() / 5;
+    for panel in 0..5 {
+        let inked = (panel * band..(panel + 1) * band)
+            .flat_map(|y| (0..image.width()).map(move |x| (x, y)))
+            .filter(|&(x, y)| image.get_pixel(x, y).0 != [255, 255, 255])
+            .count();
+        assert!(inked > 10_000, "panel {panel}: {inked} pixels drawn");
+    }
+
+    // SVG from a replay's output, with its panels named.
+    let replayed = dir.join("translation-kalman.csv");
+    run_ok(
+        host_tool()
+            .arg("replay")
+            .arg(common::fixtures_dir().join("translation.csv"))
+            .arg("--out")
+            .arg(&replayed),
+    );
+    let svg = dir.join("translation.svg");
+    let said = run_ok(
+        host_tool()
+            .arg("plot")
+            .arg(&replayed)
+            .arg("--out")
+            .arg(&svg),
+    );
+    assert!(said.contains("translation-kalman plotted"), "{said}");
+    let text = std::fs::read_to_string(&svg).unwrap();
+    for caption in [
+        "roll, °",
+        "pitch, °",
+        "yaw, °",
+        "displacement (world axes), m",
+        "direction of travel",
+    ] {
+        assert!(text.contains(caption), "{caption}");
+    }
+    assert!(
+        text.matches("<polyline").count() >= 5,
+        "a line in every panel"
+    );
+
+    // A name that is neither, and a file that is neither, are refused.
+    let output = host_tool()
+        .arg("plot")
+        .arg(&replayed)
+        .arg("--out")
+        .arg(dir.join("plot.gif"))
+        .output()
+        .unwrap();
+    assert!(String::from_utf8_lossy(&output.stderr).contains("must end in .png or .svg"));
+    write(&dir.join("junk.csv"), "no header here\n");
+    let output = host_tool()
+        .arg("plot")
+        .arg(dir.join("junk.csv"))
+        .arg("--out")
+        .arg(dir.join("junk.png"))
+        .output()
+        .unwrap();
+    assert!(!output.status.success());
+    assert!(!dir.join("junk.png").exists());
+}

@@ -1,0 +1,407 @@
+//! `host-tool plot`: angles, displacement and direction over time, a panel
+//! per quantity, in the spirit of the thesis's figures (Chapter 4): every
+//! estimate a file holds (a replay's output, a recording's fused channels)
+//! or that the chosen modes make of its samples, with the ground truth
+//! where the file has it. PNG or SVG by the output's extension; the text is
+//! drawn in a font built into the binary (`assets/`).
+
+use crate::fixture::Fixture;
+use crate::recording::{Recording, DEVICE_FUSED_TOPIC};
+use crate::replay::{self, Mode, ReplayOptions};
+use fusion::Direction;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+
+/// Width and height of a plot, pixels.
+pub const SIZE: (u32, u32) = (1200, 1500);
+
+/// One estimate over time.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Series {
+    /// The legend's name: the estimator, "truth", a file's.
+    pub name: String,
+    /// Times, s.
+    pub t_s: Vec<f64>,
+    /// Roll, pitch, yaw, degrees, a vector each.
+    pub angles_deg: [Vec<f64>; 3],
+    /// Displacement along x, y, z, m (empty where the source has none).
+    pub displacement_m: [Vec<f64>; 3],
+    /// Direction of travel (empty where the source has none).
+    pub direction: Vec<Direction>,
+}
+
+impl Series {
+    fn named(name: &str) -> Self {
+        Self {
+            name: name.to_string(),
+            ..Self::default()
+        }
+    }
+
+    fn push_angles(&mut self, t_s: f64, roll: f64, pitch: f64, yaw: f64) {
+        self.t_s.push(t_s);
+        for (axis, value) in self.angles_deg.iter_mut().zip([roll, pitch, yaw]) {
+            axis.push(value);
+        }
+    }
+}
+
+/// The estimates of `modes` replayed over `fixture`, and its truth.
+pub fn from_fixture(fixture: &Fixture, modes: &[Mode]) -> Vec<Series> {
+    let mut all = Vec::new();
+    for &mode in modes {
+        let outputs = replay::run(fixture, &ReplayOptions::new(mode));
+        let mut series = Series::named(mode.name());
+        for (row, out) in fixture.rows.iter().zip(&outputs) {
+            let e = out.euler();
+            series.push_angles(row.t_s, e.roll.into(), e.pitch.into(), e.yaw.into());
+            for (axis, value) in series
+                .displacement_m
+                .iter_mut()
+                .zip(out.displacement_m.to_array())
+            {
+                axis.push(value.into());
+            }
+            series.direction.push(out.direction);
+        }
+        all.push(series);
+    }
+    let mut truth = Series::named("truth");
+    let origin = fixture.rows.iter().find_map(|r| r.truth_position_m);
+    for row in &fixture.rows {
+        let (Some(q), true) = (row.truth_quaternion(), row.valid) else {
+            continue;
+        };
+        let e = q.to_euler();
+        truth.push_angles(row.t_s, e.roll.into(), e.pitch.into(), e.yaw.into());
+        if let (Some(p), Some(o)) = (row.truth_position_m, origin) {
+            for (i, axis) in truth.displacement_m.iter_mut().enumerate() {
+                axis.push(p[i] - o[i]);
+            }
+        }
+    }
+    if truth.displacement_m[0].len() != truth.t_s.len() {
+        truth.displacement_m = Default::default();
+    }
+    if !truth.t_s.is_empty() {
+        all.push(truth);
+    }
+    all
+}
+
+/// The estimates in a replay's output CSV (`replay::OUTPUT_HEADER`).
+pub fn from_replay_output(text: &str, name: &str) -> Result<Vec<Series>, String> {
+    let mut series = Series::named(name);
+    for (index, line) in text.lines().enumerate().skip(1) {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let fields: Vec<&str> = line.split(',').collect();
+        let bad = |why: &str| format!("line {}: {why}", index + 1);
+        if fields.len() != 15 {
+            return Err(bad(&format!("{} fields, not 15", fields.len())));
+        }
+        let number = |i: usize| {
+            fields[i]
+                .trim()
+                .parse::<f64>()
+                .map_err(|_| bad(&format!("{:?} is not a number", fields[i])))
+        };
+        series.push_angles(number(0)?, number(1)?, number(2)?, number(3)?);
+        for (axis, column) in series.displacement_m.iter_mut().zip(11..14) {
+            axis.push(number(column)?);
+        }
+        let direction = Direction::from_label(fields[14].trim())
+            .ok_or_else(|| bad(&format!("{:?} is not a direction", fields[14])))?;
+        series.direction.push(direction);
+    }
+    if series.t_s.is_empty() {
+        return Err("no rows".into());
+    }
+    Ok(vec![series])
+}
+
+/// The fused channels of a recording (the device's and the host's),
+/// times from its first message.
+pub fn from_recording(recording: &Recording) -> Vec<Series> {
+    let start = recording
+        .topics
+        .values()
+        .filter_map(|m| m.first().map(|m| m.log_time_ns))
+        .min()
+        .unwrap_or(0);
+    let mut all = Vec::new();
+    for (topic, label) in [(DEVICE_FUSED_TOPIC, "device"), ("/host/fused", "host")] {
+        let Some(messages) = recording.topics.get(topic) else {
+            continue;
+        };
+        let estimator = messages
+            .first()
+            .and_then(|m| m.value["estimator"].as_str())
+            .unwrap_or("?");
+        let mut series = Series::named(&format!("{label} {estimator}"));
+        for message in messages {
+            let v = &message.value;
+            let (Some(roll), Some(pitch), Some(yaw)) = (
+                v["roll_deg"].as_f64(),
+                v["pitch_deg"].as_f64(),
+                v["yaw_deg"].as_f64(),
+            ) else {
+                continue;
+            };
+            let t_s = message.log_time_ns.saturating_sub(start) as f64 / 1e9;
+            series.push_angles(t_s, roll, pitch, yaw);
+            for (axis, key) in series.displacement_m.iter_mut().zip(["x", "y", "z"]) {
+                axis.push(v["displacement_m"][key].as_f64().unwrap_or(f64::NAN));
+            }
+            let direction = v["direction"].as_str().and_then(Direction::from_label);
+            series.direction.push(direction.unwrap_or_default());
+        }
+        if !series.t_s.is_empty() {
+            all.push(series);
+        }
+    }
+    all
+}
+
+/// Draws `series` into `out` (PNG or SVG by its extension), written whole
+/// or not at all.
+pub fn draw(series: &[Series], title: &str, out: &Path) -> Result<(), String> {
+    if series.iter().all(|s| s.t_s.is_empty()) {
+        return Err("nothing to plot".into());
+    }
+    register_font()?;
+    let extension = out
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    match extension.as_deref() {
+        Some("svg") => {
+            let mut svg = String::new();
+            {
+                let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
+                draw_on(&root, series, title)?;
+                root.present().map_err(|e| format!("cannot draw: {e}"))?;
+            }
+            crate::output::write_atomically(out, &[], svg.as_bytes())
+        }
+        Some("png") => {
+            // plotters encodes by the file's extension: a hidden .png beside
+            // the output, renamed over it once complete.
+            crate::output::check(out, &[])?;
+            let name = out
+                .file_name()
+                .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+            let temporary = out.with_file_name(format!(".{name}.{}.tmp.png", std::process::id()));
+            let drawn = (|| {
+                let root = BitMapBackend::new(&temporary, SIZE).into_drawing_area();
+                draw_on(&root, series, title)?;
+                root.present()
+                    .map_err(|e| format!("cannot write {}: {e}", out.display()))
+            })()
+            .and_then(|()| {
+                std::fs::rename(&temporary, out)
+                    .map_err(|e| format!("cannot write {}: {e}", out.display()))
+            });
+            if drawn.is_err() {
+                let _ = std::fs::remove_file(&temporary);
+            }
+            drawn
+        }
+        _ => Err(format!(
+            "{}: the plot's name must end in .png or .svg",
+            out.display()
+        )),
+    }
+}
+
+/// The font the text is drawn in, once.
+fn register_font() -> Result<(), String> {
+    static FONT: &[u8] = include_bytes!("../assets/DejaVuSansMono.ttf");
+    static REGISTERED: std::sync::OnceLock<Result<(), String>> = std::sync::OnceLock::new();
+    REGISTERED
+        .get_or_init(|| {
+            plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
+                .map_err(|_| "the built-in font is unreadable".to_string())
+        })
+        .clone()
+}
+
+/// The panels: roll, pitch, yaw, displacement, direction.
+fn draw_on<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    series: &[Series],
+    title: &str,
+) -> Result<(), String> {
+    let failed = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("cannot draw: {e:?}");
+    root.fill(&WHITE).map_err(failed)?;
+    let root = root.titled(title, ("sans-serif", 22)).map_err(failed)?;
+    let panels = root.split_evenly((5, 1));
+    let (t0, t1) = span(series.iter().flat_map(|s| s.t_s.iter().copied()));
+    let t1 = if t1 > t0 { t1 } else { t0 + 1.0 };
+    let colour = |i: usize| Palette99::pick(i).to_rgba();
+    for (panel, (axis, name)) in panels
+        .iter()
+        .zip(["roll", "pitch", "yaw"].into_iter().enumerate())
+    {
+        let (lo, hi) = padded(span(
+            series
+                .iter()
+                .flat_map(|s| s.angles_deg[axis].iter().copied()),
+        ));
+        let mut chart = ChartBuilder::on(panel)
+            .caption(format!("{name}, °"), ("sans-serif", 18))
+            .margin(10)
+            .x_label_area_size(30)
+            .y_label_area_size(60)
+            .build_cartesian_2d(t0..t1, lo..hi)
+            .map_err(failed)?;
+        chart
+            .configure_mesh()
+            .x_desc("time, s")
+            .y_desc("°")
+            .draw()
+            .map_err(failed)?;
+        for (i, s) in series.iter().enumerate() {
+            let points = s
+                .t_s
+                .iter()
+                .copied()
+                .zip(s.angles_deg[axis].iter().copied());
+            chart
+                .draw_series(LineSeries::new(points, colour(i).stroke_width(2)))
+                .map_err(failed)?
+                .label(s.name.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour(i)));
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(failed)?;
+    }
+    // Displacement: x, y, z of each estimate that has one.
+    let with_displacement: Vec<&Series> = series
+        .iter()
+        .filter(|s| s.displacement_m[0].len() == s.t_s.len() && !s.t_s.is_empty())
+        .collect();
+    let (lo, hi) = padded(span(
+        with_displacement
+            .iter()
+            .flat_map(|s| s.displacement_m.iter().flatten().copied()),
+    ));
+    let mut chart = ChartBuilder::on(&panels[3])
+        .caption("displacement (world axes), m", ("sans-serif", 18))
+        .margin(10)
+        .x_label_area_size(30)
+        .y_label_area_size(60)
+        .build_cartesian_2d(t0..t1, lo..hi)
+        .map_err(failed)?;
+    chart
+        .configure_mesh()
+        .x_desc("time, s")
+        .y_desc("m")
+        .draw()
+        .map_err(failed)?;
+    for (i, s) in with_displacement.iter().enumerate() {
+        for (axis, label) in ["x", "y", "z"].into_iter().enumerate() {
+            let c = colour(3 * i + axis + series.len());
+            let points = s
+                .t_s
+                .iter()
+                .copied()
+                .zip(s.displacement_m[axis].iter().copied());
+            chart
+                .draw_series(LineSeries::new(points, c.stroke_width(2)))
+                .map_err(failed)?
+                .label(format!("{} d{label}", s.name))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c));
+        }
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(failed)?;
+    // Direction: −z … rest … +z as −3 … 3.
+    let mut chart = ChartBuilder::on(&panels[4])
+        .caption("direction of travel", ("sans-serif", 18))
+        .margin(10)
+        .x_label_area_size(30)
+        .y_label_area_size(60)
+        .build_cartesian_2d(t0..t1, -3.5f64..3.5f64)
+        .map_err(failed)?;
+    chart
+        .configure_mesh()
+        .x_desc("time, s")
+        .y_labels(7)
+        .y_label_formatter(&|v| direction_label(*v).to_string())
+        .draw()
+        .map_err(failed)?;
+    for (i, s) in series.iter().enumerate() {
+        if s.direction.len() != s.t_s.len() || s.direction.is_empty() {
+            continue;
+        }
+        let points = s
+            .t_s
+            .iter()
+            .copied()
+            .zip(s.direction.iter().map(|&d| direction_level(d)));
+        chart
+            .draw_series(LineSeries::new(points, colour(i).stroke_width(2)))
+            .map_err(failed)?
+            .label(s.name.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour(i)));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(failed)?;
+    Ok(())
+}
+
+/// The level a direction is drawn at: ±1 x, ±2 y, ±3 z, 0 at rest.
+fn direction_level(direction: Direction) -> f64 {
+    match direction {
+        Direction::Rest => 0.0,
+        Direction::PositiveX => 1.0,
+        Direction::NegativeX => -1.0,
+        Direction::PositiveY => 2.0,
+        Direction::NegativeY => -2.0,
+        Direction::PositiveZ => 3.0,
+        Direction::NegativeZ => -3.0,
+    }
+}
+
+/// The label of a level (see [`direction_level`]).
+fn direction_label(level: f64) -> &'static str {
+    Direction::ALL
+        .into_iter()
+        .find(|&d| (direction_level(d) - level).abs() < 0.25)
+        .map_or("", Direction::label)
+}
+
+/// The smallest and largest finite value (0, 1 for none).
+fn span(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
+    if lo > hi {
+        (0.0, 1.0)
+    } else {
+        (lo, hi)
+    }
+}
+
+/// A span with a margin, never empty.
+fn padded((lo, hi): (f64, f64)) -> (f64, f64) {
+    let margin = ((hi - lo) * 0.05).max(1e-3);
+    (lo - margin, hi + margin)
+}
