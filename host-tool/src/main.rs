@@ -122,6 +122,13 @@ enum Command {
         /// Replace an existing file at --out.
         #[arg(long)]
         force: bool,
+        /// Serve the recording live to the Foxglove app as it is recorded
+        /// (Foxglove WebSocket, same channels and schemas as the file).
+        #[arg(long)]
+        live: bool,
+        /// Port of the live view (0 picks a free one).
+        #[arg(long, default_value_t = 8765)]
+        live_port: u16,
     },
     /// Plot angles, displacement and direction over time: every estimate the
     /// file holds (a replay's output, a recording's fused channels) or the
@@ -323,6 +330,8 @@ fn run(command: Command) -> Result<(), String> {
             duration,
             delay,
             force,
+            live,
+            live_port,
         } => record::record(&RecordOptions {
             port,
             baud,
@@ -331,6 +340,7 @@ fn run(command: Command) -> Result<(), String> {
             duration_s: duration,
             delay_s: delay,
             force,
+            live_port: live.then_some(live_port),
         })
         .and_then(|reason| match reason {
             // The file is finished either way; a failed setup or write is

@@ -1351,3 +1351,116 @@ fn a_recording_exports_to_csv_and_replays_as_its_raw_samples_bit_for_bit() {
     assert!(String::from_utf8_lossy(&refused.stderr).contains("not an MCAP file"));
     assert!(!nowhere.exists());
 }
+
+#[test]
+fn the_live_view_serves_the_recording_channels_to_a_foxglove_client() {
+    use std::io::BufRead as _;
+    use tungstenite::client::IntoClientRequest;
+    let (mut board, port) = simulated_board(14.0);
+    std::thread::sleep(Duration::from_millis(300));
+    let out = scratch("live.mcap");
+    let _ = std::fs::remove_file(&out);
+    let mut recorder = Command::new(env!("CARGO_BIN_EXE_host-tool"))
+        .args([
+            "record",
+            "--port",
+            &port,
+            "--duration",
+            "9",
+            "--live",
+            "--live-port",
+            "0",
+            "--out",
+        ])
+        .arg(&out)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The address it prints, then the rest of its stderr drained meanwhile.
+    let mut stderr = BufReader::new(recorder.stderr.take().unwrap());
+    let mut line = String::new();
+    let url = loop {
+        line.clear();
+        assert!(stderr.read_line(&mut line).unwrap() > 0, "no live address");
+        if let Some(at) = line.find("ws://") {
+            break line[at..].split_whitespace().next().unwrap().to_string();
+        }
+    };
+    let drain = std::thread::spawn(move || std::io::read_to_string(stderr).unwrap());
+    // The Foxglove app's side of the protocol (foxglove.sdk.v1).
+    let mut request = url.as_str().into_client_request().unwrap();
+    request
+        .headers_mut()
+        .insert("Sec-WebSocket-Protocol", "foxglove.sdk.v1".parse().unwrap());
+    let (mut socket, _) = tungstenite::connect(request).unwrap();
+    let mut advertised: BTreeMap<String, (u64, String, String)> = BTreeMap::new();
+    while advertised.len() < 9 {
+        if let tungstenite::Message::Text(text) = socket.read().unwrap() {
+            let value: serde_json::Value = serde_json::from_str(&text).unwrap();
+            if value["op"] == "advertise" {
+                for channel in value["channels"].as_array().unwrap() {
+                    advertised.insert(
+                        channel["topic"].as_str().unwrap().to_string(),
+                        (
+                            channel["id"].as_u64().unwrap(),
+                            channel["schemaName"].as_str().unwrap().to_string(),
+                            channel["schema"].as_str().unwrap().to_string(),
+                        ),
+                    );
+                    assert_eq!(channel["encoding"], "json");
+                    assert_eq!(channel["schemaEncoding"], "jsonschema");
+                }
+            }
+        }
+    }
+    let subscriptions: Vec<serde_json::Value> = ["/imu/raw", "/host/orientation/kalman"]
+        .iter()
+        .enumerate()
+        .map(|(i, topic)| serde_json::json!({"id": i + 1, "channelId": advertised[*topic].0}))
+        .collect();
+    let subscribe = serde_json::json!({"op": "subscribe", "subscriptions": subscriptions});
+    socket
+        .send(tungstenite::Message::Text(subscribe.to_string().into()))
+        .unwrap();
+    let mut received = [0usize; 2];
+    let started = std::time::Instant::now();
+    while received[1] < 20 && started.elapsed() < Duration::from_secs(8) {
+        if let tungstenite::Message::Binary(data) = socket.read().unwrap() {
+            assert_eq!(data[0], 1, "message data");
+            let subscription = u32::from_le_bytes(data[1..5].try_into().unwrap());
+            let message: serde_json::Value = serde_json::from_slice(&data[13..]).unwrap();
+            match subscription {
+                1 => assert!(message["accel_lsb"]["z"].is_i64()),
+                2 => assert_eq!(message["child_frame_id"], "host_kalman"),
+                other => panic!("subscription {other}"),
+            }
+            received[subscription as usize - 1] += 1;
+        }
+    }
+    println!(
+        "live: {} raw samples, {} Kalman transforms",
+        received[0], received[1]
+    );
+    assert!(received[0] > 200, "raw samples arrive live: {received:?}");
+    assert!(
+        received[1] >= 20,
+        "host transforms arrive once calibrated: {received:?}"
+    );
+    drop(socket);
+    let status = recorder.wait().unwrap();
+    let _ = board.kill();
+    let _ = board.wait();
+    let log = drain.join().unwrap();
+    assert!(status.success(), "{log}");
+    // The same channels and schemas as the file.
+    let bytes = std::fs::read(&out).unwrap();
+    let (topics, errors) = read_back(&bytes, enumset::EnumSet::empty());
+    assert_eq!(errors, 0);
+    for (topic, messages) in &topics {
+        let schema = messages[0].channel.schema.as_ref().unwrap();
+        let (_, name, text) = &advertised[topic];
+        assert_eq!(name, &schema.name, "{topic}");
+        assert_eq!(text.as_bytes(), &schema.data[..], "{topic}");
+    }
+}

@@ -4,8 +4,10 @@
 //! stopped.
 //!
 //! The MCAP writing is [`Recorder`] (`recorder.rs`), its JSON schemas are in
-//! `schemas.rs`, and `recover.rs` rewrites what a killed recorder left.
+//! `schemas.rs`, the live view in `live.rs`, and `recover.rs` rewrites what
+//! a killed recorder left.
 
+pub mod live;
 mod recorder;
 pub mod recover;
 pub mod schemas;
@@ -94,6 +96,8 @@ pub struct RecordOptions {
     pub delay_s: f64,
     /// Replace an existing file at `out`.
     pub force: bool,
+    /// Serve the recording live to the Foxglove app on this port.
+    pub live_port: Option<u16>,
 }
 
 /// Why a recording ended.
@@ -157,6 +161,19 @@ pub fn record(options: &RecordOptions) -> Result<StopReason, String> {
             return Err(e.to_string());
         }
     };
+    if let Some(port) = options.live_port {
+        let port = match recorder.serve_live(port) {
+            Ok(port) => port,
+            Err(e) => {
+                drop(recorder);
+                let _ = std::fs::remove_file(&options.out);
+                return Err(e.to_string());
+            }
+        };
+        say(&format!(
+            "host-tool record: live: ws://127.0.0.1:{port} (Foxglove: Open connection, Foxglove WebSocket; layout docs/foxglove-layout.json)"
+        ));
+    }
     let mut session = Session::new(options);
     let reason = session.run(&mut *serial, &mut recorder);
     // Back to text, at the start-up baud, for the next terminal.

@@ -10,6 +10,7 @@
 //! recorder that is killed loses at most that much (`recover.rs` rewrites
 //! the rest into an indexed file).
 
+use super::live::{Declared, Live};
 use super::schemas::{self, flags_object, timestamp, xyz};
 use fusion::{Direction, EstimatorKind, Float, Pipeline, PipelineConfig, Quaternion, Reading};
 use mcap::records::{MessageHeader, Metadata};
@@ -136,6 +137,10 @@ pub struct Recorder<W: Write + Seek> {
     host_pipelines: Vec<Pipeline<Float>>,
     /// Times the host pipelines were started afresh.
     host_generation: u32,
+    /// The channels, as the live view declares them.
+    declared: Vec<Declared>,
+    /// The live view, when served.
+    live: Option<Live>,
     sequence: u32,
     counts: Counts,
     last_flush: Instant,
@@ -173,8 +178,13 @@ impl<W: Write + Seek> Recorder<W> {
             .chunk_size(None)
             .profile("")
             .create(output)?;
-        let mut schema = |name: &str, value: Value| {
-            writer.add_schema(name, "jsonschema", value.to_string().as_bytes())
+        let mut declared: Vec<Declared> = Vec::new();
+        let mut schemas_by_id: BTreeMap<u16, (&'static str, String)> = BTreeMap::new();
+        let mut schema = |name: &'static str, value: Value| {
+            let text = value.to_string();
+            let id = writer.add_schema(name, "jsonschema", text.as_bytes())?;
+            schemas_by_id.insert(id, (name, text));
+            Ok::<u16, mcap::McapError>(id)
         };
         let raw_schema = schema("imu_fusion.RawImu", schemas::raw_imu())?;
         let fused_schema = schema("imu_fusion.Fused", schemas::fused())?;
@@ -182,8 +192,17 @@ impl<W: Write + Seek> Recorder<W> {
         let event_schema = schema("imu_fusion.Event", schemas::event())?;
         let log = schema("foxglove.Log", schemas::log())?;
         let none = BTreeMap::new();
-        let mut channel =
-            |schema_id: u16, topic: &str| writer.add_channel(schema_id, topic, "json", &none);
+        let mut channel = |schema_id: u16, topic: &str| {
+            let id = writer.add_channel(schema_id, topic, "json", &none)?;
+            let (schema_name, schema) = schemas_by_id[&schema_id].clone();
+            declared.push(Declared {
+                id,
+                topic: topic.to_string(),
+                schema_name: schema_name.to_string(),
+                schema,
+            });
+            Ok::<u16, mcap::McapError>(id)
+        };
         let channels = Channels {
             raw: channel(raw_schema, "/imu/raw")?,
             fused: channel(fused_schema, "/device/fused")?,
@@ -208,10 +227,21 @@ impl<W: Write + Seek> Recorder<W> {
             device,
             host_pipelines: Self::host_pipelines(device),
             host_generation: 0,
+            declared,
+            live: None,
             sequence: 0,
             counts: Counts::default(),
             last_flush: Instant::now(),
         })
+    }
+
+    /// Serves the recording live to the Foxglove app on 127.0.0.1:`port`
+    /// (0 picks a free one) from now on; the port it listens on.
+    pub fn serve_live(&mut self, port: u16) -> Result<u16, RecordError> {
+        let live = Live::serve(port, &self.declared).map_err(RecordError)?;
+        let port = live.port();
+        self.live = Some(live);
+        Ok(port)
     }
 
     /// What has been recorded so far.
@@ -232,8 +262,12 @@ impl<W: Write + Seek> Recorder<W> {
             log_time,
             publish_time: log_time,
         };
+        let bytes = message.to_string();
         self.writer
-            .write_to_known_channel(&header, message.to_string().as_bytes())?;
+            .write_to_known_channel(&header, bytes.as_bytes())?;
+        if let Some(live) = &self.live {
+            live.log(channel_id, bytes.as_bytes(), log_time);
+        }
         Ok(())
     }
 
