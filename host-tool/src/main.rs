@@ -169,10 +169,12 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
-    /// Print the thesis's error table (Table 4.1) for a stationary fixture, and
-    /// the inclination RMSE of every mode when it has ground truth.
+    /// Print the thesis's error table (Table 4.1) for a stationary fixture or
+    /// a recording (.mcap): every mode replayed on its samples, the
+    /// estimates the recording holds, and the inclination RMSE of each mode
+    /// where there is ground truth.
     Report {
-        /// Input fixture.
+        /// Input fixture or recording.
         input: PathBuf,
         /// Length of the leading stationary calibration window, s (up to 65).
         #[arg(long, default_value_t = 5.0, value_parser = parse_calibration_s)]
@@ -184,6 +186,15 @@ enum Command {
         /// which also resets the velocity at rest).
         #[arg(long)]
         gate: bool,
+        /// The drift's instants, s after calibration (the thesis's 1 and 61).
+        #[arg(long, value_name = "FROM,TO", value_parser = parse_span, default_value = "1,61")]
+        window: (f64, f64),
+        /// A Markdown table.
+        #[arg(long, conflicts_with = "json")]
+        markdown: bool,
+        /// One JSON document.
+        #[arg(long)]
+        json: bool,
     },
 }
 
@@ -428,16 +439,42 @@ fn run(command: Command) -> Result<(), String> {
             calib,
             level,
             gate,
+            window,
+            markdown,
+            json,
         } => {
             let fixture = read_fixture(&input)?;
             warn_of_clamped_values(&input, &fixture);
-            println!("{}: {} samples", input.display(), fixture.rows.len());
             let options = ReportOptions {
                 calibration_s: calib,
                 assume_level: level,
                 noise_gate: gate,
+                window_s: window,
             };
-            print!("{}", report::table(&fixture, &options));
+            let format = match (markdown, json) {
+                (true, _) => report::Format::Markdown,
+                (_, true) => report::Format::Json,
+                _ => report::Format::Text,
+            };
+            let mut rows = Vec::new();
+            if input.extension().is_some_and(|e| e == "mcap") {
+                let bytes = std::fs::read(&input)
+                    .map_err(|e| format!("cannot read {}: {e}", input.display()))?;
+                let recording =
+                    recording::read(&bytes).map_err(|e| format!("{}: {e}", input.display()))?;
+                rows.extend(report::series_rows(
+                    &plot::from_recording(&recording),
+                    window,
+                ));
+            }
+            rows.extend(report::mode_rows(&fixture, &options));
+            if format == report::Format::Text {
+                println!("{}: {} samples", input.display(), fixture.rows.len());
+            }
+            print!(
+                "{}",
+                report::render(&rows, format, window, &report::note(&options))
+            );
             Ok(())
         }
     }

@@ -40,8 +40,19 @@ pub fn stationary_drift(
     outputs: &[PipelineOutput],
     start_s: f64,
 ) -> Option<StationaryDrift> {
-    let first = outputs.get(index_at(fixture, start_s + 1.0)?)?;
-    let last = outputs.get(index_at(fixture, start_s + 61.0)?)?;
+    drift_between(fixture, outputs, start_s + 1.0, start_s + 61.0)
+}
+
+/// |value(to_s) − value(from_s)| per axis, at the first rows at or after
+/// those times; `None` if the fixture is shorter.
+pub fn drift_between(
+    fixture: &Fixture,
+    outputs: &[PipelineOutput],
+    from_s: f64,
+    to_s: f64,
+) -> Option<StationaryDrift> {
+    let first = outputs.get(index_at(fixture, from_s)?)?;
+    let last = outputs.get(index_at(fixture, to_s)?)?;
     let (a, b) = (first.euler(), last.euler());
     let angle = |x: f32, y: f32| wrap_degrees(y - x).abs() as f64;
     Some(StationaryDrift {

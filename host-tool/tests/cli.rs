@@ -308,3 +308,63 @@ fn plots_are_drawn_with_every_panel_and_estimate_in_png_and_svg() {
     assert!(!output.status.success());
     assert!(!dir.join("junk.png").exists());
 }
+
+#[test]
+fn the_report_is_the_drift_a_replay_shows_in_text_markdown_and_json() {
+    let dir = scratch("report");
+    let fixture = common::fixtures_dir().join("stationary.csv");
+    let json: serde_json::Value = serde_json::from_str(&run_ok(
+        host_tool().arg("report").arg(&fixture).arg("--json"),
+    ))
+    .unwrap();
+    assert_eq!(json["window_s"], serde_json::json!([1.0, 61.0]));
+    let kalman = json["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["name"] == "kalman")
+        .unwrap()
+        .clone();
+    // Independently: the replay's angles 1 s and 61 s after the 5 s
+    // calibration.
+    let replayed = dir.join("kalman.csv");
+    run_ok(
+        host_tool()
+            .arg("replay")
+            .arg(&fixture)
+            .args(["--mode", "kalman", "--out"])
+            .arg(&replayed),
+    );
+    let rows: Vec<Vec<f64>> = std::fs::read_to_string(&replayed)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').take(14).map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let at = |t: f64| rows.iter().find(|r| r[0] >= t - 1e-9).unwrap();
+    let (a, b) = (at(6.0), at(66.0));
+    for (key, column) in [("roll_deg", 1), ("pitch_deg", 2), ("yaw_deg", 3)] {
+        let expected = (b[column] - a[column]).abs();
+        let reported = kalman[key].as_f64().unwrap();
+        assert!(
+            (reported - expected).abs() < 0.01,
+            "{key}: {reported} vs {expected}"
+        );
+    }
+    let displacement = (11..14).map(|c| (b[c] - a[c]).powi(2)).sum::<f64>().sqrt();
+    assert!((kalman["displacement_m"].as_f64().unwrap() - displacement).abs() < 1e-3);
+    // The same numbers as a terminal table and in Markdown.
+    let text = run_ok(host_tool().arg("report").arg(&fixture));
+    let markdown = run_ok(host_tool().arg("report").arg(&fixture).arg("--markdown"));
+    let yaw = format!("{:.3}", kalman["yaw_deg"].as_f64().unwrap());
+    assert!(
+        text.lines()
+            .any(|l| l.starts_with("kalman") && l.contains(&yaw)),
+        "{text}"
+    );
+    assert!(
+        markdown.contains("| kalman | ") && markdown.contains(&yaw),
+        "{markdown}"
+    );
+    assert!(markdown.lines().nth(1).unwrap().starts_with("|---|"));
+}

@@ -1324,6 +1324,44 @@ fn a_recording_exports_to_csv_and_replays_as_its_raw_samples_bit_for_bit() {
         replayed(&folder.join("fixture.csv"), "from-export.csv")
     );
     assert_eq!(from_recording.lines().count(), raw.len() + 1);
+    // The report of the recording: its host estimate's drift, as its
+    // messages show it, and the modes' rows as the export's report gives.
+    let report = |input: &Path| -> serde_json::Value {
+        let run = host_tool()
+            .arg("report")
+            .arg(input)
+            .args(["--json", "--window", "0.2,0.8"])
+            .output()
+            .unwrap();
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        serde_json::from_slice(&run.stdout).unwrap()
+    };
+    let of_recording = report(&recorded);
+    let rows = of_recording["rows"].as_array().unwrap();
+    let host = rows.iter().find(|r| r["name"] == "host kalman").unwrap();
+    let fused = &topics["/host/fused"];
+    let start = fused[0].log_time;
+    let at = |t: f64| {
+        let message = fused
+            .iter()
+            .find(|m| (m.log_time - start) as f64 / 1e9 >= t - 1e-9)
+            .unwrap();
+        json(message)
+    };
+    let (a, b) = (at(0.2), at(0.8));
+    for key in ["roll_deg", "pitch_deg", "yaw_deg"] {
+        let expected = (b[key].as_f64().unwrap() - a[key].as_f64().unwrap()).abs();
+        assert!(
+            (host[key].as_f64().unwrap() - expected).abs() < 1e-4,
+            "{key}"
+        );
+    }
+    let of_export = report(&folder.join("fixture.csv"));
+    assert_eq!(&rows[1..], of_export["rows"].as_array().unwrap().as_slice());
 
     // A second export into the same folder is refused, and garbage leaves
     // no folder behind.
