@@ -10,6 +10,7 @@ pub mod interrupt;
 pub mod metrics;
 pub mod output;
 pub mod plot;
+pub mod progress;
 pub mod record;
 pub mod recording;
 pub mod replay;

@@ -6,6 +6,7 @@
 //! library's modules.
 
 use clap::{Parser, Subcommand};
+use host_tool::progress::Progress;
 use host_tool::record::{self, RecordOptions, StopReason};
 use host_tool::replay::{self, Mode, Numeric, ReplayOptions};
 use host_tool::report::{self, ReportOptions};
@@ -234,7 +235,9 @@ fn run(command: Command) -> Result<(), String> {
             };
             output::check(&out, &[&input])?;
             warn_of_clamped_values(&input, &fixture);
-            let outputs = replay::run(&fixture, &options);
+            let progress = Progress::new("replay", fixture.rows.len() as u64);
+            let outputs = replay::run_showing(&fixture, &options, &progress);
+            drop(progress);
             output::write_atomically(
                 &out,
                 &[&input],

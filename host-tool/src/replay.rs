@@ -2,6 +2,7 @@
 //! per input row.
 
 use crate::fixture::Fixture;
+use crate::progress::Progress;
 use fusion::pipeline::Fusion;
 use fusion::{EstimatorKind, Fixed, Float, Pipeline, PipelineConfig, PipelineOutput};
 use std::fmt::Write as _;
@@ -164,7 +165,20 @@ impl ReplayOptions {
 /// Runs the pipeline over every row; one output per row, in `f32` whatever
 /// the arithmetic.
 pub fn run(fixture: &Fixture, options: &ReplayOptions) -> Vec<PipelineOutput> {
-    run_with_config(fixture, options.config(fixture), options.numeric)
+    run_showing(fixture, options, &Progress::none())
+}
+
+/// [`run`], advancing `progress` a step a row.
+pub fn run_showing(
+    fixture: &Fixture,
+    options: &ReplayOptions,
+    progress: &Progress,
+) -> Vec<PipelineOutput> {
+    let config = options.config(fixture);
+    match options.numeric {
+        Numeric::Fixed => run_in_showing::<Fixed>(fixture, config, progress),
+        Numeric::F32 => run_in_showing::<Float>(fixture, config, progress),
+    }
 }
 
 /// Runs the pipeline with an explicit configuration.
@@ -182,12 +196,22 @@ pub fn run_with_config(
 /// Runs the pipeline in the arithmetic `N`: each row read as the sensor
 /// would at the configuration's scale.
 pub fn run_in<N: Fusion>(fixture: &Fixture, config: PipelineConfig) -> Vec<PipelineOutput> {
+    run_in_showing::<N>(fixture, config, &Progress::none())
+}
+
+/// [`run_in`], advancing `progress` a step a row.
+fn run_in_showing<N: Fusion>(
+    fixture: &Fixture,
+    config: PipelineConfig,
+    progress: &Progress,
+) -> Vec<PipelineOutput> {
     let mut pipeline: Pipeline<N> = Pipeline::new(config);
     fixture
         .rows
         .iter()
         .map(|row| {
             pipeline.update(row.to_raw(config.scale).reading(row.t_us()));
+            progress.advance(1);
             pipeline.output()
         })
         .collect()

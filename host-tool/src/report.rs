@@ -8,6 +8,7 @@
 use crate::fixture::Fixture;
 use crate::metrics;
 use crate::plot::Series;
+use crate::progress::Progress;
 use crate::replay::{self, Mode, ReplayOptions};
 use fusion::wrap_degrees;
 use serde_json::json;
@@ -54,6 +55,10 @@ pub struct Row {
 
 /// A row per mode, replayed over `fixture`.
 pub fn mode_rows(fixture: &Fixture, options: &ReportOptions) -> Vec<Row> {
+    let progress = Progress::new(
+        "report: replaying every mode",
+        (fixture.rows.len() * Mode::ALL.len()) as u64,
+    );
     Mode::ALL
         .into_iter()
         .map(|mode| {
@@ -63,7 +68,7 @@ pub fn mode_rows(fixture: &Fixture, options: &ReportOptions) -> Vec<Row> {
                 gate: options.noise_gate,
                 ..ReplayOptions::new(mode)
             };
-            let outputs = replay::run(fixture, &replay_options);
+            let outputs = replay::run_showing(fixture, &replay_options, &progress);
             let (from, to) = options.window_s;
             let drift = metrics::drift_between(
                 fixture,

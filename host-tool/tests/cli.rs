@@ -368,3 +368,50 @@ fn the_report_is_the_drift_a_replay_shows_in_text_markdown_and_json() {
     );
     assert!(markdown.lines().nth(1).unwrap().starts_with("|---|"));
 }
+
+#[test]
+fn long_work_shows_a_progress_bar_on_a_terminal_and_nothing_when_piped() {
+    use serialport::SerialPort;
+    use std::io::Read;
+    let dir = scratch("progress");
+    let input = common::fixtures_dir().join("stationary.csv"); // 36,001 rows
+    let (mut master, slave) = serialport::TTYPort::pair().unwrap();
+    let terminal = std::fs::OpenOptions::new()
+        .write(true)
+        .open(slave.name().unwrap())
+        .unwrap();
+    let status = host_tool()
+        .arg("replay")
+        .arg(&input)
+        .arg("--out")
+        .arg(dir.join("on-terminal.csv"))
+        .stderr(terminal)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    master
+        .set_timeout(std::time::Duration::from_millis(200))
+        .unwrap();
+    let mut shown = Vec::new();
+    let mut buffer = [0u8; 4096];
+    while let Ok(n) = master.read(&mut buffer) {
+        if n == 0 {
+            break;
+        }
+        shown.extend_from_slice(&buffer[..n]);
+    }
+    let shown = String::from_utf8_lossy(&shown);
+    assert!(
+        shown.contains("replay [") && shown.contains('%'),
+        "{shown:?}"
+    );
+    drop(slave);
+    // Piped: only what a log wants.
+    let piped = replay(&input, &dir.join("piped.csv"));
+    assert!(piped.status.success());
+    assert!(
+        piped.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&piped.stderr)
+    );
+}
