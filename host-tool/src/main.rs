@@ -223,7 +223,13 @@ fn run(command: Command) -> Result<(), String> {
             numeric,
             out,
         } => {
-            let fixture = read_fixture(&input)?;
+            let recording = read_recording(&input)?;
+            let fixture = match &recording {
+                Some(recording) => recording
+                    .raw_fixture(&input.display().to_string())
+                    .map_err(|e| format!("{}: {e}", input.display()))?,
+                None => read_fixture(&input)?,
+            };
             let options = ReplayOptions {
                 mode,
                 median,
@@ -238,11 +244,46 @@ fn run(command: Command) -> Result<(), String> {
             let progress = Progress::new("replay", fixture.rows.len() as u64);
             let outputs = replay::run_showing(&fixture, &options, &progress);
             drop(progress);
-            output::write_atomically(
-                &out,
-                &[&input],
-                replay::to_csv(&fixture, &outputs).as_bytes(),
-            )?;
+            match &recording {
+                Some(recording) if out.extension().is_some_and(|e| e == "mcap") => {
+                    output::write_whole(&out, &[&input], true, |file| {
+                        recording.write_replay(
+                            mode.estimator().name(),
+                            &outputs,
+                            std::io::BufWriter::new(file),
+                        )
+                    })?
+                }
+                None if out.extension().is_some_and(|e| e == "mcap") => {
+                    return Err(format!(
+                        "{}: an MCAP replay is of a recording (.mcap); write a fixture's as CSV",
+                        out.display()
+                    ))
+                }
+                _ => output::write_atomically(
+                    &out,
+                    &[&input],
+                    replay::to_csv(&fixture, &outputs).as_bytes(),
+                )?,
+            }
+            if let Some(recording) = &recording {
+                match recording.compare_with_device(&outputs) {
+                    None => println!(
+                        "{}: the recording holds no fused frames from the device to compare with",
+                        input.display()
+                    ),
+                    Some(c) => println!(
+                        "{}: against the device's {} fused frames ({}): largest difference roll \
+                         {:.3}°, pitch {:.3}°, yaw {:.3}°",
+                        input.display(),
+                        c.frames,
+                        c.device_estimators.join(", "),
+                        c.largest_mdeg[0] as f64 / 1000.0,
+                        c.largest_mdeg[1] as f64 / 1000.0,
+                        c.largest_mdeg[2] as f64 / 1000.0,
+                    ),
+                }
+            }
             let last = outputs.last().expect("a parsed fixture has rows");
             let e = last.euler();
             let d = last.displacement_m;
@@ -575,19 +616,28 @@ fn plot_series(input: &Path, modes: &[Mode]) -> Result<Vec<plot::Series>, String
     Ok(plot::from_fixture(&fixture, modes))
 }
 
+/// The recording at `path` if it is one (`.mcap`), with a warning when it
+/// ends early.
+fn read_recording(path: &Path) -> Result<Option<recording::Recording>, String> {
+    if path.extension().is_none_or(|e| e != "mcap") {
+        return Ok(None);
+    }
+    let shown = path.display();
+    let bytes = std::fs::read(path).map_err(|e| format!("cannot read {shown}: {e}"))?;
+    let recording = recording::read(&bytes).map_err(|e| format!("{shown}: {e}"))?;
+    if let Some(damage) = &recording.damage {
+        let _ = writeln!(
+            std::io::stderr(),
+            "host-tool: warning: {shown} ends early ({damage}); its complete chunks are used"
+        );
+    }
+    Ok(Some(recording))
+}
+
 /// A fixture, or the raw samples of a recording (`.mcap`) as one.
 fn read_fixture(path: &Path) -> Result<fixture::Fixture, String> {
-    if path.extension().is_some_and(|e| e == "mcap") {
-        let bytes =
-            std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    if let Some(recording) = read_recording(path)? {
         let shown = path.display().to_string();
-        let recording = recording::read(&bytes).map_err(|e| format!("{shown}: {e}"))?;
-        if let Some(damage) = &recording.damage {
-            let _ = writeln!(
-                std::io::stderr(),
-                "host-tool: warning: {shown} ends early ({damage}); its complete chunks are used"
-            );
-        }
         return recording
             .raw_fixture(&shown)
             .map_err(|e| format!("{shown}: {e}"));

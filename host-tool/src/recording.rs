@@ -4,6 +4,7 @@
 //! as CSV (`host-tool export`).
 
 use crate::fixture::{Fixture, FixtureRow};
+use fusion::PipelineOutput;
 use mcap::read::{ChunkFlattener, Options};
 use mcap::records::Record;
 use mpu6050::{AccelRange, GyroRange};
@@ -223,6 +224,161 @@ impl Recording {
             out.push('\n');
         }
         out
+    }
+}
+
+/// How a replay agrees with the device's own fused frames of the same
+/// samples (matched by device time).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Comparison {
+    /// Fused frames matched.
+    pub frames: usize,
+    /// The largest difference of roll, pitch and yaw, millidegrees (the
+    /// frames' unit): zero for the fixed point on the same configuration.
+    pub largest_mdeg: [i64; 3],
+    /// The estimators the device ran.
+    pub device_estimators: Vec<String>,
+}
+
+/// Degrees to the frames' whole millidegrees.
+fn millidegrees(degrees: f64) -> i64 {
+    (degrees * 1000.0).round() as i64
+}
+
+impl Recording {
+    /// `outputs` (one per raw sample, as a replay of [`raw_fixture`]
+    /// gives) against the device's fused frames; `None` when it sent none.
+    ///
+    /// [`raw_fixture`]: Self::raw_fixture
+    pub fn compare_with_device(&self, outputs: &[PipelineOutput]) -> Option<Comparison> {
+        let fused = self
+            .topics
+            .get(DEVICE_FUSED_TOPIC)
+            .filter(|m| !m.is_empty())?;
+        let mut device: BTreeMap<u32, [i64; 3]> = BTreeMap::new();
+        let mut comparison = Comparison::default();
+        for message in fused {
+            let v = &message.value;
+            let angles = ["roll_deg", "pitch_deg", "yaw_deg"].map(|k| v[k].as_f64());
+            if let (Some(t_us), [Some(r), Some(p), Some(y)]) = (integer::<u32>(v, "t_us"), angles) {
+                device.insert(t_us, [r, p, y].map(millidegrees));
+            }
+            if let Some(name) = v["estimator"].as_str() {
+                if !comparison.device_estimators.iter().any(|e| e == name) {
+                    comparison.device_estimators.push(name.to_string());
+                }
+            }
+        }
+        let raw = self.topics.get(RAW_TOPIC).map_or(&[][..], Vec::as_slice);
+        for (message, out) in raw.iter().zip(outputs) {
+            let Some(theirs) = integer::<u32>(&message.value, "t_us").and_then(|t| device.get(&t))
+            else {
+                continue;
+            };
+            let e = out.euler();
+            let ours = [e.roll, e.pitch, e.yaw].map(|a| millidegrees(f64::from(a)));
+            comparison.frames += 1;
+            for axis in 0..3 {
+                let difference = (ours[axis] - theirs[axis]).abs();
+                // Across ±180° the same angle shows as 360° apart.
+                let difference = difference.min((360_000 - difference).abs());
+                comparison.largest_mdeg[axis] = comparison.largest_mdeg[axis].max(difference);
+            }
+        }
+        Some(comparison)
+    }
+
+    /// The replay `outputs` of `estimator` as an MCAP file on `out`, at the
+    /// raw samples' log times: `/replay/fused` and `/replay/orientation`
+    /// (frame `replay_<estimator>`), beside the device's own fused frames
+    /// and orientation copied from the recording.
+    pub fn write_replay<W: std::io::Write + std::io::Seek>(
+        &self,
+        estimator: &str,
+        outputs: &[PipelineOutput],
+        out: W,
+    ) -> Result<(), String> {
+        use crate::record::schemas;
+        let failed = |e: mcap::McapError| format!("cannot write the replay: {e}");
+        let mut writer = mcap::WriteOptions::new()
+            .compression(Some(mcap::Compression::Zstd))
+            .profile("")
+            .create(out)
+            .map_err(failed)?;
+        let none = BTreeMap::new();
+        let fused_schema = writer
+            .add_schema(
+                "imu_fusion.Fused",
+                "jsonschema",
+                schemas::fused().to_string().as_bytes(),
+            )
+            .map_err(failed)?;
+        let transform_schema = writer
+            .add_schema(
+                "foxglove.FrameTransform",
+                "jsonschema",
+                schemas::frame_transform().to_string().as_bytes(),
+            )
+            .map_err(failed)?;
+        let mut channel =
+            |schema: u16, topic: &str| writer.add_channel(schema, topic, "json", &none);
+        let replay_fused = channel(fused_schema, "/replay/fused").map_err(failed)?;
+        let replay_orientation =
+            channel(transform_schema, "/replay/orientation").map_err(failed)?;
+        let device_fused = channel(fused_schema, DEVICE_FUSED_TOPIC).map_err(failed)?;
+        let device_orientation =
+            channel(transform_schema, "/device/orientation").map_err(failed)?;
+        let kind = fusion::EstimatorKind::from_name(estimator)
+            .unwrap_or(fusion::EstimatorKind::GyroIntegration);
+        let frame = format!("replay_{estimator}");
+        let raw = self.topics.get(RAW_TOPIC).map_or(&[][..], Vec::as_slice);
+        let mut sequence = 0u32;
+        let mut write =
+            |writer: &mut mcap::Writer<W>, channel_id: u16, log_time: u64, value: &Value| {
+                sequence = sequence.wrapping_add(1);
+                let header = mcap::records::MessageHeader {
+                    channel_id,
+                    sequence,
+                    log_time,
+                    publish_time: log_time,
+                };
+                writer
+                    .write_to_known_channel(&header, value.to_string().as_bytes())
+                    .map_err(failed)
+            };
+        for (message, out) in raw.iter().zip(outputs) {
+            let log_time = message.log_time_ns;
+            let e = out.euler();
+            let displacement_m = out.displacement_m.to_array().map(f64::from);
+            let fused = schemas::Fused {
+                t_us: integer(&message.value, "t_us").unwrap_or(0),
+                estimator: kind,
+                euler_deg: [e.roll, e.pitch, e.yaw].map(f64::from),
+                velocity_mps: out.velocity_mps.to_array().map(f64::from),
+                displacement_m,
+                direction: out.direction,
+                flags: 0,
+            };
+            write(
+                &mut writer,
+                replay_fused,
+                log_time,
+                &schemas::fused_message(log_time, &fused),
+            )?;
+            let transform =
+                schemas::transform_message(log_time, &frame, out.orientation, displacement_m);
+            write(&mut writer, replay_orientation, log_time, &transform)?;
+        }
+        for (topic, channel_id) in [
+            (DEVICE_FUSED_TOPIC, device_fused),
+            ("/device/orientation", device_orientation),
+        ] {
+            for message in self.topics.get(topic).map_or(&[][..], Vec::as_slice) {
+                write(&mut writer, channel_id, message.log_time_ns, &message.value)?;
+            }
+        }
+        writer.finish().map_err(failed)?;
+        Ok(())
     }
 }
 

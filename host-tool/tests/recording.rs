@@ -1502,3 +1502,129 @@ fn the_live_view_serves_the_recording_channels_to_a_foxglove_client() {
         assert_eq!(text.as_bytes(), &schema.data[..], "{topic}");
     }
 }
+
+#[test]
+fn a_replayed_recording_is_compared_with_the_devices_fused_frames_and_written_beside_them() {
+    use host_tool::replay::{Mode, ReplayOptions};
+    // The raw samples of the simulated board, recorded in-process.
+    let mut stream = binary_stream(7.0);
+    stream.push(0);
+    let raw_only = scratch("raw-only.mcap");
+    let mut recorder = Recorder::new(std::io::BufWriter::new(
+        std::fs::File::create(&raw_only).unwrap(),
+    ))
+    .unwrap();
+    let mut frames = Vec::new();
+    Decoder::new().feed(&stream, |frame| {
+        if let Ok(frame) = frame {
+            recorder.record(&frame).unwrap();
+            frames.push(frame.message);
+        }
+    });
+    recorder.finish().unwrap();
+    // What a fusing board would send: the host's own fixed-point Kalman of
+    // those samples, one frame of them 2.5° off in yaw.
+    let recording = host_tool::recording::read(&std::fs::read(&raw_only).unwrap()).unwrap();
+    let fixture = recording.raw_fixture("raw-only").unwrap();
+    let outputs = host_tool::replay::run(&fixture, &ReplayOptions::new(Mode::Kalman));
+    let raw_t_us: Vec<u32> = frames
+        .iter()
+        .filter_map(|m| match m {
+            Message::Raw(raw) => Some(raw.t_us),
+            _ => None,
+        })
+        .collect();
+    let mut wire = Vec::new();
+    let mut sequence = 0u16;
+    let mut encode = |message: &Message, wire: &mut Vec<u8>| {
+        let mut frame = [0u8; protocol::MAX_FRAME];
+        let len = message.encode(sequence, &mut frame);
+        sequence = sequence.wrapping_add(1);
+        wire.extend_from_slice(&frame[..len]);
+    };
+    let mut fused_frames = 0;
+    let mut raw_index = 0;
+    for message in &frames {
+        encode(message, &mut wire);
+        let Message::Raw(raw) = message else { continue };
+        assert_eq!(raw.t_us, raw_t_us[raw_index]);
+        let out = &outputs[raw_index];
+        raw_index += 1;
+        if out.calibrating {
+            continue;
+        }
+        let e = out.euler();
+        let mut euler_mdeg =
+            [e.roll, e.pitch, e.yaw].map(|a| (f64::from(a) * 1000.0).round() as i32);
+        if fused_frames == 100 {
+            euler_mdeg[2] += 2_500;
+        }
+        let q = out.orientation;
+        let q30 = |c: f32| (f64::from(c) * f64::from(1u32 << 30)) as i32;
+        encode(
+            &Message::Fused(protocol::FusedFrame {
+                t_us: raw.t_us,
+                estimator: EstimatorKind::Kalman,
+                flags: protocol::flags::SUBTRACT_AVERAGE,
+                quaternion_q30: [q30(q.w), q30(q.x), q30(q.y), q30(q.z)],
+                euler_mdeg,
+                velocity_um_s: [0; 3],
+                displacement_um: [0; 3],
+                direction: 0,
+            }),
+            &mut wire,
+        );
+        fused_frames += 1;
+    }
+    assert!(fused_frames > 300);
+    let with_device = scratch("with-device.mcap");
+    let mut recorder = Recorder::new(std::io::BufWriter::new(
+        std::fs::File::create(&with_device).unwrap(),
+    ))
+    .unwrap();
+    Decoder::new().feed(&wire, |frame| recorder.record(&frame.unwrap()).unwrap());
+    recorder.finish().unwrap();
+
+    let replayed = scratch("replayed.mcap");
+    let run = Command::new(env!("CARGO_BIN_EXE_host-tool"))
+        .arg("replay")
+        .arg(&with_device)
+        .args(["--mode", "kalman", "--out"])
+        .arg(&replayed)
+        .output()
+        .unwrap();
+    let said = String::from_utf8_lossy(&run.stdout);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    assert!(
+        said.contains(&format!(
+            "against the device's {fused_frames} fused frames (kalman): largest difference roll 0.000°, pitch 0.000°, yaw 2.500°"
+        )),
+        "{said}"
+    );
+    let (topics, errors) = read_back(
+        &std::fs::read(&replayed).unwrap(),
+        enumset::EnumSet::empty(),
+    );
+    assert_eq!(errors, 0);
+    assert_eq!(topics["/replay/fused"].len(), raw_t_us.len());
+    assert_eq!(topics["/replay/orientation"].len(), raw_t_us.len());
+    assert_eq!(topics["/device/fused"].len(), fused_frames);
+    assert_eq!(
+        json(&topics["/replay/orientation"][0])["child_frame_id"],
+        "replay_kalman"
+    );
+    assert_foxglove_readable(&topics);
+    // A recording without fused frames says so.
+    let run = Command::new(env!("CARGO_BIN_EXE_host-tool"))
+        .arg("replay")
+        .arg(&raw_only)
+        .arg("--out")
+        .arg(scratch("raw-only-replay.csv"))
+        .output()
+        .unwrap();
+    assert!(String::from_utf8_lossy(&run.stdout).contains("no fused frames from the device"));
+}

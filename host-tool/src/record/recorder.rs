@@ -11,7 +11,7 @@
 //! the rest into an indexed file).
 
 use super::live::{Declared, Live};
-use super::schemas::{self, flags_object, timestamp, xyz};
+use super::schemas::{self, timestamp, xyz, Fused};
 use fusion::{Direction, EstimatorKind, Float, Pipeline, PipelineConfig, Quaternion, Reading};
 use mcap::records::{MessageHeader, Metadata};
 use mpu6050::range::temperature_c;
@@ -42,9 +42,6 @@ pub fn host_pipeline_config(estimator: EstimatorKind, config: PipelineConfig) ->
         ..config
     }
 }
-
-/// The frame the transforms hang from (East-North-Up).
-const WORLD_FRAME: &str = "world";
 
 /// The 3D frame of the device's estimate by `estimator`, e.g. `device_kalman`.
 pub fn device_frame(estimator: EstimatorKind) -> String {
@@ -279,50 +276,6 @@ impl<W: Write + Seek> Recorder<W> {
             .collect()
     }
 
-    /// A transform from `world` to `child_frame` (each estimator has its own
-    /// child frame: Foxglove keeps one transform per frame pair), with the
-    /// displacement as its translation.
-    fn transform(
-        log_time: u64,
-        child_frame: &str,
-        q: Quaternion,
-        displacement_m: [f64; 3],
-    ) -> Value {
-        json!({
-            "timestamp": timestamp(log_time),
-            "parent_frame_id": WORLD_FRAME,
-            "child_frame_id": child_frame,
-            "translation": xyz(displacement_m),
-            "rotation": {"x": q.x, "y": q.y, "z": q.z, "w": q.w},
-        })
-    }
-
-    /// An `imu_fusion.Fused` message.
-    #[allow(clippy::too_many_arguments)]
-    fn fused_message(
-        log_time: u64,
-        t_us: u32,
-        estimator: EstimatorKind,
-        euler_deg: [f64; 3],
-        velocity_mps: [f64; 3],
-        displacement_m: [f64; 3],
-        direction: Direction,
-        flags: u8,
-    ) -> Value {
-        json!({
-            "timestamp": timestamp(log_time),
-            "t_us": t_us,
-            "estimator": estimator.name(),
-            "roll_deg": euler_deg[0],
-            "pitch_deg": euler_deg[1],
-            "yaw_deg": euler_deg[2],
-            "velocity_mps": xyz(velocity_mps),
-            "displacement_m": xyz(displacement_m),
-            "direction": direction.label(),
-            "flags": flags_object(flags),
-        })
-    }
-
     /// Records one decoded frame.
     pub fn record(&mut self, frame: &Decoded) -> Result<(), RecordError> {
         let host_now = now_ns();
@@ -339,22 +292,24 @@ impl<W: Write + Seek> Recorder<W> {
                 let orientation = Quaternion::new(q[0], q[1], q[2], q[3]);
                 let micro = |v: [i32; 3]| v.map(|c| f64::from(c) / 1e6);
                 let displacement_m = micro(fused.displacement_um);
-                let message = Self::fused_message(
+                let message = schemas::fused_message(
                     log_time,
-                    fused.t_us,
-                    fused.estimator,
-                    fused.euler_mdeg.map(|c| f64::from(c) / 1000.0),
-                    micro(fused.velocity_um_s),
-                    displacement_m,
-                    Direction::from_code(fused.direction).unwrap_or_default(),
-                    fused.flags,
+                    &Fused {
+                        t_us: fused.t_us,
+                        estimator: fused.estimator,
+                        euler_deg: fused.euler_mdeg.map(|c| f64::from(c) / 1000.0),
+                        velocity_mps: micro(fused.velocity_um_s),
+                        displacement_m,
+                        direction: Direction::from_code(fused.direction).unwrap_or_default(),
+                        flags: fused.flags,
+                    },
                 );
                 self.write(self.channels.fused, log_time, &message)?;
                 let frame = device_frame(fused.estimator);
                 self.write(
                     self.channels.device_orientation,
                     log_time,
-                    &Self::transform(log_time, &frame, orientation, displacement_m),
+                    &schemas::transform_message(log_time, &frame, orientation, displacement_m),
                 )?;
                 self.counts.fused += 1;
             }
@@ -419,7 +374,7 @@ impl<W: Write + Seek> Recorder<W> {
             self.write(
                 channel,
                 log_time,
-                &Self::transform(
+                &schemas::transform_message(
                     log_time,
                     &host_frame(estimator),
                     out.orientation,
@@ -428,15 +383,17 @@ impl<W: Write + Seek> Recorder<W> {
             )?;
             if index == 0 {
                 let e = out.euler();
-                let message = Self::fused_message(
+                let message = schemas::fused_message(
                     log_time,
-                    raw.t_us,
-                    estimator,
-                    [e.roll, e.pitch, e.yaw].map(f64::from),
-                    out.velocity_mps.to_array().map(f64::from),
-                    displacement_m,
-                    out.direction,
-                    protocol::flags::SUBTRACT_AVERAGE | protocol::flags::NOISE_GATE,
+                    &Fused {
+                        t_us: raw.t_us,
+                        estimator,
+                        euler_deg: [e.roll, e.pitch, e.yaw].map(f64::from),
+                        velocity_mps: out.velocity_mps.to_array().map(f64::from),
+                        displacement_m,
+                        direction: out.direction,
+                        flags: protocol::flags::SUBTRACT_AVERAGE | protocol::flags::NOISE_GATE,
+                    },
                 );
                 self.write(self.channels.host_fused, log_time, &message)?;
             }

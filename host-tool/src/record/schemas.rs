@@ -220,3 +220,59 @@ pub fn log() -> Value {
         }),
     )
 }
+
+/// The frame the transforms hang from (East-North-Up).
+pub const WORLD_FRAME: &str = "world";
+
+/// What an `imu_fusion.Fused` message says.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fused {
+    /// Device clock, µs.
+    pub t_us: u32,
+    /// The estimator that made it.
+    pub estimator: EstimatorKind,
+    /// Roll, pitch, yaw, degrees.
+    pub euler_deg: [f64; 3],
+    /// Velocity, m/s (world axes).
+    pub velocity_mps: [f64; 3],
+    /// Displacement, m (world axes).
+    pub displacement_m: [f64; 3],
+    /// Direction of travel.
+    pub direction: Direction,
+    /// The protocol's flags.
+    pub flags: u8,
+}
+
+/// An `imu_fusion.Fused` message logged at `log_time` (ns).
+pub fn fused_message(log_time: u64, fused: &Fused) -> Value {
+    json!({
+        "timestamp": timestamp(log_time),
+        "t_us": fused.t_us,
+        "estimator": fused.estimator.name(),
+        "roll_deg": fused.euler_deg[0],
+        "pitch_deg": fused.euler_deg[1],
+        "yaw_deg": fused.euler_deg[2],
+        "velocity_mps": xyz(fused.velocity_mps),
+        "displacement_m": xyz(fused.displacement_m),
+        "direction": fused.direction.label(),
+        "flags": flags_object(fused.flags),
+    })
+}
+
+/// A `foxglove.FrameTransform` from `world` to `child_frame` (each estimate
+/// has its own child frame: Foxglove keeps one transform per frame pair),
+/// the displacement as its translation.
+pub fn transform_message(
+    log_time: u64,
+    child_frame: &str,
+    q: fusion::Quaternion,
+    displacement_m: [f64; 3],
+) -> Value {
+    json!({
+        "timestamp": timestamp(log_time),
+        "parent_frame_id": WORLD_FRAME,
+        "child_frame_id": child_frame,
+        "translation": xyz(displacement_m),
+        "rotation": {"x": q.x, "y": q.y, "z": q.z, "w": q.w},
+    })
+}
