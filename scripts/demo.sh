@@ -42,7 +42,7 @@ awk -F, 'NR > 1 && $15 != previous { printf "  %5.2f s  direction %-4s  displace
   target/demo/translation-kalman.csv
 
 printf '\n== The rotations and the moves plotted (Kalman and cf1 against the truth; the host estimate of the recording)\n'
-"$tool" plot fixtures/rotations.csv --mode kalman --mode cf1 --out target/demo/rotations.png
+"$tool" plot fixtures/rotations.csv --mode kalman --mode cf1 --out docs/plot-rotations.png  # the README's picture
 "$tool" plot fixtures/translation.csv --mode kalman --out target/demo/translation.svg
 "$tool" plot target/demo/recording.mcap --out target/demo/recording.png
 

@@ -6,6 +6,7 @@
 //! drawn in a font built into the binary (`assets/`).
 
 use crate::fixture::Fixture;
+use crate::progress::Progress;
 use crate::recording::{Recording, DEVICE_FUSED_TOPIC};
 use crate::replay::{self, Mode, ReplayOptions};
 use fusion::Direction;
@@ -50,8 +51,9 @@ impl Series {
 /// The estimates of `modes` replayed over `fixture`, and its truth.
 pub fn from_fixture(fixture: &Fixture, modes: &[Mode]) -> Vec<Series> {
     let mut all = Vec::new();
+    let progress = Progress::new("plot: replaying", (fixture.rows.len() * modes.len()) as u64);
     for &mode in modes {
-        let outputs = replay::run(fixture, &ReplayOptions::new(mode));
+        let outputs = replay::run_showing(fixture, &ReplayOptions::new(mode), &progress);
         let mut series = Series::named(mode.name());
         for (row, out) in fixture.rows.iter().zip(&outputs) {
             let e = out.euler();
@@ -259,6 +261,7 @@ fn draw_on<DB: DrawingBackend>(
             .map_err(failed)?;
         chart
             .configure_mesh()
+            .light_line_style(TRANSPARENT)
             .x_desc("time, s")
             .y_desc("°")
             .draw()
@@ -301,6 +304,7 @@ fn draw_on<DB: DrawingBackend>(
         .map_err(failed)?;
     chart
         .configure_mesh()
+        .light_line_style(TRANSPARENT)
         .x_desc("time, s")
         .y_desc("m")
         .draw()
@@ -336,6 +340,7 @@ fn draw_on<DB: DrawingBackend>(
         .map_err(failed)?;
     chart
         .configure_mesh()
+        .light_line_style(TRANSPARENT)
         .x_desc("time, s")
         .y_labels(7)
         .y_label_formatter(&|v| direction_label(*v).to_string())
@@ -345,11 +350,13 @@ fn draw_on<DB: DrawingBackend>(
         if s.direction.len() != s.t_s.len() || s.direction.is_empty() {
             continue;
         }
-        let points = s
-            .t_s
-            .iter()
-            .copied()
-            .zip(s.direction.iter().map(|&d| direction_level(d)));
+        let points = thinned(
+            s.t_s
+                .iter()
+                .copied()
+                .zip(s.direction.iter().map(|&d| direction_level(d)))
+                .collect(),
+        );
         chart
             .draw_series(LineSeries::new(points, colour(i).stroke_width(2)))
             .map_err(failed)?
@@ -363,6 +370,24 @@ fn draw_on<DB: DrawingBackend>(
         .draw()
         .map_err(failed)?;
     Ok(())
+}
+
+/// At most about this many points of a line are drawn: a panel is 1,100
+/// pixels wide, and more only make the file larger.
+const MOST_POINTS: usize = 2_400;
+
+/// Every k-th point of `points`, k such that at most [`MOST_POINTS`] remain
+/// (the last one always kept).
+fn thinned(points: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
+    let step = points.len().div_ceil(MOST_POINTS).max(1);
+    let last = points.last().copied();
+    let mut kept: Vec<(f64, f64)> = points.into_iter().step_by(step).collect();
+    if let Some(last) = last {
+        if kept.last() != Some(&last) {
+            kept.push(last);
+        }
+    }
+    kept
 }
 
 /// The level a direction is drawn at: ±1 x, ±2 y, ±3 z, 0 at rest.
