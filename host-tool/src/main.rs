@@ -240,26 +240,23 @@ fn run(command: Command) -> Result<(), String> {
                 numeric,
             };
             output::check(&out, &[&input])?;
+            let to_mcap = out
+                .extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("mcap"));
+            if to_mcap && recording.is_none() {
+                return Err(format!(
+                    "{}: an MCAP replay is of a recording (.mcap); write a fixture's as CSV",
+                    out.display()
+                ));
+            }
             warn_of_clamped_values(&input, &fixture);
             let progress = Progress::new("replay", fixture.rows.len() as u64);
             let outputs = replay::run_showing(&fixture, &options, &progress);
             drop(progress);
             match &recording {
-                Some(recording) if out.extension().is_some_and(|e| e == "mcap") => {
-                    output::write_whole(&out, &[&input], true, |file| {
-                        recording.write_replay(
-                            mode.estimator().name(),
-                            &outputs,
-                            std::io::BufWriter::new(file),
-                        )
-                    })?
-                }
-                None if out.extension().is_some_and(|e| e == "mcap") => {
-                    return Err(format!(
-                        "{}: an MCAP replay is of a recording (.mcap); write a fixture's as CSV",
-                        out.display()
-                    ))
-                }
+                Some(recording) if to_mcap => output::write_whole(&out, &[&input], true, |file| {
+                    recording.write_replay(&options, &outputs, std::io::BufWriter::new(file))
+                })?,
                 _ => output::write_atomically(
                     &out,
                     &[&input],
@@ -267,22 +264,11 @@ fn run(command: Command) -> Result<(), String> {
                 )?,
             }
             if let Some(recording) = &recording {
-                match recording.compare_with_device(&outputs) {
-                    None => println!(
-                        "{}: the recording holds no fused frames from the device to compare with",
-                        input.display()
-                    ),
-                    Some(c) => println!(
-                        "{}: against the device's {} fused frames ({}): largest difference roll \
-                         {:.3}°, pitch {:.3}°, yaw {:.3}°",
-                        input.display(),
-                        c.frames,
-                        c.device_estimators.join(", "),
-                        c.largest_mdeg[0] as f64 / 1000.0,
-                        c.largest_mdeg[1] as f64 / 1000.0,
-                        c.largest_mdeg[2] as f64 / 1000.0,
-                    ),
-                }
+                println!(
+                    "{}: {}",
+                    input.display(),
+                    recording.compare_with_device(mode.estimator(), &outputs)
+                );
             }
             let last = outputs.last().expect("a parsed fixture has rows");
             let e = last.euler();
@@ -407,6 +393,7 @@ fn run(command: Command) -> Result<(), String> {
             _ => Ok(()),
         }),
         Command::Plot { input, out, mode } => {
+            plot::check_output(&out)?;
             let series = plot_series(&input, &mode)?;
             let title = input
                 .file_name()
@@ -427,7 +414,7 @@ fn run(command: Command) -> Result<(), String> {
             let recording =
                 recording::read(&bytes).map_err(|e| format!("{}: {e}", input.display()))?;
             let source = input.display().to_string();
-            let files = output::write_folder(&out, force, |folder| {
+            let files = output::write_folder(&out, &[&input], force, |folder| {
                 let mut files = Vec::new();
                 if recording.topics.contains_key(recording::RAW_TOPIC) {
                     let fixture = recording
@@ -439,6 +426,12 @@ fn run(command: Command) -> Result<(), String> {
                 }
                 for topic in recording.topics.keys() {
                     let name = recording::channel_file_name(topic);
+                    if files.contains(&name) {
+                        return Err(format!(
+                            "{source}: the channel {topic} would be written to {name}, \
+                             which another file of the export already takes"
+                        ));
+                    }
                     std::fs::write(folder.join(&name), recording.channel_csv(topic))
                         .map_err(|e| format!("cannot write {}: {e}", out.display()))?;
                     files.push(name);
@@ -487,7 +480,13 @@ fn run(command: Command) -> Result<(), String> {
             markdown,
             json,
         } => {
-            let fixture = read_fixture(&input)?;
+            let recording = read_recording(&input)?;
+            let fixture = match &recording {
+                Some(recording) => recording
+                    .raw_fixture(&input.display().to_string())
+                    .map_err(|e| format!("{}: {e}", input.display()))?,
+                None => read_fixture(&input)?,
+            };
             warn_of_clamped_values(&input, &fixture);
             let options = ReportOptions {
                 calibration_s: calib,
@@ -501,13 +500,9 @@ fn run(command: Command) -> Result<(), String> {
                 _ => report::Format::Text,
             };
             let mut rows = Vec::new();
-            if input.extension().is_some_and(|e| e == "mcap") {
-                let bytes = std::fs::read(&input)
-                    .map_err(|e| format!("cannot read {}: {e}", input.display()))?;
-                let recording =
-                    recording::read(&bytes).map_err(|e| format!("{}: {e}", input.display()))?;
+            if let Some(recording) = &recording {
                 rows.extend(report::series_rows(
-                    &plot::from_recording(&recording),
+                    &plot::from_recording(recording),
                     window,
                 ));
             }
@@ -567,7 +562,14 @@ fn parse_calibration_s(text: &str) -> Result<f64, String> {
 fn parse_span(text: &str) -> Result<(f64, f64), String> {
     let (from, to) = text.split_once(',').ok_or("expected FROM,TO")?;
     let number = |s: &str| s.trim().parse::<f64>().map_err(|e| format!("{s:?}: {e}"));
-    Ok((number(from)?, number(to)?))
+    let (from, to) = (number(from)?, number(to)?);
+    if from.is_finite() && to.is_finite() && (0.0..to).contains(&from) {
+        Ok((from, to))
+    } else {
+        Err(format!(
+            "{from},{to} is not a span: 0 ≤ FROM < TO, in seconds"
+        ))
+    }
 }
 
 /// A byte, decimal or 0x-hexadecimal.
@@ -582,9 +584,7 @@ fn parse_byte(text: &str) -> Result<u8, String> {
 /// What `plot` draws from `input`: see [`Command::Plot`].
 fn plot_series(input: &Path, modes: &[Mode]) -> Result<Vec<plot::Series>, String> {
     let shown = input.display();
-    if input.extension().is_some_and(|e| e == "mcap") {
-        let bytes = std::fs::read(input).map_err(|e| format!("cannot read {shown}: {e}"))?;
-        let recording = recording::read(&bytes).map_err(|e| format!("{shown}: {e}"))?;
+    if let Some(recording) = read_recording(input)? {
         let mut series = plot::from_recording(&recording);
         if !modes.is_empty() {
             let fixture = recording

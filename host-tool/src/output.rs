@@ -111,10 +111,12 @@ pub fn write_atomically(path: &Path, inputs: &[&Path], contents: &[u8]) -> Resul
 }
 
 /// Writes a new folder at `path` whole or not at all: `write` fills a
-/// temporary folder beside it, which then takes its place (an existing
-/// one only when `replace`, and only once the new one is complete).
+/// temporary folder beside it, which then takes its place. An existing one
+/// is replaced only when `replace`, only once the new one is complete, and
+/// only if it holds nothing but CSV files and none of `inputs`.
 pub fn write_folder<T>(
     path: &Path,
+    inputs: &[&Path],
     replace: bool,
     write: impl FnOnce(&Path) -> Result<T, String>,
 ) -> Result<T, String> {
@@ -130,6 +132,7 @@ pub fn write_folder<T>(
                 "{shown} exists; refusing to overwrite it (--force replaces it)"
             ))
         }
+        Ok(_) => refuse_unless_an_export(path, inputs)?,
         _ => {}
     }
     let temporary = temporary_beside(path)?;
@@ -157,4 +160,30 @@ pub fn write_folder<T>(
         let _ = std::fs::remove_dir_all(&temporary);
     }
     result
+}
+
+/// Refuses to replace the folder `path` unless it holds only CSV files
+/// (an earlier export) and none of `inputs`.
+fn refuse_unless_an_export(path: &Path, inputs: &[&Path]) -> Result<(), String> {
+    let shown = path.display();
+    let folder = path.canonicalize().map_err(|e| format!("{shown}: {e}"))?;
+    if inputs
+        .iter()
+        .filter_map(|input| input.canonicalize().ok())
+        .any(|input| input.starts_with(&folder))
+    {
+        return Err(format!("{shown} holds the input; refusing to replace it"));
+    }
+    for entry in std::fs::read_dir(path).map_err(|e| format!("{shown}: {e}"))? {
+        let entry = entry.map_err(|e| format!("{shown}: {e}"))?;
+        let is_csv = entry.file_type().is_ok_and(|t| t.is_file())
+            && entry.path().extension().is_some_and(|e| e == "csv");
+        if !is_csv {
+            return Err(format!(
+                "{shown} holds {}, not only an earlier export's CSV files; refusing to replace it",
+                entry.file_name().to_string_lossy()
+            ));
+        }
+    }
+    Ok(())
 }

@@ -95,8 +95,14 @@ pub fn from_fixture(fixture: &Fixture, modes: &[Mode]) -> Vec<Series> {
 /// The estimates in a replay's output CSV (`replay::OUTPUT_HEADER`).
 pub fn from_replay_output(text: &str, name: &str) -> Result<Vec<Series>, String> {
     let mut series = Series::named(name);
-    for (index, line) in text.lines().enumerate().skip(1) {
-        if line.trim().is_empty() {
+    let mut header_seen = false;
+    for (index, line) in text.lines().enumerate() {
+        let content = line.trim();
+        if content.is_empty() || content.starts_with('#') {
+            continue;
+        }
+        if !header_seen {
+            header_seen = true;
             continue;
         }
         let fields: Vec<&str> = line.split(',').collect();
@@ -124,17 +130,38 @@ pub fn from_replay_output(text: &str, name: &str) -> Result<Vec<Series>, String>
     Ok(vec![series])
 }
 
-/// The fused channels of a recording (the device's and the host's),
-/// times from its first message.
+/// The fused channels a recording may hold: the device's, the host's, and
+/// a replay's (`host-tool replay … --out OUT.mcap`).
+const FUSED_TOPICS: [(&str, &str); 3] = [
+    (DEVICE_FUSED_TOPIC, "device"),
+    ("/host/fused", "host"),
+    ("/replay/fused", "replay"),
+];
+
+/// The orientations the host records without a fused channel.
+const ORIENTATION_TOPICS: [(&str, &str); 2] = [
+    ("/host/orientation/cf1", "host cf1"),
+    ("/host/orientation/cf2", "host cf2"),
+];
+
+/// Every estimate a recording holds: its fused channels, and the host's
+/// other estimators from their orientations (angles and displacement, no
+/// direction). Times from its first raw sample (else its first message),
+/// as a replay of its samples counts them.
 pub fn from_recording(recording: &Recording) -> Vec<Series> {
-    let start = recording
-        .topics
-        .values()
-        .filter_map(|m| m.first().map(|m| m.log_time_ns))
-        .min()
+    let first = |topic: &str| {
+        recording
+            .topics
+            .get(topic)
+            .and_then(|m| m.first())
+            .map(|m| m.log_time_ns)
+    };
+    let start = first(crate::recording::RAW_TOPIC)
+        .or_else(|| recording.topics.keys().filter_map(|t| first(t)).min())
         .unwrap_or(0);
+    let seconds = |log_time_ns: u64| (log_time_ns as f64 - start as f64) / 1e9;
     let mut all = Vec::new();
-    for (topic, label) in [(DEVICE_FUSED_TOPIC, "device"), ("/host/fused", "host")] {
+    for (topic, label) in FUSED_TOPICS {
         let Some(messages) = recording.topics.get(topic) else {
             continue;
         };
@@ -143,6 +170,7 @@ pub fn from_recording(recording: &Recording) -> Vec<Series> {
             .and_then(|m| m.value["estimator"].as_str())
             .unwrap_or("?");
         let mut series = Series::named(&format!("{label} {estimator}"));
+        let mut displaced = true;
         for message in messages {
             let v = &message.value;
             let (Some(roll), Some(pitch), Some(yaw)) = (
@@ -152,19 +180,68 @@ pub fn from_recording(recording: &Recording) -> Vec<Series> {
             ) else {
                 continue;
             };
-            let t_s = message.log_time_ns.saturating_sub(start) as f64 / 1e9;
-            series.push_angles(t_s, roll, pitch, yaw);
+            series.push_angles(seconds(message.log_time_ns), roll, pitch, yaw);
             for (axis, key) in series.displacement_m.iter_mut().zip(["x", "y", "z"]) {
-                axis.push(v["displacement_m"][key].as_f64().unwrap_or(f64::NAN));
+                match v["displacement_m"][key].as_f64() {
+                    Some(value) => axis.push(value),
+                    None => displaced = false,
+                }
             }
             let direction = v["direction"].as_str().and_then(Direction::from_label);
             series.direction.push(direction.unwrap_or_default());
+        }
+        if !displaced {
+            series.displacement_m = Default::default();
+        }
+        if !series.t_s.is_empty() {
+            all.push(series);
+        }
+    }
+    for (topic, name) in ORIENTATION_TOPICS {
+        let Some(messages) = recording.topics.get(topic) else {
+            continue;
+        };
+        let mut series = Series::named(name);
+        for message in messages {
+            let v = &message.value;
+            let q = ["w", "x", "y", "z"].map(|k| v["rotation"][k].as_f64());
+            let t = ["x", "y", "z"].map(|k| v["translation"][k].as_f64());
+            let ([Some(w), Some(x), Some(y), Some(z)], [Some(dx), Some(dy), Some(dz)]) = (q, t)
+            else {
+                continue;
+            };
+            let e = fusion::Quaternion::new(w as f32, x as f32, y as f32, z as f32).to_euler();
+            series.push_angles(
+                seconds(message.log_time_ns),
+                e.roll.into(),
+                e.pitch.into(),
+                e.yaw.into(),
+            );
+            for (axis, value) in series.displacement_m.iter_mut().zip([dx, dy, dz]) {
+                axis.push(value);
+            }
         }
         if !series.t_s.is_empty() {
             all.push(series);
         }
     }
     all
+}
+
+/// Refuses an output that is neither `.png` nor `.svg`, before any work.
+pub fn check_output(out: &Path) -> Result<(), String> {
+    match out
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .as_deref()
+    {
+        Some("png" | "svg") => crate::output::check(out, &[]),
+        _ => Err(format!(
+            "{}: the plot's name must end in .png or .svg",
+            out.display()
+        )),
+    }
 }
 
 /// Draws `series` into `out` (PNG or SVG by its extension), written whole

@@ -228,73 +228,114 @@ impl Recording {
 }
 
 /// How a replay agrees with the device's own fused frames of the same
-/// samples (matched by device time).
+/// samples (matched by device time, in order, so that a device that
+/// restarted and counts its clock again still pairs right).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Comparison {
-    /// Fused frames matched.
-    pub frames: usize,
+    /// Fused frames the device sent.
+    pub device_frames: usize,
+    /// Those of the replayed estimator that matched a raw sample.
+    pub matched: usize,
+    /// The estimators the device ran.
+    pub device_estimators: Vec<String>,
     /// The largest difference of roll, pitch and yaw, millidegrees (the
     /// frames' unit): zero for the fixed point on the same configuration.
     pub largest_mdeg: [i64; 3],
-    /// The estimators the device ran.
-    pub device_estimators: Vec<String>,
 }
 
-/// Degrees to the frames' whole millidegrees.
+impl std::fmt::Display for Comparison {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.device_frames == 0 {
+            return f
+                .write_str("the recording holds no fused frames from the device to compare with");
+        }
+        let ran = self.device_estimators.join(", ");
+        if self.matched == 0 {
+            return write!(
+                f,
+                "none of the device's {} fused frames ({ran}) is of this estimator and a recorded \
+                 sample: nothing compared",
+                self.device_frames
+            );
+        }
+        let [r, p, y] = self.largest_mdeg.map(|m| m as f64 / 1000.0);
+        write!(
+            f,
+            "against {} of the device's {} fused frames ({ran}): largest difference roll {r:.3}°, \
+             pitch {p:.3}°, yaw {y:.3}°",
+            self.matched, self.device_frames
+        )
+    }
+}
+
+/// Degrees to the frames' whole millidegrees (anything beyond a full turn
+/// many times over, or not a number, held to the bounds).
 fn millidegrees(degrees: f64) -> i64 {
-    (degrees * 1000.0).round() as i64
+    (degrees * 1000.0).round().clamp(-1e12, 1e12) as i64
 }
 
 impl Recording {
-    /// `outputs` (one per raw sample, as a replay of [`raw_fixture`]
-    /// gives) against the device's fused frames; `None` when it sent none.
+    /// `outputs` of `estimator` (one per raw sample, as a replay of
+    /// [`raw_fixture`] gives) against the device's fused frames of the
+    /// same estimator.
     ///
     /// [`raw_fixture`]: Self::raw_fixture
-    pub fn compare_with_device(&self, outputs: &[PipelineOutput]) -> Option<Comparison> {
+    pub fn compare_with_device(
+        &self,
+        estimator: fusion::EstimatorKind,
+        outputs: &[PipelineOutput],
+    ) -> Comparison {
         let fused = self
             .topics
             .get(DEVICE_FUSED_TOPIC)
-            .filter(|m| !m.is_empty())?;
-        let mut device: BTreeMap<u32, [i64; 3]> = BTreeMap::new();
-        let mut comparison = Comparison::default();
+            .map_or(&[][..], Vec::as_slice);
+        let mut comparison = Comparison {
+            device_frames: fused.len(),
+            ..Comparison::default()
+        };
+        let mut device: BTreeMap<u32, std::collections::VecDeque<[i64; 3]>> = BTreeMap::new();
         for message in fused {
             let v = &message.value;
-            let angles = ["roll_deg", "pitch_deg", "yaw_deg"].map(|k| v[k].as_f64());
-            if let (Some(t_us), [Some(r), Some(p), Some(y)]) = (integer::<u32>(v, "t_us"), angles) {
-                device.insert(t_us, [r, p, y].map(millidegrees));
+            let name = v["estimator"].as_str().unwrap_or("?");
+            if !comparison.device_estimators.iter().any(|e| e == name) {
+                comparison.device_estimators.push(name.to_string());
             }
-            if let Some(name) = v["estimator"].as_str() {
-                if !comparison.device_estimators.iter().any(|e| e == name) {
-                    comparison.device_estimators.push(name.to_string());
-                }
+            let angles = ["roll_deg", "pitch_deg", "yaw_deg"].map(|k| v[k].as_f64());
+            if let (Some(t_us), [Some(r), Some(p), Some(y)], true) =
+                (integer::<u32>(v, "t_us"), angles, name == estimator.name())
+            {
+                device
+                    .entry(t_us)
+                    .or_default()
+                    .push_back([r, p, y].map(millidegrees));
             }
         }
         let raw = self.topics.get(RAW_TOPIC).map_or(&[][..], Vec::as_slice);
         for (message, out) in raw.iter().zip(outputs) {
-            let Some(theirs) = integer::<u32>(&message.value, "t_us").and_then(|t| device.get(&t))
-            else {
-                continue;
-            };
+            let theirs = integer::<u32>(&message.value, "t_us")
+                .and_then(|t| device.get_mut(&t))
+                .and_then(std::collections::VecDeque::pop_front);
+            let Some(theirs) = theirs else { continue };
             let e = out.euler();
             let ours = [e.roll, e.pitch, e.yaw].map(|a| millidegrees(f64::from(a)));
-            comparison.frames += 1;
+            comparison.matched += 1;
             for axis in 0..3 {
-                let difference = (ours[axis] - theirs[axis]).abs();
+                let difference = ours[axis].abs_diff(theirs[axis]).min(i64::MAX as u64) as i64;
                 // Across ±180° the same angle shows as 360° apart.
                 let difference = difference.min((360_000 - difference).abs());
                 comparison.largest_mdeg[axis] = comparison.largest_mdeg[axis].max(difference);
             }
         }
-        Some(comparison)
+        comparison
     }
 
-    /// The replay `outputs` of `estimator` as an MCAP file on `out`, at the
-    /// raw samples' log times: `/replay/fused` and `/replay/orientation`
-    /// (frame `replay_<estimator>`), beside the device's own fused frames
-    /// and orientation copied from the recording.
+    /// The replay `outputs` made with `options` as an MCAP file on `out`,
+    /// at the raw samples' log times: `/replay/fused` and
+    /// `/replay/orientation` (frame `replay_<mode>`), beside the device's
+    /// own fused frames and orientation copied from the recording.
     pub fn write_replay<W: std::io::Write + std::io::Seek>(
         &self,
-        estimator: &str,
+        options: &crate::replay::ReplayOptions,
         outputs: &[PipelineOutput],
         out: W,
     ) -> Result<(), String> {
@@ -328,9 +369,9 @@ impl Recording {
         let device_fused = channel(fused_schema, DEVICE_FUSED_TOPIC).map_err(failed)?;
         let device_orientation =
             channel(transform_schema, "/device/orientation").map_err(failed)?;
-        let kind = fusion::EstimatorKind::from_name(estimator)
-            .unwrap_or(fusion::EstimatorKind::GyroIntegration);
-        let frame = format!("replay_{estimator}");
+        let kind = options.mode.estimator();
+        let frame = format!("replay_{}", options.mode.name());
+        let flags = options.flags();
         let raw = self.topics.get(RAW_TOPIC).map_or(&[][..], Vec::as_slice);
         let mut sequence = 0u32;
         let mut write =
@@ -357,7 +398,7 @@ impl Recording {
                 velocity_mps: out.velocity_mps.to_array().map(f64::from),
                 displacement_m,
                 direction: out.direction,
-                flags: 0,
+                flags,
             };
             write(
                 &mut writer,

@@ -144,6 +144,18 @@ impl ReplayOptions {
         }
     }
 
+    /// The protocol's flags for these options (as a device's fused frame
+    /// would carry them).
+    pub fn flags(&self) -> u8 {
+        use protocol::flags;
+        let set = |on: bool, bit: u8| if on { bit } else { 0 };
+        set(self.mode.subtracts_average(), flags::SUBTRACT_AVERAGE)
+            | set(self.median, flags::MEDIAN)
+            | set(self.average, flags::AVERAGE)
+            | set(self.gate, flags::NOISE_GATE)
+            | set(self.assume_level, flags::LEVEL)
+    }
+
     /// The pipeline configuration these options select for `fixture`
     /// (its rate and the sensor ranges it is read at).
     pub fn config(&self, fixture: &Fixture) -> PipelineConfig {

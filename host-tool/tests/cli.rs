@@ -241,8 +241,17 @@ fn plots_are_drawn_with_every_panel_and_estimate_in_png_and_svg() {
     assert_eq!(image.dimensions(), host_tool::plot::SIZE);
     // Not blank: the white page, the black text and grid, and the lines of
     // three estimates in their own colours.
-    let colours: std::collections::HashSet<[u8; 3]> = image.pixels().map(|p| p.0).collect();
-    assert!(colours.len() > 20, "{} colours", colours.len());
+    // Lines in strong colours (not the greys of text and grid), three of
+    // them drawn at length: the two estimates and the truth.
+    let mut strong: std::collections::HashMap<[u8; 3], usize> = std::collections::HashMap::new();
+    for p in image.pixels() {
+        let [r, g, b] = p.0;
+        if r.max(g).max(b) - r.min(g).min(b) > 120 {
+            *strong.entry(p.0).or_default() += 1;
+        }
+    }
+    let drawn = strong.values().filter(|&&n| n > 1_000).count();
+    assert!(drawn >= 3, "{drawn} colours drawn at length");
     let white = image.pixels().filter(|p| p.0 == [255, 255, 255]).count();
     assert!(white > image.pixels().len() / 2, "mostly page");
     // Each of the five panels holds ink.
@@ -283,10 +292,17 @@ fn plots_are_drawn_with_every_panel_and_estimate_in_png_and_svg() {
     ] {
         assert!(text.contains(caption), "{caption}");
     }
-    assert!(
-        text.matches("<polyline").count() >= 5,
-        "a line in every panel"
-    );
+    // A data line has far more points than a legend's sample.
+    let long_lines = text
+        .split("<polyline")
+        .skip(1)
+        .filter(|line| {
+            line.split("points=\"")
+                .nth(1)
+                .is_some_and(|p| p.split(' ').count() > 100)
+        })
+        .count();
+    assert!(long_lines >= 5, "a line in every panel: {long_lines}");
 
     // A name that is neither, and a file that is neither, are refused.
     let output = host_tool()
@@ -414,4 +430,19 @@ fn long_work_shows_a_progress_bar_on_a_terminal_and_nothing_when_piped() {
         "{}",
         String::from_utf8_lossy(&piped.stderr)
     );
+}
+
+#[test]
+fn a_report_window_must_be_a_span() {
+    for window in ["5,1", "-1,3", "nan,2", "1"] {
+        let output = host_tool()
+            .arg("report")
+            .arg(common::fixtures_dir().join("stationary.csv"))
+            .arg(format!("--window={window}"))
+            .output()
+            .unwrap();
+        assert!(!output.status.success(), "{window}");
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(stderr.contains("--window"), "{window}: {stderr}");
+    }
 }

@@ -1361,7 +1361,65 @@ fn a_recording_exports_to_csv_and_replays_as_its_raw_samples_bit_for_bit() {
         );
     }
     let of_export = report(&folder.join("fixture.csv"));
-    assert_eq!(&rows[1..], of_export["rows"].as_array().unwrap().as_slice());
+    let modes: Vec<&serde_json::Value> = rows
+        .iter()
+        .filter(|r| !r["name"].as_str().unwrap().starts_with("host "))
+        .collect();
+    let exported: Vec<&serde_json::Value> = of_export["rows"].as_array().unwrap().iter().collect();
+    assert_eq!(modes, exported);
+
+    // The recording plots with every host estimate, and a replay of its
+    // samples beside them.
+    let plotted = host_tool()
+        .arg("plot")
+        .arg(&recorded)
+        .args(["--mode", "kalman", "--out"])
+        .arg(scratch("recorded.svg"))
+        .output()
+        .unwrap();
+    let said = String::from_utf8_lossy(&plotted.stdout);
+    assert!(
+        said.contains("host kalman, host cf1, host cf2, kalman plotted"),
+        "{said}"
+    );
+    // --force replaces an earlier export, never a folder that holds the
+    // input or anything but CSV files.
+    let forced = host_tool()
+        .arg("export")
+        .arg(&recorded)
+        .arg("--force")
+        .arg("--out")
+        .arg(&folder)
+        .output()
+        .unwrap();
+    assert!(
+        forced.status.success(),
+        "{}",
+        String::from_utf8_lossy(&forced.stderr)
+    );
+    let holding = scratch("holding-the-input");
+    let _ = std::fs::remove_dir_all(&holding);
+    std::fs::create_dir_all(&holding).unwrap();
+    let inside = holding.join("inside.mcap");
+    std::fs::copy(&recorded, &inside).unwrap();
+    std::fs::write(holding.join("notes.txt"), "mine").unwrap();
+    for (input, expected) in [
+        (&inside, "holds the input"),
+        (&recorded, "not only an earlier export's CSV files"),
+    ] {
+        let refused = host_tool()
+            .arg("export")
+            .arg(input)
+            .arg("--force")
+            .arg("--out")
+            .arg(&holding)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&refused.stderr);
+        assert!(!refused.status.success());
+        assert!(stderr.contains(expected), "{stderr}");
+    }
+    assert!(inside.exists() && holding.join("notes.txt").exists());
 
     // A second export into the same folder is refused, and garbage leaves
     // no folder behind.
@@ -1601,7 +1659,7 @@ fn a_replayed_recording_is_compared_with_the_devices_fused_frames_and_written_be
     );
     assert!(
         said.contains(&format!(
-            "against the device's {fused_frames} fused frames (kalman): largest difference roll 0.000°, pitch 0.000°, yaw 2.500°"
+            "against {fused_frames} of the device's {fused_frames} fused frames (kalman): largest difference roll 0.000°, pitch 0.000°, yaw 2.500°"
         )),
         "{said}"
     );
@@ -1618,6 +1676,38 @@ fn a_replayed_recording_is_compared_with_the_devices_fused_frames_and_written_be
         "replay_kalman"
     );
     assert_foxglove_readable(&topics);
+    assert_eq!(
+        json(&topics["/replay/fused"][0])["flags"]["subtract_average"],
+        true
+    );
+    // Another estimator than the device's is not compared with it.
+    let run = Command::new(env!("CARGO_BIN_EXE_host-tool"))
+        .arg("replay")
+        .arg(&with_device)
+        .args(["--mode", "cf1", "--out"])
+        .arg(scratch("replayed-cf1.csv"))
+        .output()
+        .unwrap();
+    let said = String::from_utf8_lossy(&run.stdout);
+    assert!(
+        said.contains(&format!(
+            "none of the device's {fused_frames} fused frames (kalman) is of this estimator"
+        )),
+        "{said}"
+    );
+    // The replay plots beside the device's frames.
+    let plotted = Command::new(env!("CARGO_BIN_EXE_host-tool"))
+        .arg("plot")
+        .arg(&replayed)
+        .arg("--out")
+        .arg(scratch("replayed.png"))
+        .output()
+        .unwrap();
+    let said = String::from_utf8_lossy(&plotted.stdout);
+    assert!(
+        said.contains("device kalman, replay kalman plotted"),
+        "{said}"
+    );
     // A recording without fused frames says so.
     let run = Command::new(env!("CARGO_BIN_EXE_host-tool"))
         .arg("replay")
@@ -1627,4 +1717,31 @@ fn a_replayed_recording_is_compared_with_the_devices_fused_frames_and_written_be
         .output()
         .unwrap();
     assert!(String::from_utf8_lossy(&run.stdout).contains("no fused frames from the device"));
+}
+
+#[test]
+fn a_live_port_in_use_fails_the_run_before_any_file_is_touched() {
+    let taken = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = taken.local_addr().unwrap().port().to_string();
+    let (_quiet_master, slave) = serialport::TTYPort::pair().unwrap();
+    let serial = slave.name().unwrap();
+    let out = scratch("kept.mcap");
+    std::fs::write(&out, b"an earlier recording").unwrap();
+    let output = record_with(&[
+        "--port",
+        &serial,
+        "--force",
+        "--live",
+        "--live-port",
+        &port,
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!output.status.success());
+    assert!(
+        stderr.contains(&format!("cannot serve on port {port}")),
+        "{stderr}"
+    );
+    assert_eq!(std::fs::read(&out).unwrap(), b"an earlier recording");
 }

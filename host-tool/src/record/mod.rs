@@ -147,6 +147,19 @@ pub fn record(options: &RecordOptions) -> Result<StopReason, String> {
         .open()
         .map_err(|e| format!("cannot open {port}: {e}"))?;
     interrupt::catch()?;
+    // The live view first: Foxglove can connect during the countdown, and a
+    // port in use fails the run before any file is touched.
+    let live = match options.live_port {
+        Some(port) => {
+            let live = recorder::serve_live(port).map_err(|e| e.to_string())?;
+            say(&format!(
+                "host-tool record: live: ws://127.0.0.1:{} (Foxglove: Open connection, Foxglove WebSocket; layout docs/foxglove-layout.json)",
+                live.port()
+            ));
+            Some(live)
+        }
+        None => None,
+    };
     if !count_down(options.delay_s) {
         say("host-tool record: stopped before the recording began; nothing written");
         return Ok(StopReason::Interrupted);
@@ -161,18 +174,8 @@ pub fn record(options: &RecordOptions) -> Result<StopReason, String> {
             return Err(e.to_string());
         }
     };
-    if let Some(port) = options.live_port {
-        let port = match recorder.serve_live(port) {
-            Ok(port) => port,
-            Err(e) => {
-                drop(recorder);
-                let _ = std::fs::remove_file(&options.out);
-                return Err(e.to_string());
-            }
-        };
-        say(&format!(
-            "host-tool record: live: ws://127.0.0.1:{port} (Foxglove: Open connection, Foxglove WebSocket; layout docs/foxglove-layout.json)"
-        ));
+    if let Some(live) = live {
+        recorder.attach_live(live);
     }
     let mut session = Session::new(options);
     let reason = session.run(&mut *serial, &mut recorder);

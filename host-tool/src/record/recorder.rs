@@ -43,6 +43,15 @@ pub fn host_pipeline_config(estimator: EstimatorKind, config: PipelineConfig) ->
     }
 }
 
+/// Serves a recording's channels (those every recording declares, in the
+/// same order and ids) live to the Foxglove app on 127.0.0.1:`port` (0
+/// picks a free one), before any file exists: attach it to the recorder
+/// with [`Recorder::attach_live`].
+pub fn serve_live(port: u16) -> Result<Live, RecordError> {
+    let declaring = Recorder::new(std::io::Cursor::new(Vec::new()))?;
+    Live::serve(port, &declaring.declared).map_err(RecordError)
+}
+
 /// The 3D frame of the device's estimate by `estimator`, e.g. `device_kalman`.
 pub fn device_frame(estimator: EstimatorKind) -> String {
     format!("device_{}", estimator.name())
@@ -232,13 +241,9 @@ impl<W: Write + Seek> Recorder<W> {
         })
     }
 
-    /// Serves the recording live to the Foxglove app on 127.0.0.1:`port`
-    /// (0 picks a free one) from now on; the port it listens on.
-    pub fn serve_live(&mut self, port: u16) -> Result<u16, RecordError> {
-        let live = Live::serve(port, &self.declared).map_err(RecordError)?;
-        let port = live.port();
+    /// Mirrors every message from now on to `live` ([`serve_live`]).
+    pub fn attach_live(&mut self, live: Live) {
         self.live = Some(live);
-        Ok(port)
     }
 
     /// What has been recorded so far.
