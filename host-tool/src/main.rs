@@ -257,11 +257,15 @@ fn run(command: Command) -> Result<(), String> {
                 Some(recording) if to_mcap => output::write_whole(&out, &[&input], true, |file| {
                     recording.write_replay(&options, &outputs, std::io::BufWriter::new(file))
                 })?,
-                _ => output::write_atomically(
-                    &out,
-                    &[&input],
-                    replay::to_csv(&fixture, &outputs).as_bytes(),
-                )?,
+                _ => {
+                    // A recording's device frames go beside the replay.
+                    let device = recording
+                        .as_ref()
+                        .filter(|r| r.topics.contains_key(recording::DEVICE_FUSED_TOPIC))
+                        .map(|r| r.device_angles(mode.estimator()));
+                    let csv = replay::to_csv_beside(&fixture, &outputs, device.as_deref());
+                    output::write_atomically(&out, &[&input], csv.as_bytes())?
+                }
             }
             if let Some(recording) = &recording {
                 println!(
@@ -601,7 +605,7 @@ fn plot_series(input: &Path, modes: &[Mode]) -> Result<Vec<plot::Series>, String
     }
     let text = std::fs::read_to_string(input).map_err(|e| format!("cannot read {shown}: {e}"))?;
     let header = text.lines().find(|l| !l.trim_start().starts_with('#'));
-    if header.is_some_and(|h| h.trim() == replay::OUTPUT_HEADER) {
+    if header.is_some_and(|h| h.trim().starts_with(replay::OUTPUT_HEADER)) {
         let name = input
             .file_stem()
             .map_or_else(String::new, |n| n.to_string_lossy().into_owned());

@@ -107,7 +107,8 @@ pub fn from_replay_output(text: &str, name: &str) -> Result<Vec<Series>, String>
         }
         let fields: Vec<&str> = line.split(',').collect();
         let bad = |why: &str| format!("line {}: {why}", index + 1);
-        if fields.len() != 15 {
+        // (A replay of a recording adds the device's angles after these.)
+        if fields.len() < 15 {
             return Err(bad(&format!("{} fields, not 15", fields.len())));
         }
         let number = |i: usize| {

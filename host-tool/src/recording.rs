@@ -275,9 +275,43 @@ fn millidegrees(degrees: f64) -> i64 {
 }
 
 impl Recording {
+    /// The device's own angles (millidegrees) for each raw sample, from its
+    /// fused frames of `estimator` (matched by device time, in order, so
+    /// that a device that restarted and counts its clock again still pairs
+    /// right); `None` where it sent none.
+    pub fn device_angles(&self, estimator: fusion::EstimatorKind) -> Vec<Option<[i64; 3]>> {
+        let fused = self
+            .topics
+            .get(DEVICE_FUSED_TOPIC)
+            .map_or(&[][..], Vec::as_slice);
+        let mut device: BTreeMap<u32, std::collections::VecDeque<[i64; 3]>> = BTreeMap::new();
+        for message in fused {
+            let v = &message.value;
+            let angles = ["roll_deg", "pitch_deg", "yaw_deg"].map(|k| v[k].as_f64());
+            if let (Some(t_us), [Some(r), Some(p), Some(y)], true) = (
+                integer::<u32>(v, "t_us"),
+                angles,
+                v["estimator"] == estimator.name(),
+            ) {
+                device
+                    .entry(t_us)
+                    .or_default()
+                    .push_back([r, p, y].map(millidegrees));
+            }
+        }
+        let raw = self.topics.get(RAW_TOPIC).map_or(&[][..], Vec::as_slice);
+        raw.iter()
+            .map(|message| {
+                integer::<u32>(&message.value, "t_us")
+                    .and_then(|t| device.get_mut(&t))
+                    .and_then(std::collections::VecDeque::pop_front)
+            })
+            .collect()
+    }
+
     /// `outputs` of `estimator` (one per raw sample, as a replay of
     /// [`raw_fixture`] gives) against the device's fused frames of the
-    /// same estimator.
+    /// same estimator ([`device_angles`](Self::device_angles)).
     ///
     /// [`raw_fixture`]: Self::raw_fixture
     pub fn compare_with_device(
@@ -293,28 +327,13 @@ impl Recording {
             device_frames: fused.len(),
             ..Comparison::default()
         };
-        let mut device: BTreeMap<u32, std::collections::VecDeque<[i64; 3]>> = BTreeMap::new();
         for message in fused {
-            let v = &message.value;
-            let name = v["estimator"].as_str().unwrap_or("?");
+            let name = message.value["estimator"].as_str().unwrap_or("?");
             if !comparison.device_estimators.iter().any(|e| e == name) {
                 comparison.device_estimators.push(name.to_string());
             }
-            let angles = ["roll_deg", "pitch_deg", "yaw_deg"].map(|k| v[k].as_f64());
-            if let (Some(t_us), [Some(r), Some(p), Some(y)], true) =
-                (integer::<u32>(v, "t_us"), angles, name == estimator.name())
-            {
-                device
-                    .entry(t_us)
-                    .or_default()
-                    .push_back([r, p, y].map(millidegrees));
-            }
         }
-        let raw = self.topics.get(RAW_TOPIC).map_or(&[][..], Vec::as_slice);
-        for (message, out) in raw.iter().zip(outputs) {
-            let theirs = integer::<u32>(&message.value, "t_us")
-                .and_then(|t| device.get_mut(&t))
-                .and_then(std::collections::VecDeque::pop_front);
+        for (theirs, out) in self.device_angles(estimator).iter().zip(outputs) {
             let Some(theirs) = theirs else { continue };
             let e = out.euler();
             let ours = [e.roll, e.pitch, e.yaw].map(|a| millidegrees(f64::from(a)));

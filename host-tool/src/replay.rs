@@ -234,10 +234,28 @@ pub const OUTPUT_HEADER: &str = "t,roll,pitch,yaw,qw,qx,qy,qz,vx,vy,vz,dx,dy,dz,
 
 /// The replay CSV: the input's times beside the outputs.
 pub fn to_csv(fixture: &Fixture, outputs: &[PipelineOutput]) -> String {
-    let mut out = String::with_capacity(outputs.len() * 120);
+    to_csv_beside(fixture, outputs, None)
+}
+
+/// The columns a replay of a recording adds beside its own: the device's
+/// angles for the same sample, degrees (empty where it sent none).
+pub const DEVICE_COLUMNS: &str = "device_roll,device_pitch,device_yaw";
+
+/// The replay CSV, with the device's angles of each row ([`DEVICE_COLUMNS`],
+/// millidegrees in, degrees out) beside it when `device` is given.
+pub fn to_csv_beside(
+    fixture: &Fixture,
+    outputs: &[PipelineOutput],
+    device: Option<&[Option<[i64; 3]>]>,
+) -> String {
+    let mut out = String::with_capacity(outputs.len() * 140);
     out.push_str(OUTPUT_HEADER);
+    if device.is_some() {
+        out.push(',');
+        out.push_str(DEVICE_COLUMNS);
+    }
     out.push('\n');
-    for (row, o) in fixture.rows.iter().zip(outputs) {
+    for (index, (row, o)) in fixture.rows.iter().zip(outputs).enumerate() {
         let e = o.euler();
         let q = o.orientation;
         let (v, d) = (o.velocity_mps, o.displacement_m);
@@ -260,6 +278,16 @@ pub fn to_csv(fixture: &Fixture, outputs: &[PipelineOutput]) -> String {
             d.z,
             o.direction.label()
         );
+        if let Some(device) = device {
+            out.pop(); // the line's end, after the device's columns instead
+            match device.get(index).copied().flatten() {
+                Some(angles) => {
+                    let [r, p, y] = angles.map(|m| m as f64 / 1000.0);
+                    let _ = writeln!(out, ",{r:.3},{p:.3},{y:.3}");
+                }
+                None => out.push_str(",,,\n"),
+            }
+        }
     }
     out
 }

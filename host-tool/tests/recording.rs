@@ -1680,6 +1680,43 @@ fn a_replayed_recording_is_compared_with_the_devices_fused_frames_and_written_be
         json(&topics["/replay/fused"][0])["flags"]["subtract_average"],
         true
     );
+    // As CSV, the device's angles beside the replay's, row by row.
+    let csv = scratch("replayed-beside.csv");
+    let run = Command::new(env!("CARGO_BIN_EXE_host-tool"))
+        .arg("replay")
+        .arg(&with_device)
+        .args(["--mode", "kalman", "--out"])
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert!(run.status.success());
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        format!(
+            "{},{}",
+            host_tool::replay::OUTPUT_HEADER,
+            host_tool::replay::DEVICE_COLUMNS
+        )
+    );
+    let (mut beside, mut apart) = (0, 0);
+    for line in lines {
+        let fields: Vec<&str> = line.split(',').collect();
+        assert_eq!(fields.len(), 18);
+        if fields[15].is_empty() {
+            continue;
+        }
+        let ours: f64 = fields[3].parse().unwrap();
+        let theirs: f64 = fields[17].parse().unwrap();
+        if (ours - theirs).abs() < 0.001 {
+            beside += 1;
+        } else {
+            assert!((theirs - ours - 2.5).abs() < 0.001, "{line}");
+            apart += 1;
+        }
+    }
+    assert_eq!((beside + apart, apart), (fused_frames, 1));
     // Another estimator than the device's is not compared with it.
     let run = Command::new(env!("CARGO_BIN_EXE_host-tool"))
         .arg("replay")
