@@ -223,13 +223,7 @@ fn run(command: Command) -> Result<(), String> {
             numeric,
             out,
         } => {
-            let recording = read_recording(&input)?;
-            let fixture = match &recording {
-                Some(recording) => recording
-                    .raw_fixture(&input.display().to_string())
-                    .map_err(|e| format!("{}: {e}", input.display()))?,
-                None => read_fixture(&input)?,
-            };
+            let (recording, fixture) = read_input(&input)?;
             let options = ReplayOptions {
                 mode,
                 median,
@@ -484,13 +478,7 @@ fn run(command: Command) -> Result<(), String> {
             markdown,
             json,
         } => {
-            let recording = read_recording(&input)?;
-            let fixture = match &recording {
-                Some(recording) => recording
-                    .raw_fixture(&input.display().to_string())
-                    .map_err(|e| format!("{}: {e}", input.display()))?,
-                None => read_fixture(&input)?,
-            };
+            let (recording, fixture) = read_input(&input)?;
             warn_of_clamped_values(&input, &fixture);
             let options = ReportOptions {
                 calibration_s: calib,
@@ -638,13 +626,25 @@ fn read_recording(path: &Path) -> Result<Option<recording::Recording>, String> {
     Ok(Some(recording))
 }
 
+/// The recording at `path` if it is one, and the samples to replay: the
+/// recording's raw samples, or the fixture.
+fn read_input(path: &Path) -> Result<(Option<recording::Recording>, fixture::Fixture), String> {
+    let shown = path.display().to_string();
+    match read_recording(path)? {
+        Some(recording) => {
+            let fixture = recording
+                .raw_fixture(&shown)
+                .map_err(|e| format!("{shown}: {e}"))?;
+            Ok((Some(recording), fixture))
+        }
+        None => {
+            let fixture = fixture::read(path).map_err(|e| format!("{shown}: {e}"))?;
+            Ok((None, fixture))
+        }
+    }
+}
+
 /// A fixture, or the raw samples of a recording (`.mcap`) as one.
 fn read_fixture(path: &Path) -> Result<fixture::Fixture, String> {
-    if let Some(recording) = read_recording(path)? {
-        let shown = path.display().to_string();
-        return recording
-            .raw_fixture(&shown)
-            .map_err(|e| format!("{shown}: {e}"));
-    }
-    fixture::read(path).map_err(|e| format!("{}: {e}", path.display()))
+    read_input(path).map(|(_, fixture)| fixture)
 }

@@ -308,6 +308,78 @@ fn register_font() -> Result<(), String> {
         .clone()
 }
 
+/// One line of a panel.
+struct Line {
+    label: String,
+    colour: RGBAColor,
+    points: Vec<(f64, f64)>,
+}
+
+impl Line {
+    /// `values` of `series` over its times, thinned ([`thinned`]).
+    fn of(
+        series: &Series,
+        label: String,
+        colour: RGBAColor,
+        values: impl Iterator<Item = f64>,
+    ) -> Self {
+        Self {
+            label,
+            colour,
+            points: thinned(series.t_s.iter().copied().zip(values).collect()),
+        }
+    }
+}
+
+/// How a panel's value axis is labelled.
+enum ValueAxis<'a> {
+    /// Numbers in a unit.
+    Unit(&'a str),
+    /// The directions of travel at their levels.
+    Directions,
+}
+
+/// A panel: its caption, axes, lines and legend.
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    caption: &str,
+    time: (f64, f64),
+    values: (f64, f64),
+    axis: ValueAxis<'_>,
+    lines: Vec<Line>,
+) -> Result<(), String> {
+    let failed = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("cannot draw: {e:?}");
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, ("sans-serif", 18))
+        .margin(10)
+        .x_label_area_size(30)
+        .y_label_area_size(60)
+        .build_cartesian_2d(time.0..time.1, values.0..values.1)
+        .map_err(failed)?;
+    let mut mesh = chart.configure_mesh();
+    mesh.light_line_style(TRANSPARENT).x_desc("time, s");
+    let label_direction = |v: &f64| direction_label(*v).to_string();
+    match axis {
+        ValueAxis::Unit(unit) => mesh.y_desc(unit),
+        ValueAxis::Directions => mesh.y_labels(7).y_label_formatter(&label_direction),
+    };
+    mesh.draw().map_err(failed)?;
+    for line in lines {
+        let colour = line.colour;
+        chart
+            .draw_series(LineSeries::new(line.points, colour.stroke_width(2)))
+            .map_err(failed)?
+            .label(line.label)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(failed)
+}
+
 /// The panels: roll, pitch, yaw, displacement, direction.
 fn draw_on<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
@@ -319,135 +391,80 @@ fn draw_on<DB: DrawingBackend>(
     let root = root.titled(title, ("sans-serif", 22)).map_err(failed)?;
     let panels = root.split_evenly((5, 1));
     let (t0, t1) = span(series.iter().flat_map(|s| s.t_s.iter().copied()));
-    let t1 = if t1 > t0 { t1 } else { t0 + 1.0 };
+    let time = (t0, if t1 > t0 { t1 } else { t0 + 1.0 });
     let colour = |i: usize| Palette99::pick(i).to_rgba();
-    for (panel, (axis, name)) in panels
-        .iter()
-        .zip(["roll", "pitch", "yaw"].into_iter().enumerate())
-    {
-        let (lo, hi) = padded(span(
+    for (axis, name) in ["roll", "pitch", "yaw"].into_iter().enumerate() {
+        let values = padded(span(
             series
                 .iter()
                 .flat_map(|s| s.angles_deg[axis].iter().copied()),
         ));
-        let mut chart = ChartBuilder::on(panel)
-            .caption(format!("{name}, °"), ("sans-serif", 18))
-            .margin(10)
-            .x_label_area_size(30)
-            .y_label_area_size(60)
-            .build_cartesian_2d(t0..t1, lo..hi)
-            .map_err(failed)?;
-        chart
-            .configure_mesh()
-            .light_line_style(TRANSPARENT)
-            .x_desc("time, s")
-            .y_desc("°")
-            .draw()
-            .map_err(failed)?;
-        for (i, s) in series.iter().enumerate() {
-            let points = s
-                .t_s
-                .iter()
-                .copied()
-                .zip(s.angles_deg[axis].iter().copied());
-            chart
-                .draw_series(LineSeries::new(points, colour(i).stroke_width(2)))
-                .map_err(failed)?
-                .label(s.name.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour(i)));
-        }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(failed)?;
+        let lines = series
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                Line::of(
+                    s,
+                    s.name.clone(),
+                    colour(i),
+                    s.angles_deg[axis].iter().copied(),
+                )
+            })
+            .collect();
+        let caption = format!("{name}, °");
+        draw_panel(
+            &panels[axis],
+            &caption,
+            time,
+            values,
+            ValueAxis::Unit("°"),
+            lines,
+        )?;
     }
     // Displacement: x, y, z of each estimate that has one.
     let with_displacement: Vec<&Series> = series
         .iter()
         .filter(|s| s.displacement_m[0].len() == s.t_s.len() && !s.t_s.is_empty())
         .collect();
-    let (lo, hi) = padded(span(
+    let values = padded(span(
         with_displacement
             .iter()
             .flat_map(|s| s.displacement_m.iter().flatten().copied()),
     ));
-    let mut chart = ChartBuilder::on(&panels[3])
-        .caption("displacement (world axes), m", ("sans-serif", 18))
-        .margin(10)
-        .x_label_area_size(30)
-        .y_label_area_size(60)
-        .build_cartesian_2d(t0..t1, lo..hi)
-        .map_err(failed)?;
-    chart
-        .configure_mesh()
-        .light_line_style(TRANSPARENT)
-        .x_desc("time, s")
-        .y_desc("m")
-        .draw()
-        .map_err(failed)?;
+    let mut lines = Vec::new();
     for (i, s) in with_displacement.iter().enumerate() {
         for (axis, label) in ["x", "y", "z"].into_iter().enumerate() {
             let c = colour(3 * i + axis + series.len());
-            let points = s
-                .t_s
-                .iter()
-                .copied()
-                .zip(s.displacement_m[axis].iter().copied());
-            chart
-                .draw_series(LineSeries::new(points, c.stroke_width(2)))
-                .map_err(failed)?
-                .label(format!("{} d{label}", s.name))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c));
+            let values = s.displacement_m[axis].iter().copied();
+            lines.push(Line::of(s, format!("{} d{label}", s.name), c, values));
         }
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(failed)?;
+    draw_panel(
+        &panels[3],
+        "displacement (world axes), m",
+        time,
+        values,
+        ValueAxis::Unit("m"),
+        lines,
+    )?;
     // Direction: −z … rest … +z as −3 … 3.
-    let mut chart = ChartBuilder::on(&panels[4])
-        .caption("direction of travel", ("sans-serif", 18))
-        .margin(10)
-        .x_label_area_size(30)
-        .y_label_area_size(60)
-        .build_cartesian_2d(t0..t1, -3.5f64..3.5f64)
-        .map_err(failed)?;
-    chart
-        .configure_mesh()
-        .light_line_style(TRANSPARENT)
-        .x_desc("time, s")
-        .y_labels(7)
-        .y_label_formatter(&|v| direction_label(*v).to_string())
-        .draw()
-        .map_err(failed)?;
-    for (i, s) in series.iter().enumerate() {
-        if s.direction.len() != s.t_s.len() || s.direction.is_empty() {
-            continue;
-        }
-        let points = thinned(
-            s.t_s
-                .iter()
-                .copied()
-                .zip(s.direction.iter().map(|&d| direction_level(d)))
-                .collect(),
-        );
-        chart
-            .draw_series(LineSeries::new(points, colour(i).stroke_width(2)))
-            .map_err(failed)?
-            .label(s.name.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour(i)));
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(failed)?;
-    Ok(())
+    let lines = series
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| s.direction.len() == s.t_s.len() && !s.direction.is_empty())
+        .map(|(i, s)| {
+            let levels = s.direction.iter().map(|&d| direction_level(d));
+            Line::of(s, s.name.clone(), colour(i), levels)
+        })
+        .collect();
+    draw_panel(
+        &panels[4],
+        "direction of travel",
+        time,
+        (-3.5, 3.5),
+        ValueAxis::Directions,
+        lines,
+    )
 }
 
 /// At most about this many points of a line are drawn: a panel is 1,100

@@ -118,12 +118,6 @@ impl Recording {
         Ok((gyro, accel))
     }
 
-    /// The device clock (µs) of the first raw sample.
-    pub fn first_raw_t_us(&self) -> Option<u32> {
-        let first = self.topics.get(RAW_TOPIC)?.first()?;
-        integer(&first.value, "t_us")
-    }
-
     /// The raw samples as a fixture: rates and forces at the device's full
     /// scales (metadata `gyro_fs_dps`, `accel_fs_g`, so that replaying reads
     /// them back as the same LSB), times from the device clock from 0,
