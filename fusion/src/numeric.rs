@@ -27,6 +27,7 @@
 //! by value is copied with a `memcpy` call.
 
 use crate::fixed::gain::{Factor, Gain};
+use crate::fixed::product::saturate_i31;
 use core::fmt::Debug;
 
 /// Fixed point for the 8-bit core (see the module docs).
@@ -82,10 +83,12 @@ pub trait Numeric: Copy + Debug + Default + PartialEq + 'static {
     fn add_rate(value: &mut Self::Rate, change: &Self::Rate);
 }
 
-/// Limits of the fixed-point corrections (±1 rad in 2⁻³⁰) and rates
-/// (±16 384 LSB in 2⁻¹⁶): the sum of two stays in the `i32` range.
-const CORRECTION_LIMIT: i32 = (1 << 30) - 1;
-const RATE_LIMIT: i32 = (1 << 30) - 1;
+/// `value + change`, each limited to 31 bits ([`saturate_i31`]): a
+/// fixed-point correction within ±1 rad in 2⁻³⁰, a rate within ±16 384 LSB
+/// in 2⁻¹⁶.
+fn add_saturating_i31(value: &mut i32, change: i32) {
+    *value = saturate_i31(value.wrapping_add(saturate_i31(change)));
+}
 
 impl Numeric for Fixed {
     type Gain = Gain;
@@ -110,9 +113,8 @@ impl Numeric for Fixed {
         [gain.of_tilt(tilt[0]), gain.of_tilt(tilt[1])]
     }
     fn add_correction(value: &mut [i32; 2], change: &[i32; 2]) {
-        for i in 0..2 {
-            value[i] = (value[i] + change[i].clamp(-CORRECTION_LIMIT, CORRECTION_LIMIT))
-                .clamp(-CORRECTION_LIMIT, CORRECTION_LIMIT);
+        for (value, &change) in value.iter_mut().zip(change) {
+            add_saturating_i31(value, change);
         }
     }
     fn is_zero(value: &[i32; 2]) -> bool {
@@ -132,9 +134,8 @@ impl Numeric for Fixed {
         }
     }
     fn add_rate(value: &mut [i32; 3], change: &[i32; 3]) {
-        for i in 0..3 {
-            value[i] = (value[i] + change[i].clamp(-RATE_LIMIT, RATE_LIMIT))
-                .clamp(-RATE_LIMIT, RATE_LIMIT);
+        for (value, &change) in value.iter_mut().zip(change) {
+            add_saturating_i31(value, change);
         }
     }
 }

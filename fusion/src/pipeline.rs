@@ -20,6 +20,7 @@ use crate::config::{DirectionSettings, EstimatorKind, PipelineConfig};
 use crate::direction::{Direction, DirectionDetector};
 use crate::estimators::kalman::Covariance;
 use crate::estimators::{Estimator, Gains};
+use crate::fixed::product::saturating_square;
 use crate::median::Median3;
 use crate::noise_gate::gate;
 use crate::numeric::Fixed;
@@ -76,16 +77,15 @@ impl<N: Fusion> Constants<N> {
     #[inline(never)]
     fn new(config: &PipelineConfig) -> Self {
         let gyro_lsb = |mdps: u16| config.scale.gyro_lsb(u32::from(mdps));
-        let square = |v: u32| v.saturating_mul(v);
         Self {
             step_factor: N::step_factor(config.scale),
             gains: Gains::new(config),
             translation: TranslationGains::new(config),
             direction: config.direction,
-            gate_squared: square(gyro_lsb(config.gyro_gate_mdps)),
+            gate_squared: saturating_square(gyro_lsb(config.gyro_gate_mdps)),
             calibration_variance_limit: match config.calibration_max_noise_mdps {
                 0 => u32::MAX,
-                mdps => square(gyro_lsb(mdps)),
+                mdps => saturating_square(gyro_lsb(mdps)),
             },
             calibration_ms: config.calibration_ms,
             max_dt_us: config.max_dt_us,

@@ -261,13 +261,14 @@ fn mul_q30(a: i32, b: i32) -> i32 {
 /// the 65.5° an `u16` of m° holds).
 fn sin_q14(mdeg: u16) -> i16 {
     // x in 2⁻¹⁴ rad: π/180 000 · 2¹⁴ = 18 740.33 / 2¹⁶.
-    let x = ((u32::from(mdeg) * 18_740 + (1 << 15)) >> 16) as i16;
-    let x2 = q28_to_q14(mul(x, x));
-    let term = |factor: i32, divisor: i32| (factor * i32::from(x2) / divisor) >> 14;
+    // Every term is positive and below 2¹⁶: 16×16 products.
+    let x = ((umul(mdeg, 18_740) + (1 << 15)) >> 16) as u16;
+    let x2 = (umul(x, x) + (1 << 13)) >> 14;
+    let term = |factor: u32, divisor: u32| (umul(factor as u16, x2 as u16) / divisor) >> 14;
     let inner = (1 << 14) - term(1 << 14, 42);
     let inner = (1 << 14) - term(inner, 20);
     let inner = (1 << 14) - term(inner, 6);
-    saturate_i16((inner * i32::from(x)) >> 14)
+    (umul(inner as u16, x) >> 14).min(i16::MAX as u32) as i16
 }
 
 impl Attitude for Fixed {

@@ -50,7 +50,8 @@ use crate::attitude::{Attitude, Innovation};
 use crate::config::{KalmanSettings, PipelineConfig};
 use crate::fixed::gain::Factor;
 use crate::fixed::product::{
-    mul, mul_hi, mul_hi_signed, mul_su, round_shift, saturate_i16, shift_by, shr_round, umul,
+    mul, mul_hi, mul_hi_signed, mul_su, round_shift, saturate_i16, shift_by, shr_round, shr_u32,
+    umul,
 };
 use crate::fixed::root::{inverse_sqrt, sqrt};
 use crate::numeric::{Fixed, Float};
@@ -267,9 +268,7 @@ impl Covariance for Fixed {
             u32::MAX
         } else if noise.gate.shift >= 2 {
             // (A gate too narrow to resolve takes everything for motion.)
-            umul(noise.gate.mantissa, s)
-                .checked_shr((noise.gate.shift - 2) as u32)
-                .unwrap_or(0)
+            shr_u32(umul(noise.gate.mantissa, s), (noise.gate.shift - 2) as u8)
         } else {
             // g²R of 4 rad² or more: nothing is an outlier.
             u32::MAX

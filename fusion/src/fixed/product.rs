@@ -116,11 +116,53 @@ pub fn shr_round(value: i32, shift: u8) -> i32 {
     (v >> 1) + (v & 1)
 }
 
+/// `value >> shift` (zero for a shift of 32 or more) for a shift known only
+/// at run time: whole bytes first, as [`shr_round`] does.
+pub fn shr_u32(value: u32, shift: u8) -> u32 {
+    if shift >= 32 {
+        return 0;
+    }
+    let (mut v, mut n) = (value, shift);
+    if n >= 16 {
+        v >>= 16;
+        n -= 16;
+    }
+    if n >= 8 {
+        v >>= 8;
+        n -= 8;
+    }
+    v >> n
+}
+
 /// `value / 2^SHIFT`, rounded half up, for a shift known at compile time
 /// (byte moves and a few bit steps; `value` at most 2³¹ − 2^(SHIFT−1)).
 #[inline(always)]
 pub fn round_shift<const SHIFT: u32>(value: i32) -> i32 {
     value.wrapping_add(1 << (SHIFT - 1)) >> SHIFT
+}
+
+/// `value²`, saturated at `u32::MAX`: one 16×16 product (a 32-bit
+/// `saturating_mul` takes the AVR several 32-bit ones to see the overflow).
+pub fn saturating_square(value: u32) -> u32 {
+    match u16::try_from(value) {
+        Ok(v) => umul(v, v),
+        Err(_) => u32::MAX,
+    }
+}
+
+/// `value` limited to the 31-bit range [−2³⁰, 2³⁰ − 1], where a sum of two
+/// stays an `i32`. Decided on the top byte alone, which the AVR tests in a
+/// few instructions where a 32-bit clamp compares all four bytes twice.
+#[inline]
+pub fn saturate_i31(value: i32) -> i32 {
+    let top = (value >> 24) as i8;
+    if top >= 1 << 6 {
+        (1 << 30) - 1
+    } else if top < -(1 << 6) {
+        -(1 << 30)
+    } else {
+        value
+    }
 }
 
 /// `value` limited to the `i16` range.
@@ -400,5 +442,28 @@ mod tests {
             assert_eq!(round_shift::<1>(v), shr_round(v, 1), "{v}");
             assert_eq!(round_shift::<25>(v), shr_round(v, 25), "{v}");
         }
+        for v in [0u32, 1, 0x8000_0000, u32::MAX, 0x1234_5678] {
+            for shift in 0..40u8 {
+                assert_eq!(shr_u32(v, shift), v.checked_shr(shift.into()).unwrap_or(0));
+            }
+        }
+    }
+
+    #[test]
+    fn the_31_bit_range_and_squares_saturate() {
+        for (v, limited) in [
+            (0, 0),
+            ((1 << 30) - 1, (1 << 30) - 1),
+            (1 << 30, (1 << 30) - 1),
+            (i32::MAX, (1 << 30) - 1),
+            (-(1 << 30), -(1 << 30)),
+            (-(1 << 30) - 1, -(1 << 30)),
+            (i32::MIN, -(1 << 30)),
+            (-12_345, -12_345),
+        ] {
+            assert_eq!(saturate_i31(v), limited, "{v}");
+        }
+        assert_eq!(saturating_square(65_535), 65_535 * 65_535);
+        assert_eq!(saturating_square(65_536), u32::MAX);
     }
 }

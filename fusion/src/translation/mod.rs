@@ -24,7 +24,7 @@
 use crate::attitude::Attitude;
 use crate::config::PipelineConfig;
 use crate::direction::Direction;
-use crate::fixed::product::{mul_hi_signed, round_shift, saturate_i16};
+use crate::fixed::product::{mul_hi_signed, round_shift, saturate_i16, saturating_square, umul};
 use crate::numeric::{Fixed, Float};
 use core::fmt::Debug;
 
@@ -80,8 +80,9 @@ pub trait Motion: Attitude {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TranslationGains<N: Motion> {
     gravity: N::Gain,
-    /// The first k whose 2⁻ᵏ is not above the gravity gain.
-    warm_up_shift: u8,
+    /// How many readings the warm-up's running average takes: 2ᵏ − 2 for
+    /// the first k whose 2⁻ᵏ is not above the gravity gain (at most 2¹⁶ − 2).
+    warm_up_readings: u16,
     hold_us: u32,
     rest_threshold: N::Threshold,
     rest_hold_us: u32,
@@ -95,7 +96,8 @@ impl<N: Motion> TranslationGains<N> {
             (u32::from(config.gravity_time_constant_ms) * u32::from(config.rate_hz) / 1000).max(1);
         Self {
             gravity: N::gain(1, samples),
-            warm_up_shift: (32 - samples.leading_zeros()) as u8,
+            warm_up_readings: (1u32 << (32 - samples.leading_zeros()).min(16)).saturating_sub(2)
+                as u16,
             hold_us: u32::from(config.gravity_hold_ms) * 1000,
             rest_threshold: N::threshold(
                 config.translation.rest_threshold_mm_s2,
@@ -118,8 +120,10 @@ impl<N: Motion> TranslationGains<N> {
 pub struct Translation<N: Motion> {
     /// The gravity estimate, LSB in world axes (none before the first reading).
     gravity: Option<N::World>,
-    /// Readings the gravity estimate has seen, up to 2^warm_up_shift.
+    /// Readings the gravity estimate has seen, up to the warm-up's.
     readings: u16,
+    /// The warm-up's weight is 2^−warm_up_k: k = ⌊log₂(readings + 1)⌋.
+    warm_up_k: u8,
     /// The frame's offset from the estimated orientation.
     offset: N::Correction,
     velocity: N::Velocity,
@@ -137,6 +141,7 @@ impl<N: Motion> Default for Translation<N> {
         Self {
             gravity: None,
             readings: 0,
+            warm_up_k: 0,
             offset: N::Correction::default(),
             velocity: N::Velocity::default(),
             displacement: N::Displacement::default(),
@@ -182,9 +187,14 @@ impl<N: Motion> Translation<N> {
             Some(gravity) => {
                 // The n-th update weighs 1/(n + 1), in powers of two, until
                 // that is below the low-pass's own weight (or 2¹⁶ readings).
-                let gain = if u32::from(self.readings) + 2 < 1 << gains.warm_up_shift.min(16) {
+                let gain = if self.readings < gains.warm_up_readings {
                     self.readings += 1;
-                    N::half_power(15 - (self.readings + 1).leading_zeros() as u8)
+                    // readings + 1 reached a power of two: k grows by one.
+                    let next = self.readings + 1;
+                    if next & (next - 1) == 0 {
+                        self.warm_up_k += 1;
+                    }
+                    N::half_power(self.warm_up_k)
                 } else {
                     gains.gravity
                 };
@@ -242,12 +252,11 @@ impl Motion for Fixed {
 
     fn threshold(mm_s2: u16, accel_lsb_per_g: u16) -> u32 {
         // In 2⁻⁴ LSB: mm/s² / 9806.65 · LSB per g · 16 (9807 within 4·10⁻⁵),
-        // squared.
-        let sixteenths = (u32::from(mm_s2) * 16)
-            .saturating_mul(u32::from(accel_lsb_per_g))
-            .saturating_add(4903)
-            / 9807;
-        sixteenths.saturating_mul(sixteenths)
+        // rounded, squared: (16u + 4903) / 9807 for u = 9807q + r is
+        // 16q + (16r + 4903) / 9807, which nothing overflows.
+        let u = umul(mm_s2, accel_lsb_per_g);
+        let sixteenths = u / 9807 * 16 + (u % 9807 * 16 + 4903) / 9807;
+        saturating_square(sixteenths)
     }
 
     #[inline(never)]
@@ -483,6 +492,19 @@ mod tests {
     fn thresholds_are_in_lsb() {
         // 250 mm/s² at 16 384 LSB/g: 417.7 LSB, 6683 sixteenths.
         assert_eq!(Fixed::threshold(250, 16384), 6683 * 6683);
+        // The exact rounding of 16·mm·LSB/9807, squared and saturated, over
+        // the whole range of both.
+        for mm_s2 in (0..=u16::MAX).step_by(97) {
+            for lsb_per_g in [1, 2048, 4096, 8192, 16384, u16::MAX] {
+                let sixteenths = (16 * u64::from(mm_s2) * u64::from(lsb_per_g) + 4903) / 9807;
+                let squared = (sixteenths * sixteenths).min(u64::from(u32::MAX)) as u32;
+                assert_eq!(
+                    Fixed::threshold(mm_s2, lsb_per_g),
+                    squared,
+                    "{mm_s2} {lsb_per_g}"
+                );
+            }
+        }
         assert!((Float::threshold(250, 16384) - 417.68 * 417.68).abs() < 10.0);
     }
 }
