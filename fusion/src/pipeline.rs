@@ -494,20 +494,50 @@ impl<N: Fusion> Pipeline<N> {
         }
     }
 
-    /// The orientation, body → world: the accelerometer's tilt while
-    /// calibrating and for the accelerometer-only estimator.
-    pub fn orientation(&self) -> N::Quaternion {
+    /// The fused orientation; `None` while the orientation is the
+    /// accelerometer's tilt (calibrating, or the accelerometer-only
+    /// estimator).
+    fn fused_orientation(&self) -> Option<&N::Quaternion> {
         match &self.stage {
             Stage::Running(fusing) if self.estimator != EstimatorKind::Accelerometer => {
-                fusing.orientation
+                Some(&fusing.orientation)
             }
-            _ => N::tilt_quaternion(&self.accel).unwrap_or(N::IDENTITY),
+            _ => None,
         }
     }
 
-    /// Roll, pitch and yaw of the orientation.
+    /// The accelerometer's tilt (level for a zero reading).
+    fn tilt(&self) -> EulerAngles<N::Angle> {
+        N::tilt_euler(&self.accel).unwrap_or_default()
+    }
+
+    /// The orientation, body → world: the accelerometer's tilt while
+    /// calibrating and for the accelerometer-only estimator.
+    pub fn orientation(&self) -> N::Quaternion {
+        match self.fused_orientation() {
+            Some(q) => *q,
+            None => N::from_tilt(&self.tilt()),
+        }
+    }
+
+    /// Roll, pitch and yaw of the orientation (the tilt's straight from the
+    /// accelerometer, equations 2.1–2.2).
     pub fn euler(&self) -> EulerAngles<N::Angle> {
-        N::euler(&self.orientation())
+        match self.fused_orientation() {
+            Some(q) => N::euler(q),
+            None => self.tilt(),
+        }
+    }
+
+    /// The orientation and its Euler angles, what a display line or a
+    /// frame sends, each computed once.
+    pub fn orientation_and_euler(&self) -> (N::Quaternion, EulerAngles<N::Angle>) {
+        let euler = self.euler();
+        let orientation = match self.fused_orientation() {
+            Some(q) => *q,
+            None => N::from_tilt(&euler),
+        };
+        (orientation, euler)
     }
 
     /// Velocity, world axes (zero until it fuses; see

@@ -124,10 +124,10 @@ impl ChipResult {
 
     /// What the host's pipeline gives: the same computation, untimed.
     pub fn of_host(pipeline: &Pipeline<Fixed>) -> Self {
-        let euler = pipeline.euler();
+        let (quaternion, euler) = pipeline.orientation_and_euler();
         Self::of(
             pipeline,
-            pipeline.orientation(),
+            quaternion,
             [euler.roll, euler.pitch, euler.yaw],
             0,
             0,

@@ -29,8 +29,7 @@ use drivers::cycle_counter::CycleCounter;
 use drivers::stack;
 use drivers::usart::{Baud, Serial};
 use embedded_io::Read;
-use fusion::attitude::Attitude;
-use fusion::{Fixed, Pipeline, PipelineConfig};
+use fusion::{Pipeline, PipelineConfig};
 use mpu6050::RawSample;
 use protocol::bench::{self, ChipResult};
 
@@ -102,8 +101,7 @@ fn sample(pipeline: &mut Pipeline, serial: &mut Serial, counter: &CycleCounter) 
     let start = counter.now();
     pipeline.update(reading);
     let updated = counter.now();
-    let quaternion = pipeline.orientation();
-    let euler = Fixed::euler(&quaternion);
+    let (quaternion, euler) = pipeline.orientation_and_euler();
     let done = counter.now();
     let result = ChipResult::of(
         pipeline,

@@ -80,8 +80,8 @@ fn profile(estimator: EstimatorKind) {
     }
 }
 
-/// Profiles the output while calibrating: the accelerometer's tilt and
-/// the Euler angles of it.
+/// Profiles the output while calibrating: the accelerometer's tilt, its
+/// quaternion and its Euler angles.
 #[inline(never)]
 fn profile_output() {
     let mut pipeline: Pipeline = Pipeline::new(PipelineConfig::default());
@@ -91,7 +91,7 @@ fn profile_output() {
         accel: [300, -200, 16_100],
     });
     profile_start();
-    black_box(black_box(&pipeline).euler());
+    black_box(black_box(&pipeline).orientation_and_euler());
     profile_end();
 }
 

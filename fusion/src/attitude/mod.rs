@@ -27,7 +27,7 @@
 //! gyro-propagated estimate, and a larger disagreement is linear
 //! acceleration, which may then drag the estimate only at a bounded rate.
 
-use crate::fixed::angle::atan2;
+use crate::fixed::angle::{atan2, half_angle};
 use crate::fixed::gain::Factor;
 use crate::fixed::product::{
     mul, mul_hi, mul_hi_signed, round_carrying, round_shift, saturate_i16, shift_by, shr_round,
@@ -132,10 +132,17 @@ pub trait Attitude: Numeric {
         correction: Option<&Self::Correction>,
         carry: &mut Self::Carry,
     );
-    /// The tilt, with zero yaw, that makes an ideal accelerometer read
-    /// `accel`: roll and pitch of equations 2.1–2.2 with atan2, so that
-    /// roll covers the full circle. `None` for a zero reading.
-    fn tilt_quaternion(accel: &[i16; 3]) -> Option<Self::Quaternion>;
+    /// The tilt that makes an ideal accelerometer read `accel`: roll and
+    /// pitch of equations 2.1–2.2 with atan2, so that roll covers the full
+    /// circle, and zero yaw. `None` for a zero reading.
+    fn tilt_euler(accel: &[i16; 3]) -> Option<EulerAngles<Self::Angle>>;
+    /// The orientation of roll and pitch `tilt` (its yaw is ignored):
+    /// q_y(pitch) ⊗ q_x(roll).
+    fn from_tilt(tilt: &EulerAngles<Self::Angle>) -> Self::Quaternion;
+    /// The orientation of [`tilt_euler`](Self::tilt_euler).
+    fn tilt_quaternion(accel: &[i16; 3]) -> Option<Self::Quaternion> {
+        Self::tilt_euler(accel).map(|tilt| Self::from_tilt(&tilt))
+    }
     /// Roll, pitch and yaw (thesis 2.19–2.21, see [`crate::quaternion`]).
     fn euler(q: &Self::Quaternion) -> EulerAngles<Self::Angle>;
     /// `q` in `f32` (for display, comparison and the host's outputs).
@@ -213,48 +220,6 @@ fn top_16_bits(p: u32) -> (u16, u8) {
         }
         ((k + half).min(0xffff) as u16, e)
     }
-}
-
-/// `(a, b)` times 2^k, k of either sign, so that the larger magnitude lies
-/// in [2¹⁴, 2¹⁵) (their squares' sum fits 31 bits), and k; `None` for
-/// (0, 0).
-fn pair_in_15_bits(a: i32, b: i32) -> Option<(i16, i16, i8)> {
-    let (mut a, mut b, mut k) = (a, b, 0i8);
-    let mut top = a.abs().max(b.abs());
-    if top == 0 {
-        return None;
-    }
-    while top >= 1 << 15 {
-        (a, b, top, k) = (a >> 1, b >> 1, top >> 1, k - 1);
-    }
-    while top < 1 << 14 {
-        (a, b, top, k) = (a << 1, b << 1, top << 1, k + 1);
-    }
-    Some((a as i16, b as i16, k))
-}
-
-/// `(c, s)`, each below 2¹⁷, scaled to unit length, in 2⁻³⁰: a
-/// half-angle's cosine and sine from any multiple of them. The direction
-/// keeps the integers' precision; the length is within 10⁻⁴, which the
-/// first rotation's renormalization takes out.
-fn unit_pair(c: i32, s: i32) -> (i32, i32) {
-    let Some((c15, s15, k)) = pair_in_15_bits(c, s) else {
-        return (1 << 30, 0);
-    };
-    // 1/|(c, s)| = 2^k · m · 2^(shift − 31), so v/|(c, s)| in 2⁻³⁰ is
-    // (v · 2¹³ · m / 2¹⁶) · 2^(k + shift + 2).
-    let inverse = inverse_sqrt(mul(c15, c15) as u32 + mul(s15, s15) as u32);
-    let shift = k + inverse.shift as i8 + 2;
-    let scale = |v: i32| shift_by(mul_hi(v << 13, inverse.mantissa), shift);
-    (scale(c), scale(s))
-}
-
-/// `a · b / 2³⁰` for two values in 2⁻³⁰ of magnitude about one at most, to
-/// the rounding: b split into its top bits and its low 16.
-fn mul_q30(a: i32, b: i32) -> i32 {
-    let high = (b >> 16) as i16;
-    let low = (b & 0xffff) as u16;
-    (mul_hi_signed(a, high) << 2) + round_shift::<14>(mul_hi(a, low))
 }
 
 /// sin(`mdeg` m°) in 2⁻¹⁴: its Taylor series to x⁷ (within 2⁻¹⁴ up to
@@ -549,42 +514,37 @@ impl Attitude for Fixed {
     }
 
     #[inline(never)]
-    fn tilt_quaternion(accel: &[i16; 3]) -> Option<[i32; 4]> {
-        let [ax, ay, az] = accel.map(i32::from);
-        // |a_yz| and |a| in LSB, from sums of squares below 2³².
-        let yz = sqrt(mul(accel[1], accel[1]) as u32 + mul(accel[2], accel[2]) as u32);
-        let norm = i32::from(sqrt(mul(accel[0], accel[0]) as u32 + umul(yz, yz)));
-        let yz = i32::from(yz);
-        if norm == 0 {
+    fn tilt_euler(accel: &[i16; 3]) -> Option<EulerAngles<i32>> {
+        let [ax, ay, az] = *accel;
+        if ax | ay | az == 0 {
             return None;
         }
-        // Roll: (1 + cos r, sin r) or, near 180°, (sin r, 1 − cos r), each
-        // times |a_yz|, from (a_y, a_z) at 15 bits whatever their size, so
-        // that a reading near ±90° of pitch keeps its roll; a reading along
-        // x has no roll.
-        let (cr, sr) = match pair_in_15_bits(ay, az) {
-            None => (1 << 30, 0),
-            Some((y, z, _)) => {
-                let (y, z) = (i32::from(y), i32::from(z));
-                let yz = i32::from(sqrt(
-                    mul(y as i16, y as i16) as u32 + mul(z as i16, z as i16) as u32,
-                ));
-                if z >= 0 {
-                    unit_pair(yz + z, y)
-                } else {
-                    unit_pair(y, yz - z)
-                }
+        let yz = sqrt(mul(ay, ay) as u32 + mul(az, az) as u32);
+        Some(EulerAngles {
+            roll: atan2(i32::from(ay), i32::from(az)),
+            pitch: atan2(-i32::from(ax), i32::from(yz)),
+            yaw: 0,
+        })
+    }
+
+    #[inline(never)]
+    fn from_tilt(tilt: &EulerAngles<i32>) -> [i32; 4] {
+        let (r, p) = (half_angle(tilt.roll), half_angle(tilt.pitch));
+        // Products of 2⁻¹⁶ magnitudes, in 2⁻³⁰ with their sign.
+        let q30 = |a: u16, b: u16, negative: bool| {
+            let v = ((umul(a, b) + 2) >> 2) as i32;
+            if negative {
+                -v
+            } else {
+                v
             }
         };
-        // Pitch: (1 + cos p, sin p) times |a|, with cos p = |a_yz|/|a| ≥ 0.
-        let (cp, sp) = unit_pair(norm + yz, -ax);
-        // q = q_y(pitch) ⊗ q_x(roll).
-        Some([
-            mul_q30(cp, cr),
-            mul_q30(cp, sr),
-            mul_q30(sp, cr),
-            -mul_q30(sp, sr),
-        ])
+        [
+            q30(p.cos, r.cos, false),
+            q30(p.cos, r.sin, r.negative),
+            q30(p.sin, r.cos, p.negative),
+            q30(p.sin, r.sin, p.negative == r.negative),
+        ]
     }
 
     #[inline(never)]
@@ -743,26 +703,25 @@ impl Attitude for Float {
         q.z += z * norm + (w * hz + x * hy - y * hx);
     }
 
-    fn tilt_quaternion(accel: &[i16; 3]) -> Option<Quaternion> {
-        let [ax, ay, az] = accel.map(f32::from);
-        if ax == 0.0 && ay == 0.0 && az == 0.0 {
+    fn tilt_euler(accel: &[i16; 3]) -> Option<EulerAngles<f32>> {
+        if *accel == [0; 3] {
             return None;
         }
-        let yz = libm::sqrtf(ay * ay + az * az);
-        let norm = libm::sqrtf(ax * ax + yz * yz);
-        let unit = |c: f32, s: f32| {
-            let n = libm::sqrtf(c * c + s * s);
-            (c / n, s / n)
+        let [ax, ay, az] = accel.map(f32::from);
+        Some(EulerAngles {
+            roll: libm::atan2f(ay, az).to_degrees(),
+            pitch: libm::atan2f(-ax, libm::sqrtf(ay * ay + az * az)).to_degrees(),
+            yaw: 0.0,
+        })
+    }
+
+    fn from_tilt(tilt: &EulerAngles<f32>) -> Quaternion {
+        let half = |deg: f32| {
+            let h = deg.to_radians() / 2.0;
+            (libm::cosf(h), libm::sinf(h))
         };
-        let (cr, sr) = if yz == 0.0 {
-            (1.0, 0.0)
-        } else if az >= 0.0 {
-            unit(yz + az, ay)
-        } else {
-            unit(ay, yz - az)
-        };
-        let (cp, sp) = unit(norm + yz, -ax);
-        Some(Quaternion::new(cp * cr, cp * sr, sp * cr, -sp * sr))
+        let ((cr, sr), (cp, sp)) = (half(tilt.roll), half(tilt.pitch));
+        Quaternion::new(cp * cr, cp * sr, sp * cr, -sp * sr)
     }
 
     fn euler(q: &Quaternion) -> EulerAngles<f32> {

@@ -1,7 +1,11 @@
-//! The four-quadrant arctangent in millidegrees, for the Euler angles:
-//! one 16-bit division to the tangent of an angle within 45°, a degree-9
-//! polynomial in 16-bit products for that angle as a fraction of 45°,
-//! and the octant it lies in. Within 6·10⁻⁵ rad (0.003°) everywhere.
+//! Angles in millidegrees: the four-quadrant arctangent, for the Euler
+//! angles (one 16-bit division to the tangent of an angle within 45°, a
+//! degree-9 polynomial in 16-bit products for that angle as a fraction of
+//! 45°, and the octant it lies in; within 6·10⁻⁵ rad, 0.003°, everywhere),
+//! and the cosine and sine of half an angle, for a quaternion made from
+//! angles ([`half_angle`]).
+
+use super::product::{mul_hi, umul};
 
 /// The largest error of [`atan2`], radians (tested over its input range).
 pub const ATAN2_MAX_ERROR_RAD: f64 = 6e-5;
@@ -50,6 +54,63 @@ pub fn atan2(y: i32, x: i32) -> i32 {
             angle = -angle;
         }
         angle
+    }
+}
+
+/// The cosine and sine of half an angle, in 2⁻¹⁶ (each at most 2¹⁶ − 1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct HalfAngle {
+    /// cos(θ/2), never negative for |θ| ≤ 180°.
+    pub cos: u16,
+    /// |sin(θ/2)|.
+    pub sin: u16,
+    /// Whether sin(θ/2) is negative.
+    pub negative: bool,
+}
+
+/// The largest error of [`half_angle`]'s cosine and sine, in 2⁻¹⁶ (tested
+/// over its whole range).
+pub const HALF_ANGLE_MAX_ERROR: f64 = 5.0;
+
+/// `angle_mdeg` m° (limited to ±180°) in radians as a quarter angle, in
+/// 2⁻¹⁷ rad per m°, times 2¹⁶: π/720 000 · 2³³.
+const QUARTER_RADIANS_PER_MDEG: u16 = 37_481;
+
+/// 1/6, 1/120, 1/5040 in 2⁻¹⁶: the sine's Taylor series to u⁷.
+const SINE_TERMS: [u16; 3] = [10_923, 546, 13];
+/// 1/2, 1/24, 1/720, 1/40 320 in 2⁻¹⁶: the cosine's Taylor series to u⁸.
+const COSINE_TERMS: [u16; 4] = [32_768, 2_731, 91, 2];
+
+/// `a · b / 2¹⁶`, rounded, for two unsigned 16-bit values.
+fn umul_q16(a: u16, b: u16) -> u16 {
+    ((umul(a, b) + (1 << 15)) >> 16) as u16
+}
+
+/// cos and sin of half of `angle_mdeg` (an Euler angle, m°): the sine and
+/// cosine of a quarter of it, within 45° where their Taylor series to u⁷
+/// and u⁸ are exact to 3·10⁻⁷ (Horner's rule, every product 16 × 16 bits
+/// with the quarter angle itself in 2⁻¹⁷), then doubled (sin 2u = 2·sin
+/// u·cos u, cos 2u = 1 − 2·sin² u). Within [`HALF_ANGLE_MAX_ERROR`].
+pub fn half_angle(angle_mdeg: i32) -> HalfAngle {
+    let magnitude = angle_mdeg.unsigned_abs().min(180_000) as i32;
+    let u17 = mul_hi(magnitude, QUARTER_RADIANS_PER_MDEG); // at most 102 944
+    let u = ((u17 + 1) >> 1) as u16; // 2⁻¹⁶
+    let u2 = umul_q16(u, u);
+    // Every bracket is positive for u ≤ π/4: u16 all along.
+    let [s3, s5, s7] = SINE_TERMS;
+    let odd = umul_q16(u2, s3 - umul_q16(u2, s5 - umul_q16(u2, s7)));
+    let sin17 = u17 - ((umul(u, odd) + (1 << 14)) >> 15) as i32; // 2⁻¹⁷
+    let [c2, c4, c6, c8] = COSINE_TERMS;
+    let even = umul_q16(
+        u2,
+        c2 - umul_q16(u2, c4 - umul_q16(u2, c6 - umul_q16(u2, c8))),
+    );
+    let cos = (65_536 - u32::from(even)).min(0xffff) as u16;
+    let sin16 = (sin17 + 1) >> 1;
+    HalfAngle {
+        cos: (65_536 - mul_hi(sin17, sin16 as u16)).clamp(0, 0xffff) as u16,
+        sin: mul_hi(sin17, cos).min(0xffff) as u16,
+        negative: angle_mdeg < 0,
     }
 }
 
@@ -209,5 +270,25 @@ mod tests {
         assert_eq!(atan2(-5, 0), -90_000);
         assert_eq!(atan2(i32::MIN, i32::MIN), -135_000);
         assert_eq!(atan2(i32::MAX, i32::MAX), 45_000);
+    }
+
+    #[test]
+    fn half_angles_are_within_their_bound_everywhere() {
+        let mut worst = 0.0f64;
+        for mdeg in -180_000..=180_000 {
+            let h = half_angle(mdeg);
+            let half = f64::from(mdeg) / 1000.0 * PI / 360.0;
+            let sin = f64::from(h.sin) * if h.negative { -1.0 } else { 1.0 };
+            let errors = [
+                (f64::from(h.cos) - half.cos() * 65_536.0).abs(),
+                (sin - half.sin() * 65_536.0).abs(),
+            ];
+            worst = worst.max(errors[0]).max(errors[1]);
+        }
+        assert!(worst < HALF_ANGLE_MAX_ERROR, "{worst}");
+        assert_eq!(half_angle(0), half_angle(-0));
+        assert_eq!(half_angle(0).cos, 0xffff);
+        assert_eq!(half_angle(i32::MIN), half_angle(-180_000));
+        assert_eq!(half_angle(i32::MAX), half_angle(180_000));
     }
 }
