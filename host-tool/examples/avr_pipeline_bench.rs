@@ -30,11 +30,11 @@ const CYCLES_AT_1_KHZ: u32 = 16_000;
 /// The calibrating samples' worst, cycles.
 const CALIBRATING: Limit = Limit::new(1_500, 2_400);
 /// The output's worst (orientation and Euler angles), cycles.
-const OUTPUT: Limit = Limit::new(3_000, 8_700);
+const OUTPUT: Limit = Limit::new(3_000, 4_300);
 /// The pipeline's code, bytes.
-const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 27_200);
+const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 26_300);
 /// The whole benchmark binary, bytes.
-const BENCH_FLASH: Limit = Limit::new(16 * 1024, 30_550);
+const BENCH_FLASH: Limit = Limit::new(16 * 1024, 29_800);
 /// The pipeline's state, bytes.
 const STATE: Limit = Limit::new(160, 300);
 
@@ -120,43 +120,43 @@ fn main() -> ExitCode {
             name: "gyro integration",
             estimator: EstimatorKind::GyroIntegration,
             flags: 0,
-            cycles: Limit::new(4_000, 6_400),
+            cycles: Limit::new(4_000, 6_300),
         },
         Run {
             name: "average subtraction",
             estimator: EstimatorKind::GyroIntegration,
             flags: average,
-            cycles: Limit::new(4_000, 6_400),
+            cycles: Limit::new(4_000, 6_300),
         },
         Run {
             name: "accelerometer",
             estimator: EstimatorKind::Accelerometer,
             flags: average,
-            cycles: Limit::new(4_000, 6_400),
+            cycles: Limit::new(4_000, 6_300),
         },
         Run {
             name: "complementary 1st",
             estimator: EstimatorKind::Complementary1,
             flags: average,
-            cycles: Limit::new(5_000, 9_550),
+            cycles: Limit::new(5_000, 9_450),
         },
         Run {
             name: "complementary 2nd",
             estimator: EstimatorKind::Complementary2,
             flags: average,
-            cycles: Limit::new(5_000, 11_800),
+            cycles: Limit::new(5_000, 11_600),
         },
         Run {
             name: "Kalman",
             estimator: EstimatorKind::Kalman,
             flags: average,
-            cycles: Limit::new(6_000, 14_800),
+            cycles: Limit::new(6_000, 14_550),
         },
         Run {
             name: "Kalman, all filters",
             estimator: EstimatorKind::Kalman,
             flags: all,
-            cycles: Limit::new(7_000, 16_000),
+            cycles: Limit::new(7_000, 15_800),
         },
     ];
     println!(
