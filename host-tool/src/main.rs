@@ -85,6 +85,10 @@ enum Command {
         /// Fault: the sensor reads all 0xFF between FROM s and TO s.
         #[arg(long, value_name = "FROM,TO", value_parser = parse_span)]
         ones: Option<(f64, f64)>,
+        /// Fault: the sensor's readings freeze (the same bytes every
+        /// sample) between FROM s and TO s.
+        #[arg(long, value_name = "FROM,TO", value_parser = parse_span)]
+        frozen: Option<(f64, f64)>,
         /// Fault: WHO_AM_I answers this (0x70, 0x72, 0x98 are clones).
         #[arg(long, value_parser = parse_byte)]
         who_am_i: Option<u8>,
@@ -315,6 +319,7 @@ fn run(command: Command) -> Result<(), String> {
             absent,
             vanish,
             ones,
+            frozen,
             who_am_i,
             pty,
         } => {
@@ -323,6 +328,7 @@ fn run(command: Command) -> Result<(), String> {
                 absent,
                 vanish,
                 ones,
+                frozen,
                 who_am_i,
             };
             let elf = elf.unwrap_or_else(sim::default_elf);

@@ -194,6 +194,64 @@ fn all_ones_data_is_refused_and_sampling_resumes() {
 }
 
 #[test]
+fn frozen_readings_are_reported_and_sampling_resumes_when_they_live_again() {
+    let simulation = simulate(
+        Faults {
+            frozen: Some((3.0, 6.0)),
+            ..Faults::default()
+        },
+        10.0,
+    );
+    let text = simulation.output_text();
+    let frozen = text
+        .find("error: sensor readings frozen (the same for 0.25 s); restarting it")
+        .expect(&text);
+    // The same readings line after line for a quarter of a second at most
+    // (a line every 50 ms): the firmware stops sending them, restarts the
+    // sensor and does so again while it stays frozen.
+    let mut lines = data_lines(&text);
+    lines.retain(|l| l.contains_key("missed")); // not the line cut off at the end
+    let readings = |l: &HashMap<&str, &str>| {
+        ["ax", "ay", "az", "gx", "gy", "gz", "temp"].map(|key| number(l, key))
+    };
+    let mut longest_ms = 0;
+    let mut run_start = 0;
+    for i in 1..lines.len() {
+        // A run ends with new readings, or with a pause in the lines.
+        let gap_ms = number(&lines[i], "t_ms") - number(&lines[i - 1], "t_ms");
+        if readings(&lines[i]) != readings(&lines[i - 1]) || gap_ms > 100 {
+            run_start = i;
+        }
+        longest_ms = longest_ms.max(number(&lines[i], "t_ms") - number(&lines[run_start], "t_ms"));
+    }
+    assert!(
+        longest_ms <= 300,
+        "frozen lines for {longest_ms} ms:\n{text}"
+    );
+    // Paused meanwhile: a second between restarts, where 20 lines a second
+    // would have come.
+    let while_frozen = lines
+        .iter()
+        .filter(|l| (3400..6000).contains(&number(l, "t_ms")))
+        .count();
+    assert!(
+        while_frozen <= 20,
+        "{while_frozen} lines while frozen:\n{text}"
+    );
+    // Back once the readings live again, with a note.
+    let back = text[frozen..].rfind("sensor: MPU-6050 ready").unwrap() + frozen;
+    assert!(lines_from(&text, back) > 40, "lines resume:\n{text}");
+    // Within the retry period (1 s) and a detection after the fault ends.
+    let resumed = lines
+        .iter()
+        .map(|l| number(l, "t_ms"))
+        .find(|&t| t > 6000)
+        .unwrap();
+    assert!(resumed < 7400, "resumed at {resumed} ms");
+    assert_eq!(simulation.resets(), 0);
+}
+
+#[test]
 fn a_clone_is_accepted_with_a_warning() {
     let simulation = simulate(
         Faults {

@@ -86,7 +86,7 @@ pub enum EventKind {
     SensorReady = 4,
     /// The sensor stopped answering; fusion paused.
     SensorLost = 5,
-    /// An error; value = an error code of the firmware.
+    /// An error; value = an [`error_code`].
     Error = 6,
 }
 
@@ -115,6 +115,40 @@ impl EventKind {
 
     fn from_byte(byte: u8) -> Option<Self> {
         Self::ALL.into_iter().find(|kind| *kind as u8 == byte)
+    }
+}
+
+/// The values of an [`EventKind::Error`] event: what went wrong.
+pub mod error_code {
+    /// No sensor answers at its address.
+    pub const ABSENT: u16 = 1;
+    /// The I2C bus failed (NACK on data, arbitration lost, bus error, timeout).
+    pub const BUS: u16 = 2;
+    /// WHO_AM_I is no MPU-6050's.
+    pub const UNKNOWN_DEVICE: u16 = 3;
+    /// A configuration register read back another value.
+    pub const CONFIG_MISMATCH: u16 = 4;
+    /// The sensor stopped sending samples.
+    pub const SILENT: u16 = 5;
+    /// Every byte read was 0xFF.
+    pub const ALL_ONES: u16 = 6;
+    /// The readings froze: the same bytes sample after sample, for a quarter
+    /// of a second.
+    pub const FROZEN: u16 = 7;
+
+    /// What `code` means, in a few words; `None` for a code this version
+    /// does not know.
+    pub fn describe(code: u16) -> Option<&'static str> {
+        Some(match code {
+            ABSENT => "no sensor",
+            BUS => "bus error",
+            UNKNOWN_DEVICE => "unknown device",
+            CONFIG_MISMATCH => "configuration lost",
+            SILENT => "no samples",
+            ALL_ONES => "only 0xFF",
+            FROZEN => "readings frozen",
+            _ => return None,
+        })
     }
 }
 

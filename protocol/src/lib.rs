@@ -22,6 +22,6 @@ mod frame;
 
 pub use decoder::{Decoded, Decoder, Stats};
 pub use frame::{
-    flags, DeviceInfo, EventFrame, EventKind, FrameError, FusedFrame, Message, RawFrame, CRC_LEN,
-    HEADER_LEN, MAX_FRAME, MAX_PACKET, MAX_PAYLOAD, VERSION,
+    error_code, flags, DeviceInfo, EventFrame, EventKind, FrameError, FusedFrame, Message,
+    RawFrame, CRC_LEN, HEADER_LEN, MAX_FRAME, MAX_PACKET, MAX_PAYLOAD, VERSION,
 };

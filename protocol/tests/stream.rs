@@ -307,3 +307,24 @@ fn sequence_numbers_wrap_without_false_losses() {
     assert_eq!(accepted[2].dropped_before, 2);
     assert_eq!(stats.dropped, 2);
 }
+
+#[test]
+fn every_error_code_the_firmware_sends_has_a_meaning() {
+    let codes = [
+        error_code::ABSENT,
+        error_code::BUS,
+        error_code::UNKNOWN_DEVICE,
+        error_code::CONFIG_MISMATCH,
+        error_code::SILENT,
+        error_code::ALL_ONES,
+        error_code::FROZEN,
+    ];
+    let meanings: Vec<_> = codes.map(error_code::describe).into_iter().collect();
+    assert!(meanings.iter().all(Option::is_some), "{meanings:?}");
+    let mut distinct = meanings.clone();
+    distinct.sort();
+    distinct.dedup();
+    assert_eq!(distinct.len(), codes.len(), "{meanings:?}");
+    assert_eq!(error_code::describe(0), None);
+    assert_eq!(error_code::describe(99), None);
+}

@@ -1,5 +1,6 @@
 //! The application: bring the sensor up (and keep retrying while it is not
-//! there), read every sample when its data-ready pulse arrives, and report
+//! there, answers garbage or its readings freeze), read every sample when
+//! its data-ready pulse arrives, and report
 //! the raw readings: as text lines at the display rate (the thesis's "raw
 //! data" view), or, after the `X` key, as binary frames for every sample
 //! (docs/protocol.md). On-chip fusion plugs into [`App::sample`].
@@ -20,7 +21,7 @@ use keys::Command;
 use mpu6050::register::ADDRESS_AD0_LOW;
 use mpu6050::RawSample;
 use mpu6050::{Config, Error as SensorError, Identity, Mpu6050};
-use protocol::{DeviceInfo, EventFrame, EventKind, Message, RawFrame, MAX_FRAME};
+use protocol::{error_code, DeviceInfo, EventFrame, EventKind, Message, RawFrame, MAX_FRAME};
 use text::{Decimal, Line};
 use ufmt::{uDisplay, uWrite, uwrite};
 
@@ -72,16 +73,12 @@ pub struct App {
     sequence: u16,
     /// WHO_AM_I of the sensor that answered last.
     who_am_i: u8,
-}
-
-/// Error codes of [`EventKind::Error`] frames.
-mod error_code {
-    pub const ABSENT: u16 = 1;
-    pub const BUS: u16 = 2;
-    pub const UNKNOWN_DEVICE: u16 = 3;
-    pub const CONFIG_MISMATCH: u16 = 4;
-    pub const SILENT: u16 = 5;
-    pub const ALL_ONES: u16 = 6;
+    /// The latest sample's bytes, and how many samples in a row repeated
+    /// them exactly: a live MPU-6050's noise never does for long.
+    last_burst: [u8; RawSample::BURST_LEN],
+    repeats: u16,
+    /// Repeats that mean the readings froze: a quarter of a second of them.
+    frozen_after: u16,
 }
 
 /// `major.minor.patch` of this firmware.
@@ -128,6 +125,9 @@ impl App {
             binary: false,
             sequence: 0,
             who_am_i: 0,
+            last_burst: [0; RawSample::BURST_LEN],
+            repeats: 0,
+            frozen_after: frozen_after(&sensor_config),
         }
     }
 
@@ -302,6 +302,7 @@ impl App {
             );
         }
         self.last_sample_us = self.clock.micros();
+        self.repeats = 0;
         self.state = SensorState::Running;
     }
 
@@ -413,13 +414,30 @@ impl App {
             }
             return;
         };
-        if raw.to_burst() == [0xFF; RawSample::BURST_LEN] {
+        let burst = raw.to_burst();
+        if burst == [0xFF; RawSample::BURST_LEN] {
             self.report(
                 crate::flash!("error: sensor returns only 0xFF; paused\r\n"),
                 EventKind::Error,
                 error_code::ALL_ONES,
             );
             return self.retry_later();
+        }
+        if burst == self.last_burst {
+            self.repeats = self.repeats.saturating_add(1);
+            if self.repeats >= self.frozen_after {
+                self.report(
+                    crate::flash!(
+                        "error: sensor readings frozen (the same for 0.25 s); restarting it\r\n"
+                    ),
+                    EventKind::Error,
+                    error_code::FROZEN,
+                );
+                return self.retry_later();
+            }
+        } else {
+            self.last_burst = burst;
+            self.repeats = 0;
         }
         self.last_sample_us = now;
         self.samples = self.samples.wrapping_add(1);
@@ -509,6 +527,7 @@ impl App {
         };
         self.sensor_config = config;
         self.samples_per_line = samples_per_line(&config);
+        self.frozen_after = frozen_after(&config);
         if let SensorState::Running = self.state {
             if let Err(error) = self.sensor.configure(&config) {
                 return self.fault(&error);
@@ -559,6 +578,12 @@ impl App {
 /// Samples between two displayed lines at `config`'s rate.
 fn samples_per_line(config: &Config) -> u16 {
     (config.sample_rate_hz() / DISPLAY_HZ).max(1) as u16
+}
+
+/// Repeats of one sample's bytes, in a row, that a quarter of a second
+/// takes at `config`'s rate (at least 20).
+fn frozen_after(config: &Config) -> u16 {
+    (config.sample_rate_hz() / 4).max(20) as u16
 }
 
 /// A byte in hexadecimal (two digits).

@@ -50,7 +50,10 @@ pub fn event_detail(kind: EventKind, value: u16) -> String {
             )
         }
         EventKind::SensorReady => format!("WHO_AM_I 0x{value:02x}"),
-        EventKind::Error => format!("error code {value}"),
+        EventKind::Error => match protocol::error_code::describe(value) {
+            Some(meaning) => format!("error code {value}: {meaning}"),
+            None => format!("error code {value}"),
+        },
         EventKind::CalibrationStarted | EventKind::CalibrationDone | EventKind::SensorLost => {
             String::new()
         }

@@ -17,6 +17,10 @@ pub struct Faults {
     pub vanish: Option<(f64, f64)>,
     /// Between these times (s) every byte read is 0xFF.
     pub ones: Option<(f64, f64)>,
+    /// Between these times (s) the data registers stop changing: each new
+    /// sample repeats the bytes of the one before it (data-ready still
+    /// pulses), as a part whose conversion hung.
+    pub frozen: Option<(f64, f64)>,
     /// WHO_AM_I value (0x68 genuine; clones answer 0x70, 0x72, 0x98).
     pub who_am_i: Option<u8>,
 }
@@ -151,6 +155,12 @@ impl SimulatedMpu6050 {
                 .is_some_and(|(from, to)| self.now_s >= from && self.now_s < to)
     }
 
+    fn is_frozen(&self) -> bool {
+        self.faults
+            .frozen
+            .is_some_and(|(from, to)| self.now_s >= from && self.now_s < to)
+    }
+
     fn reads_ones(&self) -> bool {
         self.faults
             .ones
@@ -189,7 +199,10 @@ impl SimulatedMpu6050 {
         if now_s < due {
             return false;
         }
-        let sample = self.make_sample(self.next_sample, self.next_fixture_s);
+        let mut sample = self.make_sample(self.next_sample, self.next_fixture_s);
+        if let (true, Some((current, _))) = (self.is_frozen(), &self.current) {
+            sample.bytes = current.bytes;
+        }
         self.clock_start = Some((started_s, made + 1));
         self.next_sample += 1;
         self.next_fixture_s += period;
@@ -452,5 +465,31 @@ mod tests {
         );
         assert!(!absent.start(0x68 << 1));
         assert_eq!(absent.activity().refused, 1);
+    }
+
+    #[test]
+    fn frozen_readings_repeat_while_data_ready_still_pulses() {
+        let faults = Faults {
+            frozen: Some((0.0075, 0.0125)),
+            ..Faults::default()
+        };
+        let mut part = SimulatedMpu6050::new(0x68, level_fixture(), faults);
+        write(&mut part, reg::SMPLRT_DIV, 4);
+        write(&mut part, reg::CONFIG, 3);
+        write(&mut part, reg::INT_ENABLE, 1);
+        write(&mut part, reg::PWR_MGMT_1, 0x01);
+        // The burst: gyro x is bytes 8 and 9.
+        let gyro_x =
+            |part: &mut SimulatedMpu6050| read(part, reg::ACCEL_XOUT_H, 14)[8..10].to_vec();
+        assert!(part.advance(0.005));
+        let before = gyro_x(&mut part);
+        assert!(part.advance(0.010), "a sample is still made");
+        assert_eq!(
+            gyro_x(&mut part),
+            before,
+            "with the bytes of the one before"
+        );
+        assert!(part.advance(0.015));
+        assert_ne!(gyro_x(&mut part), before, "and live again after the fault");
     }
 }
