@@ -1,7 +1,8 @@
 //! A simulated MPU-6050 on the I2C bus, following the register map: reset
 //! values, sleep, the sample-rate divider and DLPF rule, full-scale scaling,
 //! burst auto-increment, INT_STATUS and the data-ready pulse; fed from a
-//! fixture resampled on simulated time; with fault injection.
+//! fixture resampled on simulated time (and started over when the run
+//! outlasts it); with fault injection.
 
 use crate::fixture::Fixture;
 use mpu6050::register as reg;
@@ -227,10 +228,19 @@ impl SimulatedMpu6050 {
         self.current = Some((sample, false));
     }
 
-    /// The fixture at fixture time `t_s` (linear interpolation, held at the
-    /// ends), in LSB of the configured full scales.
+    /// The fixture at fixture time `t_s` (linear interpolation), in LSB of
+    /// the configured full scales. A run longer than the fixture starts it
+    /// over, one row step after its last row: a part held at one reading
+    /// would look frozen, which no live MPU-6050 does.
     fn make_sample(&self, index: u64, t_s: f64) -> ServedSample {
         let rows = &self.fixture.rows;
+        let t_s = match (rows.first(), rows.get(1), rows.last()) {
+            (Some(first), Some(second), Some(last)) if last.t_s > first.t_s => {
+                let period = last.t_s - first.t_s + (second.t_s - first.t_s);
+                first.t_s + (t_s - first.t_s).rem_euclid(period)
+            }
+            _ => t_s,
+        };
         let i = rows
             .partition_point(|r| r.t_s <= t_s)
             .clamp(1, rows.len().max(2) - 1);
@@ -426,6 +436,18 @@ mod tests {
         // DLPF_CFG 0: the gyro runs at 8 kHz.
         write(&mut part, reg::CONFIG, 0);
         assert_eq!(part.sample_rate_hz(), 1600.0);
+    }
+
+    #[test]
+    fn a_run_longer_than_the_fixture_starts_it_over() {
+        let part = SimulatedMpu6050::new(0x68, level_fixture(), Faults::default());
+        // Rows at 0, 5 ms, 10 ms and 1 s: it starts over at 1.005 s.
+        let gyro_x =
+            |t_s| mpu6050::RawSample::from_burst(&part.make_sample(0, t_s).bytes).gyro_lsb[0];
+        assert_eq!(gyro_x(0.0), 131);
+        assert_eq!(gyro_x(0.5), 3 * 131);
+        assert_eq!(gyro_x(1.005), 131);
+        assert_eq!(gyro_x(1.010), 2 * 131);
     }
 
     #[test]
