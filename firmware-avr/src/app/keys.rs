@@ -1,7 +1,7 @@
 //! Key commands. The thesis's mode keys (Table 3.1) arrive with the on-chip
 //! fusion; these are the ones the raw readout has.
 
-use crate::drivers::usart::Baud;
+use firmware_avr::drivers::usart::Baud;
 
 /// What a key asks for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

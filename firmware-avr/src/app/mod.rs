@@ -8,15 +8,15 @@
 mod keys;
 mod text;
 
-use crate::board::Board;
-use crate::drivers::burst;
-use crate::drivers::clock::Clock;
-use crate::drivers::exint::DataReadyPin;
-use crate::drivers::flash_text::FlashText;
-use crate::drivers::stack;
-use crate::drivers::twi::{Twi, TwiError};
-use crate::drivers::usart::Serial;
-use crate::drivers::watchdog::{ResetCause, Watchdog};
+use firmware_avr::board::Board;
+use firmware_avr::burst;
+use firmware_avr::drivers::clock::Clock;
+use firmware_avr::drivers::exint::DataReadyPin;
+use firmware_avr::drivers::flash_text::FlashText;
+use firmware_avr::drivers::stack;
+use firmware_avr::drivers::twi::{Twi, TwiError};
+use firmware_avr::drivers::usart::Serial;
+use firmware_avr::drivers::watchdog::{ResetCause, Watchdog};
 use keys::Command;
 use mpu6050::register::ADDRESS_AD0_LOW;
 use mpu6050::RawSample;
@@ -202,47 +202,47 @@ impl App {
         let _ = uwrite!(
             s,
             "{}{}.{}.{}{}",
-            crate::flash!("imu-fusion firmware-avr "),
+            firmware_avr::flash!("imu-fusion firmware-avr "),
             major,
             minor,
             patch,
-            crate::flash!("\r\n")
+            firmware_avr::flash!("\r\n")
         );
         let _ = uwrite!(
             s,
             "{}{}{}{}{}{}{}{}{}{}{}",
-            crate::flash!("config: rate "),
+            firmware_avr::flash!("config: rate "),
             c.sample_rate_hz(),
-            crate::flash!(" Hz, dlpf "),
+            firmware_avr::flash!(" Hz, dlpf "),
             c.dlpf as u8,
-            crate::flash!(", gyro +-"),
+            firmware_avr::flash!(", gyro +-"),
             c.gyro_range.full_scale_dps(),
-            crate::flash!(" dps, accel +-"),
+            firmware_avr::flash!(" dps, accel +-"),
             c.accel_range.full_scale_g(),
-            crate::flash!(" g, display "),
+            firmware_avr::flash!(" g, display "),
             DISPLAY_HZ,
-            crate::flash!(" Hz\r\n")
+            firmware_avr::flash!(" Hz\r\n")
         );
         let _ = uwrite!(
             s,
             "{}{}{}{}{}",
-            crate::flash!("ram: static "),
+            firmware_avr::flash!("ram: static "),
             stack::static_bytes() as u16,
-            crate::flash!(" B, stack peak "),
+            firmware_avr::flash!(" B, stack peak "),
             stack::peak_stack_bytes() as u16,
-            crate::flash!(" B, of 2048\r\n")
+            firmware_avr::flash!(" B, of 2048\r\n")
         );
         if self.reset_cause == ResetCause::Watchdog {
             let _ = uwrite!(
                 s,
                 "{}",
-                crate::flash!("error: watchdog reset (the firmware hung)\r\n")
+                firmware_avr::flash!("error: watchdog reset (the firmware hung)\r\n")
             );
         }
         let _ = uwrite!(
             s,
             "{}",
-            crate::flash!("calibration: none (on-chip fusion comes next)\r\n")
+            firmware_avr::flash!("calibration: none (on-chip fusion comes next)\r\n")
         );
         let _ = uwrite!(s, "{}", keys::help());
     }
@@ -256,15 +256,16 @@ impl App {
                 match (identity, self.text()) {
                     (_, None) => {}
                     (Identity::Genuine, Some(s)) => {
-                        let _ = uwrite!(s, "{}", crate::flash!("sensor: MPU-6050 ready\r\n"));
+                        let _ =
+                            uwrite!(s, "{}", firmware_avr::flash!("sensor: MPU-6050 ready\r\n"));
                     }
                     (Identity::Clone(id), Some(s)) => {
                         let _ = uwrite!(
                             s,
                             "{}{}{}",
-                            crate::flash!("warning: WHO_AM_I 0x"),
+                            firmware_avr::flash!("warning: WHO_AM_I 0x"),
                             Hex(id),
-                            crate::flash!(" is a clone\r\n")
+                            firmware_avr::flash!(" is a clone\r\n")
                         );
                     }
                 }
@@ -298,7 +299,7 @@ impl App {
             let _ = uwrite!(
                 s,
                 "{}",
-                crate::flash!("sensor: no pulse on INT (D2); polling\r\n")
+                firmware_avr::flash!("sensor: no pulse on INT (D2); polling\r\n")
             );
         }
         self.last_sample_us = self.clock.micros();
@@ -329,31 +330,31 @@ impl App {
                     uwrite!(
                         s,
                         "{}",
-                        crate::flash!("error: no sensor at 0x68; retrying every 1 s\r\n")
+                        firmware_avr::flash!("error: no sensor at 0x68; retrying every 1 s\r\n")
                     )
                 }
                 SensorError::Bus(bus) => {
                     uwrite!(
                         s,
                         "{}{}{}",
-                        crate::flash!("error: i2c "),
+                        firmware_avr::flash!("error: i2c "),
                         BusErrorName(*bus),
-                        crate::flash!("; retrying\r\n")
+                        firmware_avr::flash!("; retrying\r\n")
                     )
                 }
                 SensorError::UnknownDevice(id) => uwrite!(
                     s,
                     "{}{}{}",
-                    crate::flash!("error: WHO_AM_I 0x"),
+                    firmware_avr::flash!("error: WHO_AM_I 0x"),
                     Hex(*id),
-                    crate::flash!(" is no MPU-6050; retrying\r\n")
+                    firmware_avr::flash!(" is no MPU-6050; retrying\r\n")
                 ),
                 SensorError::ConfigMismatch { register, .. } => uwrite!(
                     s,
                     "{}{}{}",
-                    crate::flash!("error: register 0x"),
+                    firmware_avr::flash!("error: register 0x"),
                     Hex(*register),
-                    crate::flash!(" lost its value; retrying\r\n")
+                    firmware_avr::flash!(" lost its value; retrying\r\n")
                 ),
             };
         }
@@ -405,7 +406,7 @@ impl App {
             let now = self.clock.micros();
             if now.wrapping_sub(self.last_sample_us) > SILENCE_US {
                 self.report(
-                    crate::flash!("error: sensor sends no samples; restarting it\r\n"),
+                    firmware_avr::flash!("error: sensor sends no samples; restarting it\r\n"),
                     EventKind::SensorLost,
                     error_code::SILENT,
                 );
@@ -417,7 +418,7 @@ impl App {
         let burst = raw.to_burst();
         if burst == [0xFF; RawSample::BURST_LEN] {
             self.report(
-                crate::flash!("error: sensor returns only 0xFF; paused\r\n"),
+                firmware_avr::flash!("error: sensor returns only 0xFF; paused\r\n"),
                 EventKind::Error,
                 error_code::ALL_ONES,
             );
@@ -427,7 +428,7 @@ impl App {
             self.repeats = self.repeats.saturating_add(1);
             if self.repeats >= self.frozen_after {
                 self.report(
-                    crate::flash!(
+                    firmware_avr::flash!(
                         "error: sensor readings frozen (the same for 0.25 s); restarting it\r\n"
                     ),
                     EventKind::Error,
@@ -461,7 +462,7 @@ impl App {
 
     fn lost(&mut self, error: &SensorError<TwiError>) {
         self.report(
-            crate::flash!("error: sensor lost; paused\r\n"),
+            firmware_avr::flash!("error: sensor lost; paused\r\n"),
             EventKind::SensorLost,
             0,
         );
@@ -480,35 +481,35 @@ impl App {
         let _ = uwrite!(
             s,
             "{}{}{}{}",
-            crate::flash!("t_ms:"),
+            firmware_avr::flash!("t_ms:"),
             Decimal((now_us / 1000) as i32),
-            crate::flash!(",n:"),
+            firmware_avr::flash!(",n:"),
             Decimal(self.samples as i32)
         );
         let _ = uwrite!(
             s,
             "{}{}{}{}{}{}{}{}{}{}{}{}{}{}",
-            crate::flash!(",ax:"),
+            firmware_avr::flash!(",ax:"),
             Decimal(i32::from(ax)),
-            crate::flash!(",ay:"),
+            firmware_avr::flash!(",ay:"),
             Decimal(i32::from(ay)),
-            crate::flash!(",az:"),
+            firmware_avr::flash!(",az:"),
             Decimal(i32::from(az)),
-            crate::flash!(",gx:"),
+            firmware_avr::flash!(",gx:"),
             Decimal(i32::from(gx)),
-            crate::flash!(",gy:"),
+            firmware_avr::flash!(",gy:"),
             Decimal(i32::from(gy)),
-            crate::flash!(",gz:"),
+            firmware_avr::flash!(",gz:"),
             Decimal(i32::from(gz)),
-            crate::flash!(",temp:"),
+            firmware_avr::flash!(",temp:"),
             Decimal(i32::from(raw.temperature_lsb))
         );
         let _ = uwrite!(
             s,
             "{}{}{}",
-            crate::flash!(",missed:"),
+            firmware_avr::flash!(",missed:"),
             Decimal(self.missed as i32),
-            crate::flash!("\r\n")
+            firmware_avr::flash!("\r\n")
         );
         self.serial.try_write(line.as_bytes());
     }
@@ -558,9 +559,9 @@ impl App {
                     let _ = uwrite!(
                         s,
                         "{}{}{}",
-                        crate::flash!("serial: now "),
+                        firmware_avr::flash!("serial: now "),
                         baud.bits_per_second(),
-                        crate::flash!(" baud\r\n")
+                        firmware_avr::flash!(" baud\r\n")
                     );
                 }
                 self.serial.set_baud(baud);
@@ -603,11 +604,11 @@ struct BusErrorName(TwiError);
 impl uDisplay for BusErrorName {
     fn fmt<W: uWrite + ?Sized>(&self, f: &mut ufmt::Formatter<'_, W>) -> Result<(), W::Error> {
         match self.0 {
-            TwiError::AddressNack => uwrite!(f, "{}", crate::flash!("address nack")),
-            TwiError::DataNack => uwrite!(f, "{}", crate::flash!("data nack")),
-            TwiError::ArbitrationLost => uwrite!(f, "{}", crate::flash!("arbitration lost")),
-            TwiError::BusError => uwrite!(f, "{}", crate::flash!("bus error")),
-            TwiError::Timeout => uwrite!(f, "{}", crate::flash!("timeout (bus recovered)")),
+            TwiError::AddressNack => uwrite!(f, "{}", firmware_avr::flash!("address nack")),
+            TwiError::DataNack => uwrite!(f, "{}", firmware_avr::flash!("data nack")),
+            TwiError::ArbitrationLost => uwrite!(f, "{}", firmware_avr::flash!("arbitration lost")),
+            TwiError::BusError => uwrite!(f, "{}", firmware_avr::flash!("bus error")),
+            TwiError::Timeout => uwrite!(f, "{}", firmware_avr::flash!("timeout (bus recovered)")),
         }
     }
 }

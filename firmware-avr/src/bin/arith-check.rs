@@ -8,16 +8,8 @@
 #![no_main]
 #![feature(abi_avr_interrupt)]
 
-/// The firmware's drivers this binary uses.
-#[path = "../drivers"]
-#[allow(dead_code)] // the product firmware uses the rest of them
-mod drivers {
-    pub mod halt;
-    pub mod ring;
-    pub mod usart;
-}
-
-use drivers::usart::{Baud, Serial};
+use firmware_avr::drivers::halt::halt;
+use firmware_avr::drivers::usart::{Baud, Serial};
 use protocol::bench::arithmetic_digest;
 
 /// Inputs in the digest.
@@ -26,7 +18,7 @@ const COUNT: u16 = 3000;
 #[avr_device::entry]
 fn main() -> ! {
     let Some(dp) = avr_device::atmega328p::Peripherals::take() else {
-        drivers::halt::halt()
+        halt()
     };
     let mut serial = Serial::new(dp.USART0, Baud::B1000000);
     // SAFETY: the serial interrupt handlers are set up.
@@ -38,5 +30,7 @@ fn main() -> ! {
     }
     let _ = ufmt::uwrite!(serial, "\n");
     serial.flush();
-    drivers::halt::halt()
+    halt()
 }
+
+firmware_avr::serial_interrupts!();

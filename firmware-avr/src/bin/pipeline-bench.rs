@@ -6,29 +6,17 @@
 //! benchmark the pipeline (`cargo run -p host-tool --release --example
 //! avr_pipeline_bench`); CI also checks that it links no soft-float routine.
 //!
-//! It has only the drivers it needs (the serial port, a cycle counter, the
-//! RAM gauge), taken from the firmware's `drivers` by path, so that the
-//! pipeline's own size shows.
+//! It links only the drivers it needs (the serial port, a cycle counter,
+//! the RAM gauge), so that the pipeline's own size shows.
 #![no_std]
 #![no_main]
 #![feature(abi_avr_interrupt)]
 
-/// The firmware's drivers this binary uses.
-#[path = "../drivers"]
-#[allow(dead_code)] // the product firmware uses the rest of them
-mod drivers {
-    pub mod cycle_counter;
-    pub mod halt;
-    pub mod ring;
-    pub mod stack;
-    pub mod timer1;
-    pub mod usart;
-}
-
-use drivers::cycle_counter::CycleCounter;
-use drivers::stack;
-use drivers::usart::{Baud, Serial};
 use embedded_io::Read;
+use firmware_avr::drivers::cycle_counter::{self, CycleCounter};
+use firmware_avr::drivers::halt::halt;
+use firmware_avr::drivers::stack;
+use firmware_avr::drivers::usart::{Baud, Serial};
 use fusion::{Pipeline, PipelineConfig};
 use mpu6050::RawSample;
 use protocol::bench::{self, ChipResult};
@@ -37,7 +25,7 @@ use protocol::bench::{self, ChipResult};
 fn main() -> ! {
     stack::paint();
     let Some(dp) = avr_device::atmega328p::Peripherals::take() else {
-        drivers::halt::halt()
+        halt()
     };
     let mut serial = Serial::new(dp.USART0, Baud::B1000000);
     let counter = CycleCounter::start(dp.TC1);
@@ -111,4 +99,11 @@ fn sample(pipeline: &mut Pipeline, serial: &mut Serial, counter: &CycleCounter) 
         done.wrapping_sub(updated).wrapping_sub(overhead),
     );
     serial.write_blocking(&result.encode());
+}
+
+firmware_avr::serial_interrupts!();
+
+#[avr_device::interrupt(atmega328p)]
+fn TIMER1_OVF() {
+    cycle_counter::on_overflow();
 }

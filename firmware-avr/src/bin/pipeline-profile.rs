@@ -7,14 +7,8 @@
 #![no_std]
 #![no_main]
 
-/// The firmware's drivers this binary uses.
-#[path = "../drivers"]
-#[allow(dead_code)] // the product firmware uses the rest of them
-mod drivers {
-    pub mod halt;
-}
-
 use core::hint::black_box;
+use firmware_avr::drivers::halt::halt;
 use fusion::{EstimatorKind, Pipeline, PipelineConfig, Reading};
 
 /// Samples before the profiled one.
@@ -44,7 +38,7 @@ fn main() -> ! {
     }
     profile_output();
     profile_calibration_end();
-    drivers::halt::halt()
+    halt()
 }
 
 /// Synthetic reading `i`: a slow turn with some noise, 5 ms apart.

@@ -58,7 +58,8 @@ impl embedded_hal::delay::DelayNs for Clock {
     }
 }
 
-#[avr_device::interrupt(atmega328p)]
-fn TIMER1_OVF() {
+/// Counts one Timer1 overflow: the binary's `TIMER1_OVF` interrupt calls
+/// it.
+pub fn on_overflow() {
     timer1::count_overflow(&OVERFLOWS);
 }

@@ -34,7 +34,8 @@ impl CycleCounter {
     }
 }
 
-#[avr_device::interrupt(atmega328p)]
-fn TIMER1_OVF() {
+/// Counts one Timer1 overflow: the binary's `TIMER1_OVF` interrupt calls
+/// it.
+pub fn on_overflow() {
     timer1::count_overflow(&OVERFLOWS);
 }

@@ -1,6 +1,5 @@
 //! External interrupt INT0 (Uno pin D2): the MPU-6050's data-ready pulse.
 
-use crate::drivers::clock::micros;
 use avr_device::atmega328p::EXINT;
 use avr_device::interrupt::{self, Mutex};
 use core::cell::Cell;
@@ -37,13 +36,12 @@ impl DataReadyPin {
     }
 }
 
-#[avr_device::interrupt(atmega328p)]
-fn INT0() {
-    let now = micros();
-    crate::drivers::burst::on_data_ready(now);
+/// Records a rising edge at `now_us`: the binary's `INT0` interrupt calls
+/// it (after starting the sample's burst, [`crate::burst::on_data_ready`]).
+pub fn on_edge(now_us: u32) {
     interrupt::free(|cs| {
         let edges = EDGES.borrow(cs);
         let (count, _) = edges.get();
-        edges.set((count.saturating_add(1), now));
+        edges.set((count.saturating_add(1), now_us));
     });
 }

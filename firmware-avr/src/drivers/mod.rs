@@ -1,8 +1,11 @@
 //! Drivers for the ATmega328P peripherals the firmware uses, on the
-//! avr-device PAC. All `unsafe` of the firmware lives in this module.
+//! avr-device PAC. All `unsafe` of the firmware lives in this module (and
+//! in [`crate::burst`], which drives TWI from its interrupt). A driver with
+//! an interrupt has a function the binary's handler calls (see the crate
+//! docs).
 
-pub mod burst;
 pub mod clock;
+pub mod cycle_counter;
 pub mod exint;
 pub mod flash_text;
 pub mod halt;

@@ -1,10 +1,76 @@
 //! TWI (I2C) master on A4 (SDA) / A5 (SCL), implementing embedded-hal 1.0
 //! [`I2c`]. Every wait has a timeout, errors are typed, and a stuck bus is
 //! recovered by clocking SCL until the slave lets go of SDA, then a STOP.
+//!
+//! The bus is shared with one transfer driven from interrupts (the sensor's
+//! sample burst, [`crate::burst`]): the driver owns the lock between the
+//! two. An interrupt-driven transfer starts only while no blocking
+//! transaction holds the bus ([`claim_for_interrupts`]), and a blocking
+//! transaction waits for one in progress to end ([`release_from_interrupts`]).
 
 use crate::drivers::clock::micros;
 use avr_device::atmega328p::{PORTC, TWI};
+use core::sync::atomic::{AtomicBool, Ordering};
 use embedded_hal::i2c::{ErrorKind, ErrorType, I2c, NoAcknowledgeSource, Operation};
+
+/// A blocking transaction holds the bus.
+static HELD_BLOCKING: AtomicBool = AtomicBool::new(false);
+/// A transfer driven from interrupts holds the bus.
+static HELD_BY_INTERRUPTS: AtomicBool = AtomicBool::new(false);
+
+/// Takes the bus for a transfer driven from interrupts, from an interrupt
+/// handler or with interrupts off; false while a blocking transaction or
+/// another such transfer holds it.
+pub fn claim_for_interrupts() -> bool {
+    if HELD_BLOCKING.load(Ordering::Acquire) || HELD_BY_INTERRUPTS.load(Ordering::Acquire) {
+        return false;
+    }
+    HELD_BY_INTERRUPTS.store(true, Ordering::Release);
+    true
+}
+
+/// Gives the bus back after a transfer driven from interrupts ended (its
+/// STOP issued) or was abandoned.
+pub fn release_from_interrupts() {
+    HELD_BY_INTERRUPTS.store(false, Ordering::Release);
+}
+
+/// The bus held by a blocking transaction, until dropped.
+struct BlockingHold;
+
+impl BlockingHold {
+    /// Keeps new interrupt-driven transfers from starting, then waits for
+    /// the one in progress (if any) to end, and for its STOP. One that
+    /// outlasts the bus timeout is stopped and its claim dropped: its owner
+    /// sees it as stuck (see [`crate::burst::take_error`]).
+    fn take() -> Self {
+        HELD_BLOCKING.store(true, Ordering::Release);
+        let start = micros();
+        while HELD_BY_INTERRUPTS.load(Ordering::Acquire) {
+            if micros().wrapping_sub(start) > STEP_TIMEOUT_US {
+                avr_device::interrupt::free(|_| {
+                    // SAFETY: TWCR = 0 switches the TWI off, a documented command.
+                    unsafe { &*TWI::ptr() }
+                        .twcr()
+                        .write(|w| unsafe { w.bits(0) });
+                    release_from_interrupts();
+                });
+                break;
+            }
+        }
+        // A STOP just issued completes within a bit time.
+        // SAFETY: a read of TWCR.
+        let twcr = || unsafe { &*TWI::ptr() }.twcr().read().bits();
+        while twcr() & TWSTO != 0 && micros().wrapping_sub(start) < STEP_TIMEOUT_US {}
+        BlockingHold
+    }
+}
+
+impl Drop for BlockingHold {
+    fn drop(&mut self) {
+        HELD_BLOCKING.store(false, Ordering::Release);
+    }
+}
 
 /// Why a transfer failed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -269,14 +335,14 @@ impl ErrorType for Twi {
 }
 
 impl I2c for Twi {
-    /// Runs the operations while the interrupt-driven burst reader
-    /// ([`crate::drivers::burst`]) is held off.
+    /// Runs the operations while the bus is held for them (see the module
+    /// docs).
     fn transaction(
         &mut self,
         address: u8,
         operations: &mut [Operation<'_>],
     ) -> Result<(), Self::Error> {
-        let _held = crate::drivers::burst::hold();
+        let _held = BlockingHold::take();
         let result = self.run(address, operations);
         match result {
             Ok(()) => Ok(()),

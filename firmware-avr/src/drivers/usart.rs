@@ -170,8 +170,9 @@ impl embedded_io::Read for Serial {
     }
 }
 
-#[avr_device::interrupt(atmega328p)]
-fn USART_UDRE() {
+/// Sends the next queued byte, or stops the interrupt when none is left:
+/// the binary's `USART_UDRE` interrupt calls it ([`serial_interrupts!`]).
+pub fn on_data_register_empty() {
     // SAFETY: the ISR owns UDR0 and UDRIE0 while it runs.
     let usart = unsafe { &*USART0::ptr() };
     match TX.pop() {
@@ -184,11 +185,29 @@ fn USART_UDRE() {
     }
 }
 
-#[avr_device::interrupt(atmega328p)]
-fn USART_RX() {
+/// Queues the received byte: the binary's `USART_RX` interrupt calls it
+/// ([`serial_interrupts!`]).
+pub fn on_receive() {
     // SAFETY: reading UDR0 is the ISR's job; it clears the interrupt.
     let usart = unsafe { &*USART0::ptr() };
     let byte = usart.udr0().read().bits();
     // A full ring drops the key: the user can press it again.
     let _ = RX.push(byte);
+}
+
+/// Wires USART0's two interrupts to [`Serial`]: a binary that uses the
+/// serial port invokes it once, at its top level.
+#[macro_export]
+macro_rules! serial_interrupts {
+    () => {
+        #[avr_device::interrupt(atmega328p)]
+        fn USART_UDRE() {
+            $crate::drivers::usart::on_data_register_empty();
+        }
+
+        #[avr_device::interrupt(atmega328p)]
+        fn USART_RX() {
+            $crate::drivers::usart::on_receive();
+        }
+    };
 }

@@ -1,16 +1,19 @@
-//! The sample burst read under interrupts: the MPU-6050's data-ready pulse
-//! starts it (INT0), the TWI interrupt steps it through START, SLA+W, the
-//! register 0x3B, a repeated START, SLA+R and 14 bytes, and the finished sample
+//! The MPU-6050's samples, read under interrupts: the data-ready pulse
+//! starts a burst (the binary's `INT0` handler calls [`on_data_ready`]), the
+//! TWI interrupt steps it ([`on_twi`]) through START, SLA+W, the register
+//! 0x3B, a repeated START, SLA+R and 14 bytes, and the finished sample
 //! waits in a queue with the time of its pulse. The 462 µs the bus needs no
 //! longer block the main loop, which may be busy printing when a sample comes.
 //!
-//! The blocking [`Twi`](crate::drivers::twi::Twi) transactions hold the
-//! reader off ([`hold`]) and wait for a burst in progress to end.
+//! This reads the sensor rather than driving a peripheral, so it sits
+//! beside the application, on the TWI driver: a burst starts only when the
+//! driver gives it the bus ([`twi::claim_for_interrupts`]), which its
+//! blocking transactions hold while they run.
 
 use crate::drivers::clock::micros;
 use crate::drivers::ring::Ring;
 use crate::drivers::twi::{
-    status, TwiError, STEP_TIMEOUT_US, TWEA, TWEN, TWIE, TWINT, TWSTA, TWSTO,
+    self, status, TwiError, STEP_TIMEOUT_US, TWEA, TWEN, TWIE, TWINT, TWSTA, TWSTO,
 };
 use avr_device::atmega328p::TWI;
 use core::cell::UnsafeCell;
@@ -35,7 +38,6 @@ mod step {
 }
 
 static ENABLED: AtomicBool = AtomicBool::new(false);
-static HELD: AtomicBool = AtomicBool::new(false);
 static STEP: AtomicU8 = AtomicU8::new(step::IDLE);
 static INDEX: AtomicU8 = AtomicU8::new(0);
 static ADDRESS: AtomicU8 = AtomicU8::new(ADDRESS_AD0_LOW);
@@ -66,7 +68,7 @@ static CURRENT: Shared = Shared(UnsafeCell::new(Current {
 
 fn twi() -> &'static avr_device::atmega328p::twi::RegisterBlock {
     // SAFETY: the TWI registers; the reader and the blocking driver never use
-    // them at the same time (see `hold`).
+    // them at the same time (the driver's lock, see the module docs).
     unsafe { &*TWI::ptr() }
 }
 
@@ -85,6 +87,7 @@ pub fn enable(address: u8, on: bool) {
         if STEP.load(Ordering::Relaxed) != step::IDLE {
             control(TWINT | TWSTO | TWEN);
             STEP.store(step::IDLE, Ordering::Relaxed);
+            twi::release_from_interrupts();
         }
         ERROR.store(0, Ordering::Relaxed);
         OVERRUNS.store(0, Ordering::Relaxed);
@@ -99,16 +102,17 @@ fn count_overrun() {
     );
 }
 
-/// Called by the INT0 handler at each data-ready pulse, time `now_us`.
+/// Starts the burst of the sample whose data-ready pulse came at `now_us`:
+/// the binary's `INT0` interrupt calls it.
 pub fn on_data_ready(now_us: u32) {
     if !ENABLED.load(Ordering::Acquire) {
         return;
     }
-    // Held by a blocking transaction, still busy, or no room: this sample
-    // is lost, and counted.
-    if HELD.load(Ordering::Acquire)
-        || STEP.load(Ordering::Acquire) != step::IDLE
+    // Still busy, no room, or the bus held by a blocking transaction: this
+    // sample is lost, and counted.
+    if STEP.load(Ordering::Acquire) != step::IDLE
         || DONE.free() < ENTRY_LEN
+        || !twi::claim_for_interrupts()
     {
         count_overrun();
         return;
@@ -129,10 +133,11 @@ fn finish(error: Option<TwiError>) {
         ERROR.store(error as u8 + 1, Ordering::Release);
     }
     STEP.store(step::IDLE, Ordering::Release);
+    twi::release_from_interrupts();
 }
 
-#[avr_device::interrupt(atmega328p)]
-fn TWI() {
+/// Takes the burst one step further: the binary's `TWI` interrupt calls it.
+pub fn on_twi() {
     let bus = twi();
     let code = bus.twsr().read().bits() & 0xF8;
     // SAFETY: see `Shared`.
@@ -187,6 +192,7 @@ fn TWI() {
             control(TWINT | TWEN);
             ERROR.store(TwiError::ArbitrationLost as u8 + 1, Ordering::Release);
             STEP.store(step::IDLE, Ordering::Release);
+            twi::release_from_interrupts();
         }
         _ => finish(Some(TwiError::BusError)),
     }
@@ -226,6 +232,7 @@ pub fn take_error() -> Option<TwiError> {
         if running && micros().wrapping_sub(started) > STEP_TIMEOUT_US {
             control(0); // stop the hardware; the caller recovers the bus
             STEP.store(step::IDLE, Ordering::Relaxed);
+            twi::release_from_interrupts();
             return (true, 0);
         }
         let code = ERROR.load(Ordering::Relaxed);
@@ -244,36 +251,5 @@ pub fn take_error() -> Option<TwiError> {
             3 => TwiError::BusError,
             _ => TwiError::Timeout,
         }),
-    }
-}
-
-/// Keeps new bursts from starting until dropped, after waiting for the one
-/// in progress (if any) to end: the blocking driver holds this while it uses
-/// the bus.
-pub fn hold() -> Hold {
-    HELD.store(true, Ordering::Release);
-    let start = micros();
-    while STEP.load(Ordering::Acquire) != step::IDLE {
-        if micros().wrapping_sub(start) > STEP_TIMEOUT_US {
-            avr_device::interrupt::free(|_| {
-                control(0);
-                STEP.store(step::IDLE, Ordering::Release);
-            });
-            break;
-        }
-    }
-    // A STOP just issued completes within a bit time.
-    while twi().twcr().read().bits() & TWSTO != 0 && micros().wrapping_sub(start) < STEP_TIMEOUT_US
-    {
-    }
-    Hold
-}
-
-/// See [`hold`].
-pub struct Hold;
-
-impl Drop for Hold {
-    fn drop(&mut self) {
-        HELD.store(false, Ordering::Release);
     }
 }
