@@ -93,45 +93,42 @@ pub fn shift_by(value: i32, shift: i8) -> i32 {
     }
 }
 
+/// `value >> shift` (`shift` < 32) for a shift known only at run time:
+/// whole bytes first, then at most seven single-bit steps (the AVR has no
+/// barrel shifter; a plain variable shift is a loop of one bit a step).
+#[inline(always)]
+fn shr_bytes_first<T: core::ops::ShrAssign<u8>>(mut value: T, mut shift: u8) -> T {
+    if shift >= 16 {
+        value >>= 16;
+        shift -= 16;
+    }
+    if shift >= 8 {
+        value >>= 8;
+        shift -= 8;
+    }
+    value >>= shift;
+    value
+}
+
 /// `value / 2^shift`, rounded half up (`shift` < 32), for a shift known
-/// only at run time: whole bytes first, then at most seven single-bit
-/// steps (the AVR has no barrel shifter; a plain variable shift is a loop
-/// of one bit a step).
+/// only at run time (whole bytes first: `shr_bytes_first`).
 #[inline(never)]
 pub fn shr_round(value: i32, shift: u8) -> i32 {
     if shift == 0 {
         return value;
     }
     // ⌊v / 2^(n−1)⌋, then halved rounding up: ⌊v / 2ⁿ + ½⌋.
-    let (mut v, mut n) = (value, shift - 1);
-    if n >= 16 {
-        v >>= 16;
-        n -= 16;
-    }
-    if n >= 8 {
-        v >>= 8;
-        n -= 8;
-    }
-    v >>= n;
+    let v = shr_bytes_first(value, shift - 1);
     (v >> 1) + (v & 1)
 }
 
 /// `value >> shift` (zero for a shift of 32 or more) for a shift known only
-/// at run time: whole bytes first, as [`shr_round`] does.
+/// at run time (whole bytes first: `shr_bytes_first`).
 pub fn shr_u32(value: u32, shift: u8) -> u32 {
     if shift >= 32 {
         return 0;
     }
-    let (mut v, mut n) = (value, shift);
-    if n >= 16 {
-        v >>= 16;
-        n -= 16;
-    }
-    if n >= 8 {
-        v >>= 8;
-        n -= 8;
-    }
-    v >> n
+    shr_bytes_first(value, shift)
 }
 
 /// `value / 2^SHIFT`, rounded half up, for a shift known at compile time
