@@ -541,7 +541,7 @@ impl<N: Fusion> Pipeline<N> {
     }
 
     /// Velocity, world axes (zero until it fuses; see
-    /// [`Motion::Velocity`](crate::translation::Motion::Velocity) for the
+    /// [`Motion::Velocity`] for the
     /// fixed-point unit).
     pub fn velocity(&self) -> N::Velocity {
         match &self.stage {
@@ -551,7 +551,7 @@ impl<N: Fusion> Pipeline<N> {
     }
 
     /// Displacement since the start or the last reset, world axes (see
-    /// [`Motion::Displacement`](crate::translation::Motion::Displacement)).
+    /// [`Motion::Displacement`]).
     pub fn displacement(&self) -> N::Displacement {
         match &self.stage {
             Stage::Running(fusing) => *fusing.translation.displacement(),

@@ -241,7 +241,7 @@ impl<W: Write + Seek> Recorder<W> {
         })
     }
 
-    /// Mirrors every message from now on to `live` ([`serve_live`]).
+    /// Mirrors every message from now on to `live` (see `serve_live`).
     pub fn attach_live(&mut self, live: Live) {
         self.live = Some(live);
     }
