@@ -532,12 +532,16 @@ impl<N: Fusion> Pipeline<N> {
     /// The orientation and its Euler angles, what a display line or a
     /// frame sends, each computed once.
     pub fn orientation_and_euler(&self) -> (N::Quaternion, EulerAngles<N::Angle>) {
-        let euler = self.euler();
-        let orientation = match self.fused_orientation() {
-            Some(q) => *q,
-            None => N::from_tilt(&euler),
-        };
-        (orientation, euler)
+        match self.fused_orientation() {
+            Some(&q) => {
+                let euler = N::euler(&q);
+                (q, euler)
+            }
+            None => {
+                let tilt = self.tilt();
+                (N::from_tilt(&tilt), tilt)
+            }
+        }
     }
 
     /// Velocity, world axes (zero until it fuses; see
