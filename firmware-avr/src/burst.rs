@@ -109,7 +109,8 @@ pub fn on_data_ready(now_us: u32) {
         return;
     }
     // Still busy, no room, or the bus held by a blocking transaction: this
-    // sample is lost, and counted.
+    // sample is lost, and counted. (The claim comes last: once taken, the
+    // burst starts.)
     if STEP.load(Ordering::Acquire) != step::IDLE
         || DONE.free() < ENTRY_LEN
         || !twi::claim_for_interrupts()

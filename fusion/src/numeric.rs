@@ -87,6 +87,7 @@ pub trait Numeric: Copy + Debug + Default + PartialEq + 'static {
 /// fixed-point correction within ±1 rad in 2⁻³⁰, a rate within ±16 384 LSB
 /// in 2⁻¹⁶.
 fn add_saturating_i31(value: &mut i32, change: i32) {
+    debug_assert_eq!(saturate_i31(*value), *value, "kept within 31 bits");
     *value = saturate_i31(value.wrapping_add(saturate_i31(change)));
 }
 

@@ -506,9 +506,14 @@ impl<N: Fusion> Pipeline<N> {
         }
     }
 
-    /// The accelerometer's tilt (level for a zero reading).
-    fn tilt(&self) -> EulerAngles<N::Angle> {
-        N::tilt_euler(&self.accel).unwrap_or_default()
+    /// The accelerometer's tilt; `None` for a zero reading.
+    fn tilt(&self) -> Option<EulerAngles<N::Angle>> {
+        N::tilt_euler(&self.accel)
+    }
+
+    /// The orientation of `tilt`: level (the identity) for none.
+    fn tilt_orientation(tilt: Option<&EulerAngles<N::Angle>>) -> N::Quaternion {
+        tilt.map_or(N::IDENTITY, N::from_tilt)
     }
 
     /// The orientation, body → world: the accelerometer's tilt while
@@ -516,21 +521,24 @@ impl<N: Fusion> Pipeline<N> {
     pub fn orientation(&self) -> N::Quaternion {
         match self.fused_orientation() {
             Some(q) => *q,
-            None => N::from_tilt(&self.tilt()),
+            None => Self::tilt_orientation(self.tilt().as_ref()),
         }
     }
 
-    /// Roll, pitch and yaw of the orientation (the tilt's straight from the
-    /// accelerometer, equations 2.1–2.2).
+    /// Roll, pitch and yaw of the orientation. The tilt's come straight from
+    /// the accelerometer (equations 2.1–2.2), and the orientation is made
+    /// from them: in fixed point the Euler angles of that orientation agree
+    /// with them to 0.05° up to 80° of pitch, and to a few tenths of a
+    /// degree nearer ±90°, where its 16-bit half angles show.
     pub fn euler(&self) -> EulerAngles<N::Angle> {
         match self.fused_orientation() {
             Some(q) => N::euler(q),
-            None => self.tilt(),
+            None => self.tilt().unwrap_or_default(),
         }
     }
 
     /// The orientation and its Euler angles, what a display line or a
-    /// frame sends, each computed once.
+    /// frame sends, each computed once (see [`euler`](Self::euler)).
     pub fn orientation_and_euler(&self) -> (N::Quaternion, EulerAngles<N::Angle>) {
         match self.fused_orientation() {
             Some(&q) => {
@@ -539,7 +547,10 @@ impl<N: Fusion> Pipeline<N> {
             }
             None => {
                 let tilt = self.tilt();
-                (N::from_tilt(&tilt), tilt)
+                (
+                    Self::tilt_orientation(tilt.as_ref()),
+                    tilt.unwrap_or_default(),
+                )
             }
         }
     }

@@ -98,6 +98,10 @@ fn every_sample_is_read_at_200_hz_for_a_minute() {
         "all but the first (its pulse shows INT is wired) and one or two in flight: {activity:?}"
     );
     let text = simulation.output_text();
+    assert!(
+        !text.contains("error"),
+        "a healthy sensor raises nothing:\n{text}"
+    );
     let lines = data_lines(&text);
     let last = lines.last().unwrap();
     assert_eq!(number(last, "missed"), 0);
@@ -238,8 +242,10 @@ fn frozen_readings_are_reported_and_sampling_resumes_when_they_live_again() {
         while_frozen <= 20,
         "{while_frozen} lines while frozen:\n{text}"
     );
-    // Back once the readings live again, with a note.
-    let back = text[frozen..].rfind("sensor: MPU-6050 ready").unwrap() + frozen;
+    // Back once the readings live again, with a note, and no error after it.
+    let last_error = text.rfind("error:").unwrap();
+    assert!(last_error >= frozen);
+    let back = text[last_error..].find("sensor: MPU-6050 ready").unwrap() + last_error;
     assert!(lines_from(&text, back) > 40, "lines resume:\n{text}");
     // Within the retry period (1 s) and a detection after the fault ends.
     let resumed = lines

@@ -135,6 +135,16 @@ pub mod error_code {
     /// The readings froze: the same bytes sample after sample, for a quarter
     /// of a second.
     pub const FROZEN: u16 = 7;
+    /// Every code, in order.
+    pub const ALL: [u16; 7] = [
+        ABSENT,
+        BUS,
+        UNKNOWN_DEVICE,
+        CONFIG_MISMATCH,
+        SILENT,
+        ALL_ONES,
+        FROZEN,
+    ];
 
     /// What `code` means, in a few words; `None` for a code this version
     /// does not know.

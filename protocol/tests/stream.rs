@@ -310,15 +310,8 @@ fn sequence_numbers_wrap_without_false_losses() {
 
 #[test]
 fn every_error_code_the_firmware_sends_has_a_meaning() {
-    let codes = [
-        error_code::ABSENT,
-        error_code::BUS,
-        error_code::UNKNOWN_DEVICE,
-        error_code::CONFIG_MISMATCH,
-        error_code::SILENT,
-        error_code::ALL_ONES,
-        error_code::FROZEN,
-    ];
+    let codes = error_code::ALL;
+    assert!(codes.windows(2).all(|w| w[1] == w[0] + 1), "{codes:?}");
     let meanings: Vec<_> = codes.map(error_code::describe).into_iter().collect();
     assert!(meanings.iter().all(Option::is_some), "{meanings:?}");
     let mut distinct = meanings.clone();
@@ -326,5 +319,5 @@ fn every_error_code_the_firmware_sends_has_a_meaning() {
     distinct.dedup();
     assert_eq!(distinct.len(), codes.len(), "{meanings:?}");
     assert_eq!(error_code::describe(0), None);
-    assert_eq!(error_code::describe(99), None);
+    assert_eq!(error_code::describe(codes[codes.len() - 1] + 1), None);
 }

@@ -385,6 +385,8 @@ impl App {
         }
         if let Some(error) = burst::take_error() {
             if error == TwiError::Timeout {
+                // No burst may start while the bus is bit-banged free.
+                burst::enable(ADDRESS_AD0_LOW, false);
                 self.sensor.bus_mut().recover();
             }
             return Err(SensorError::Bus(error));

@@ -1,8 +1,8 @@
 //! Drivers for the ATmega328P peripherals the firmware uses, on the
-//! avr-device PAC. All `unsafe` of the firmware lives in this module (and
-//! in [`crate::burst`], which drives TWI from its interrupt). A driver with
-//! an interrupt has a function the binary's handler calls (see the crate
-//! docs).
+//! avr-device PAC. The firmware's `unsafe` code lives in this module, in
+//! [`crate::burst`] (which drives TWI from its interrupt) and in each
+//! binary's enabling of interrupts. A driver with an interrupt has a
+//! function the binary's handler calls (see the crate docs).
 
 pub mod clock;
 pub mod cycle_counter;

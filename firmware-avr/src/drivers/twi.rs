@@ -21,7 +21,7 @@ static HELD_BY_INTERRUPTS: AtomicBool = AtomicBool::new(false);
 /// Takes the bus for a transfer driven from interrupts, from an interrupt
 /// handler or with interrupts off; false while a blocking transaction or
 /// another such transfer holds it.
-pub fn claim_for_interrupts() -> bool {
+pub(crate) fn claim_for_interrupts() -> bool {
     if HELD_BLOCKING.load(Ordering::Acquire) || HELD_BY_INTERRUPTS.load(Ordering::Acquire) {
         return false;
     }
@@ -31,7 +31,7 @@ pub fn claim_for_interrupts() -> bool {
 
 /// Gives the bus back after a transfer driven from interrupts ended (its
 /// STOP issued) or was abandoned.
-pub fn release_from_interrupts() {
+pub(crate) fn release_from_interrupts() {
     HELD_BY_INTERRUPTS.store(false, Ordering::Release);
 }
 
@@ -49,11 +49,16 @@ impl BlockingHold {
         while HELD_BY_INTERRUPTS.load(Ordering::Acquire) {
             if micros().wrapping_sub(start) > STEP_TIMEOUT_US {
                 avr_device::interrupt::free(|_| {
-                    // SAFETY: TWCR = 0 switches the TWI off, a documented command.
-                    unsafe { &*TWI::ptr() }
-                        .twcr()
-                        .write(|w| unsafe { w.bits(0) });
-                    release_from_interrupts();
+                    // Unless the transfer ended meanwhile (its STOP must
+                    // not be cut off).
+                    if HELD_BY_INTERRUPTS.load(Ordering::Acquire) {
+                        // SAFETY: TWCR = 0 switches the TWI off, a
+                        // documented command.
+                        unsafe { &*TWI::ptr() }
+                            .twcr()
+                            .write(|w| unsafe { w.bits(0) });
+                        release_from_interrupts();
+                    }
                 });
                 break;
             }

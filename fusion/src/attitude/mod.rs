@@ -529,6 +529,8 @@ impl Attitude for Fixed {
 
     #[inline(never)]
     fn from_tilt(tilt: &EulerAngles<i32>) -> [i32; 4] {
+        // Each half angle's cosine and sine in 2⁻¹⁶ (cos 0 is 1 − 2⁻¹⁶): the
+        // length is within 6·10⁻⁵ of one, which the first rotation takes out.
         let (r, p) = (half_angle(tilt.roll), half_angle(tilt.pitch));
         // Products of 2⁻¹⁶ magnitudes, in 2⁻³⁰ with their sign.
         let q30 = |a: u16, b: u16, negative: bool| {

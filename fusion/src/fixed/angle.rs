@@ -286,7 +286,6 @@ mod tests {
             worst = worst.max(errors[0]).max(errors[1]);
         }
         assert!(worst < HALF_ANGLE_MAX_ERROR, "{worst}");
-        assert_eq!(half_angle(0), half_angle(-0));
         assert_eq!(half_angle(0).cos, 0xffff);
         assert_eq!(half_angle(i32::MIN), half_angle(-180_000));
         assert_eq!(half_angle(i32::MAX), half_angle(180_000));

@@ -231,7 +231,8 @@ impl SimulatedMpu6050 {
     /// The fixture at fixture time `t_s` (linear interpolation), in LSB of
     /// the configured full scales. A run longer than the fixture starts it
     /// over, one row step after its last row: a part held at one reading
-    /// would look frozen, which no live MPU-6050 does.
+    /// would look frozen, which no live MPU-6050 does. (So does a fixture
+    /// of one row, or one without noise: the firmware reports it frozen.)
     fn make_sample(&self, index: u64, t_s: f64) -> ServedSample {
         let rows = &self.fixture.rows;
         let t_s = match (rows.first(), rows.get(1), rows.last()) {
