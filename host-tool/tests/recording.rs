@@ -315,6 +315,22 @@ fn scratch(name: &str) -> PathBuf {
     dir.join(name)
 }
 
+/// The scratch path `name`, with nothing at it.
+fn fresh_scratch(name: &str) -> PathBuf {
+    let out = scratch(name);
+    let _ = std::fs::remove_file(&out);
+    out
+}
+
+/// A serial port where nothing answers (the wrong device, or a board at
+/// another baud rate): one end of a pseudo-terminal pair, the other end
+/// returned, to be held open and silent while the port is used.
+fn silent_port() -> (serialport::TTYPort, String) {
+    let (master, slave) = serialport::TTYPort::pair().unwrap();
+    let port = slave.name().unwrap();
+    (master, port)
+}
+
 /// `host-tool sim --pty` in the background, and the pseudo-terminal's path.
 fn simulated_board(seconds: f64) -> (Child, String) {
     simulated_board_replaying(&common::fixtures_dir().join("rotations.csv"), seconds)
@@ -424,8 +440,7 @@ fn contiguous_raw_samples_every(
 fn a_killed_recorder_leaves_a_file_that_recover_makes_whole() {
     let (mut board, port) = simulated_board(8.0);
     std::thread::sleep(Duration::from_millis(300));
-    let out = scratch("killed.mcap");
-    let _ = std::fs::remove_file(&out);
+    let out = fresh_scratch("killed.mcap");
     let mut recorder = record(&port, &out, None);
     std::thread::sleep(Duration::from_millis(3500));
     recorder.kill().unwrap(); // SIGKILL: no chance to finish the file
@@ -480,8 +495,7 @@ fn a_killed_recorder_leaves_a_file_that_recover_makes_whole() {
 fn a_signal_finishes_the_file(signal: i32, name: &str) {
     let (mut board, port) = simulated_board(6.0);
     std::thread::sleep(Duration::from_millis(300));
-    let out = scratch(&format!("{name}.mcap"));
-    let _ = std::fs::remove_file(&out);
+    let out = fresh_scratch(&format!("{name}.mcap"));
     let recorder = record(&port, &out, None);
     std::thread::sleep(Duration::from_millis(2000));
     // SAFETY: sending a signal to our own child process.
@@ -530,10 +544,8 @@ fn record_with(args: &[&str]) -> std::process::Output {
 fn a_silent_port_is_warned_about_and_the_stop_is_explained() {
     // A port where nothing answers: the wrong device, or a board at
     // another baud rate.
-    let (_quiet_master, slave) = serialport::TTYPort::pair().unwrap();
-    let port = slave.name().unwrap();
-    let out = scratch("silent.mcap");
-    let _ = std::fs::remove_file(&out);
+    let (_quiet_master, port) = silent_port();
+    let out = fresh_scratch("silent.mcap");
     let output = record_with(&[
         "--port",
         &port,
@@ -611,8 +623,7 @@ fn every_recording_of_a_running_board_has_its_device_info_and_the_delay_counts_d
 fn an_existing_recording_is_never_overwritten_without_force() {
     let out = scratch("precious.mcap");
     std::fs::write(&out, b"an earlier recording").unwrap();
-    let (_master, slave) = serialport::TTYPort::pair().unwrap();
-    let port = slave.name().unwrap();
+    let (_master, port) = silent_port();
     let path = out.to_str().unwrap();
     let output = record_with(&["--port", &port, "--duration", "1", "--out", path]);
     let stderr = String::from_utf8_lossy(&output.stderr);
@@ -1046,8 +1057,7 @@ fn a_board_moved_while_the_host_calibrates_is_told_to_hold_still() {
         .unwrap();
     assert!(generated.status.success());
     let (mut board, port) = simulated_board_replaying(&fixture, 15.0);
-    let out = scratch("moved.mcap");
-    let _ = std::fs::remove_file(&out);
+    let out = fresh_scratch("moved.mcap");
     let output = record_with(&[
         "--port",
         &port,
@@ -1086,8 +1096,7 @@ fn a_board_moved_while_the_host_calibrates_is_told_to_hold_still() {
 fn the_board_is_set_to_1_khz_at_1_mbaud_and_recorded_without_a_gap() {
     let (mut board, port) = simulated_board(9.0);
     std::thread::sleep(Duration::from_millis(300));
-    let out = scratch("fast.mcap");
-    let _ = std::fs::remove_file(&out);
+    let out = fresh_scratch("fast.mcap");
     let output = record_with(&[
         "--port",
         &port,
@@ -1125,8 +1134,7 @@ fn the_board_is_set_to_1_khz_at_1_mbaud_and_recorded_without_a_gap() {
 
 #[test]
 fn a_rate_the_link_cannot_carry_is_refused_with_what_fits() {
-    let (_master, slave) = serialport::TTYPort::pair().unwrap();
-    let port = slave.name().unwrap();
+    let (_master, port) = silent_port();
     for (args, expected) in [
         (
             vec!["--rate", "500"],
@@ -1139,8 +1147,7 @@ fn a_rate_the_link_cannot_carry_is_refused_with_what_fits() {
             "115200, 500000 or 1000000 baud, not 9600",
         ),
     ] {
-        let out = scratch("refused.mcap");
-        let _ = std::fs::remove_file(&out);
+        let out = fresh_scratch("refused.mcap");
         let mut all = vec!["--port", port.as_str(), "--out", out.to_str().unwrap()];
         all.extend(args);
         let output = record_with(&all);
@@ -1153,10 +1160,8 @@ fn a_rate_the_link_cannot_carry_is_refused_with_what_fits() {
 
 #[test]
 fn a_board_that_never_answers_the_setup_fails_the_run_with_why() {
-    let (_quiet_master, slave) = serialport::TTYPort::pair().unwrap();
-    let port = slave.name().unwrap();
-    let out = scratch("never-set-up.mcap");
-    let _ = std::fs::remove_file(&out);
+    let (_quiet_master, port) = silent_port();
+    let out = fresh_scratch("never-set-up.mcap");
     let output = record_with(&[
         "--port",
         &port,
@@ -1184,8 +1189,7 @@ fn a_closed_terminal_finishes_the_file_properly() {
     use std::os::unix::process::CommandExt;
     let (mut board, port) = simulated_board(6.0);
     std::thread::sleep(Duration::from_millis(300));
-    let out = scratch("hangup.mcap");
-    let _ = std::fs::remove_file(&out);
+    let out = fresh_scratch("hangup.mcap");
     // The recorder's own terminal: a pty whose slave is its stdin, stdout,
     // stderr and controlling terminal; closing the master is closing the
     // terminal window.
@@ -1454,8 +1458,7 @@ fn the_live_view_serves_the_recording_channels_to_a_foxglove_client() {
     use tungstenite::client::IntoClientRequest;
     let (mut board, port) = simulated_board(14.0);
     std::thread::sleep(Duration::from_millis(300));
-    let out = scratch("live.mcap");
-    let _ = std::fs::remove_file(&out);
+    let out = fresh_scratch("live.mcap");
     let mut recorder = Command::new(env!("CARGO_BIN_EXE_host-tool"))
         .args([
             "record",
@@ -1760,8 +1763,7 @@ fn a_replayed_recording_is_compared_with_the_devices_fused_frames_and_written_be
 fn a_live_port_in_use_fails_the_run_before_any_file_is_touched() {
     let taken = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
     let port = taken.local_addr().unwrap().port().to_string();
-    let (_quiet_master, slave) = serialport::TTYPort::pair().unwrap();
-    let serial = slave.name().unwrap();
+    let (_quiet_master, serial) = silent_port();
     let out = scratch("kept.mcap");
     std::fs::write(&out, b"an earlier recording").unwrap();
     let output = record_with(&[
