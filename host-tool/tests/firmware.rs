@@ -46,7 +46,10 @@ fn number(fields: &HashMap<&str, &str>, key: &str) -> i64 {
 fn the_banner_tells_version_configuration_and_ram() {
     let simulation = simulate(Faults::default(), 0.5);
     let text = simulation.output_text();
-    assert!(text.starts_with("imu-fusion firmware-avr "), "{text}");
+    assert!(
+        text.starts_with("firmware: imu-fusion firmware-avr "),
+        "{text}"
+    );
     assert!(
         text.contains("config: rate 200 Hz, dlpf 3, gyro +-250 dps, accel +-2 g"),
         "{text}"
@@ -306,6 +309,78 @@ fn keys_pause_resume_and_show_status_and_help() {
     );
 }
 
+/// The series the Arduino IDE 2's Serial Plotter makes of `text`, by its
+/// parser (arduino-serial-plotter-webapp, `msgAggregatorWorker.ts`): a line
+/// with a `:` after its first character is split at commas, tabs and
+/// spaces, and each `label:value` part with both sides non-empty names a
+/// series; any other line is split the same way and each part is an
+/// unlabelled series (`value 1`, `value 2`, …), even a word.
+fn plotter_series(text: &str) -> std::collections::BTreeSet<String> {
+    let mut series = std::collections::BTreeSet::new();
+    for line in text.lines() {
+        let parts = line.split([',', ' ', '\t']).filter(|p| !p.is_empty());
+        if line.find(':').is_some_and(|at| at > 0) {
+            for part in parts {
+                let mut halves = part.split(':');
+                if let (Some(label), Some(value)) = (halves.next(), halves.next()) {
+                    if !label.trim().is_empty() && !value.trim().is_empty() {
+                        series.insert(label.trim().to_string());
+                    }
+                }
+            }
+        } else {
+            for (i, _) in parts.enumerate() {
+                series.insert(format!("value {}", i + 1));
+            }
+        }
+    }
+    series
+}
+
+#[test]
+fn the_plotter_view_draws_the_seven_readings_and_the_banner_draws_nothing() {
+    let mut simulation = simulate(Faults::default(), 0.5);
+    let text = simulation.output_text();
+    let banner = &text[..text.find("t_ms:").unwrap()];
+    assert!(
+        plotter_series(banner).is_empty(),
+        "the banner's lines are comments to the plotter: {:?}\n{banner}",
+        plotter_series(banner)
+    );
+    simulation.send(b"P");
+    simulation.run_for(1.0, |_| {});
+    let text = simulation.output_text();
+    let on = text.find("plotter: on").expect(&text);
+    // From the line after the confirmation: the readings alone, as numbers.
+    let view = &text[on..];
+    let view = &view[view.find('\n').unwrap() + 1..view.rfind('\n').unwrap() + 1];
+    let readings = ["ax", "ay", "az", "gx", "gy", "gz", "temp"];
+    let expected: std::collections::BTreeSet<String> =
+        readings.iter().map(|r| r.to_string()).collect();
+    assert_eq!(plotter_series(view), expected, "{view}");
+    assert!(view.lines().count() >= 18, "20 lines a second:\n{view}");
+    for line in view.lines() {
+        let fields = fields(line);
+        assert_eq!(fields.len(), readings.len(), "{line}");
+        for reading in readings {
+            number(&fields, reading);
+        }
+    }
+    // P again: full lines; an unknown key is named.
+    simulation.send(b"Pq");
+    simulation.run_for(0.3, |_| {});
+    let tail = simulation.output_text()[on + view.len()..].to_string();
+    assert!(tail.contains("plotter: off, full lines"), "{tail}");
+    assert!(
+        tail.contains("error: unknown key 'q' (? for help)"),
+        "{tail}"
+    );
+    assert!(
+        data_lines(&tail).iter().any(|l| l.contains_key("t_ms")),
+        "{tail}"
+    );
+}
+
 #[test]
 fn flash_and_ram_stay_within_budget() {
     // Flash from the ELF's sections (avr-size); RAM from the firmware itself:
@@ -531,7 +606,10 @@ fn cargo_run_without_a_board_runs_the_firmware_in_the_simulator() {
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(output.status.success(), "{stderr}");
     assert!(stderr.contains("in the simulator instead"), "{stderr}");
-    assert!(stdout.starts_with("imu-fusion firmware-avr"), "{stdout}");
+    assert!(
+        stdout.starts_with("firmware: imu-fusion firmware-avr"),
+        "{stdout}"
+    );
     assert!(data_lines(&stdout).len() >= 190, "10 s of lines at 20 Hz");
     assert!(stderr.contains("10.0 s simulated"), "{stderr}");
     // A bench is never flashed or run as if it were the firmware.

@@ -21,6 +21,11 @@ pub enum Command {
     /// `0`, `5`, `1`: serial at 115200, 500000 or 1000000 baud (the terminal
     /// must follow).
     Baud(Baud),
+    /// `P`: the plotter view: lines of the seven readings alone, which the
+    /// Arduino IDE 2's Serial Plotter draws (it takes at most eight series,
+    /// and a time or a sample count would be a series that only grows);
+    /// pressed again, full lines.
+    Plotter,
     /// `?`: list the keys.
     Help,
 }
@@ -38,6 +43,7 @@ impl Command {
             b'0' => Command::Baud(Baud::B115200),
             b'5' => Command::Baud(Baud::B500000),
             b'1' => Command::Baud(Baud::B1000000),
+            b'P' => Command::Plotter,
             b'?' | b'H' => Command::Help,
             _ => return None,
         })
@@ -47,6 +53,6 @@ impl Command {
 /// The help text for `?` (kept in flash).
 pub fn help() -> &'static impl ufmt::uDisplay {
     avr_progmem::progmem_display!(
-        "keys: B status, E end/resume lines, X binary frames, T text, +/- sample rate, 0/5/1 baud 115200/500000/1000000, ? help\r\n"
+        "keys: B status, E end/resume lines, P plotter view, X binary frames, T text, +/- sample rate, 0/5/1 baud 115200/500000/1000000, ? help\r\n"
     )
 }

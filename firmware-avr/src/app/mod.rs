@@ -59,6 +59,8 @@ pub struct App {
     sample_pending: Option<u32>,
     /// Lines are being streamed (`E` toggles).
     streaming: bool,
+    /// Lines hold the readings alone, for a plotter (`P` toggles).
+    plotter: bool,
     samples_per_line: u16,
     samples_since_line: u16,
     last_sample_us: u32,
@@ -117,6 +119,7 @@ impl App {
             polling: false,
             sample_pending: None,
             streaming: true,
+            plotter: false,
             samples_per_line,
             samples_since_line: 0,
             last_sample_us: 0,
@@ -202,7 +205,7 @@ impl App {
         let _ = uwrite!(
             s,
             "{}{}.{}.{}{}",
-            firmware_avr::flash!("imu-fusion firmware-avr "),
+            firmware_avr::flash!("firmware: imu-fusion firmware-avr "),
             major,
             minor,
             patch,
@@ -471,7 +474,8 @@ impl App {
         self.fault(error);
     }
 
-    /// One Serial Plotter line of raw LSB: `t_ms:…,n:…,ax:…,…,gz:…,temp:…`.
+    /// One line of raw LSB, `label:value` pairs: `t_ms:…,n:…,ax:…,…,gz:…,
+    /// temp:…,missed:…`, or in the plotter view `ax:…,…,gz:…,temp:…` alone.
     fn print_raw(&mut self, now_us: u32, raw: &RawSample) {
         if self.serial.free_space() < Line::CAPACITY {
             return; // a slow link loses lines, never samples
@@ -480,18 +484,21 @@ impl App {
         let [gx, gy, gz] = raw.gyro_lsb;
         let mut line = Line::new();
         let s = &mut line;
-        let _ = uwrite!(
-            s,
-            "{}{}{}{}",
-            firmware_avr::flash!("t_ms:"),
-            Decimal((now_us / 1000) as i32),
-            firmware_avr::flash!(",n:"),
-            Decimal(self.samples as i32)
-        );
+        if !self.plotter {
+            let _ = uwrite!(
+                s,
+                "{}{}{}{}{}",
+                firmware_avr::flash!("t_ms:"),
+                Decimal((now_us / 1000) as i32),
+                firmware_avr::flash!(",n:"),
+                Decimal(self.samples as i32),
+                firmware_avr::flash!(",")
+            );
+        }
         let _ = uwrite!(
             s,
             "{}{}{}{}{}{}{}{}{}{}{}{}{}{}",
-            firmware_avr::flash!(",ax:"),
+            firmware_avr::flash!("ax:"),
             Decimal(i32::from(ax)),
             firmware_avr::flash!(",ay:"),
             Decimal(i32::from(ay)),
@@ -506,13 +513,15 @@ impl App {
             firmware_avr::flash!(",temp:"),
             Decimal(i32::from(raw.temperature_lsb))
         );
-        let _ = uwrite!(
-            s,
-            "{}{}{}",
-            firmware_avr::flash!(",missed:"),
-            Decimal(self.missed as i32),
-            firmware_avr::flash!("\r\n")
-        );
+        if !self.plotter {
+            let _ = uwrite!(
+                s,
+                "{}{}",
+                firmware_avr::flash!(",missed:"),
+                Decimal(self.missed as i32)
+            );
+        }
+        let _ = uwrite!(s, "{}", firmware_avr::flash!("\r\n"));
         self.serial.try_write(line.as_bytes());
     }
 
@@ -568,9 +577,39 @@ impl App {
                 }
                 self.serial.set_baud(baud);
             }
+            Some(Command::Plotter) => {
+                self.plotter = !self.plotter;
+                let plotter = self.plotter;
+                if let Some(s) = self.text() {
+                    let _ = uwrite!(
+                        s,
+                        "{}",
+                        if plotter {
+                            firmware_avr::flash!(
+                                "plotter: on, the seven readings alone (P for full lines)\r\n"
+                            )
+                        } else {
+                            firmware_avr::flash!("plotter: off, full lines\r\n")
+                        }
+                    );
+                }
+            }
             Some(Command::Help) => {
                 if let Some(s) = self.text() {
                     let _ = uwrite!(s, "{}", keys::help());
+                }
+            }
+            // A printable key that means nothing (line ends and spaces a
+            // terminal sends are not keys).
+            None if byte.is_ascii_graphic() => {
+                if let Some(s) = self.text() {
+                    let _ = uwrite!(
+                        s,
+                        "{}{}{}",
+                        firmware_avr::flash!("error: unknown key '"),
+                        byte as char,
+                        firmware_avr::flash!("' (? for help)\r\n")
+                    );
                 }
             }
             None => {}
