@@ -292,10 +292,14 @@ fn keys_pause_resume_and_show_status_and_help() {
     let paused_at = simulation.output().len();
     simulation.run_for(1.0, |_| {});
     assert_eq!(simulation.output().len(), paused_at, "E stops the lines");
+    assert!(simulation
+        .output_text()
+        .ends_with("lines: paused (E resumes)\r\n"));
     simulation.send(b"e?");
     simulation.run_for(0.5, |_| {});
     let text = simulation.output_text();
     let tail = &text[paused_at..];
+    assert!(tail.starts_with("lines: resumed\r\n"), "{tail}");
     assert!(tail.contains("keys: B status"), "{tail}");
     assert!(data_lines(tail).len() >= 8, "E again resumes:\n{tail}");
     simulation.send(b"B");

@@ -553,7 +553,21 @@ impl App {
     fn on_key(&mut self, byte: u8) {
         match Command::from_key(byte) {
             Some(Command::Status) => self.print_banner(),
-            Some(Command::End) => self.streaming = !self.streaming,
+            Some(Command::End) => {
+                self.streaming = !self.streaming;
+                let streaming = self.streaming;
+                if let Some(s) = self.text() {
+                    let _ = uwrite!(
+                        s,
+                        "{}",
+                        if streaming {
+                            firmware_avr::flash!("lines: resumed\r\n")
+                        } else {
+                            firmware_avr::flash!("lines: paused (E resumes)\r\n")
+                        }
+                    );
+                }
+            }
             Some(mode @ (Command::Binary | Command::Text)) => {
                 let was_binary = self.binary;
                 self.binary = mode == Command::Binary;
