@@ -6,16 +6,21 @@
 # arithmetic routines how often. Instructions, not cycles: for cycles per
 # sample use the benchmark (README, "Fusion on the chip").
 #
-#   scripts/profile-avr.sh [gyro|accel|cf1|cf2|kalman|output|calibration-end]
+#   scripts/profile-avr.sh [gyro|accel|cf1|cf2|kalman|output|calibration-end] [FUNCTION]
 #   (default kalman; output: the tilt and Euler angles shown while
-#   calibrating; calibration-end: the sample that ends the window)
+#   calibrating; calibration-end: the sample that ends the window). With
+#   FUNCTION, part of a symbol's (mangled) name such as
+#   `Covariance6update` or `Translation`, the instructions of each function
+#   it names are listed too, each with how often it ran: loops and spills
+#   stand out.
 #
-# About a minute and a half per run (gdb steps some 80,000 instructions).
+# A few seconds per run (gdb steps some 10,000 instructions).
 # Needs what scripts/setup.sh installs, and gdb-avr, which it installs.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 estimator=${1:-kalman}
+listing=${2:-}
 case "$estimator" in
   gyro) index=0 ;; accel) index=1 ;; cf1) index=2 ;; cf2) index=3 ;; kalman) index=4 ;; output) index=5 ;;
   calibration-end) index=6 ;;
@@ -63,7 +68,7 @@ end
 set logging enabled off
 kill
 EOF
-echo "profile-avr: stepping one $estimator update in simavr (about a minute and a half)"
+echo "profile-avr: stepping one $estimator update in simavr"
 avr-gdb -batch -x "$work/gdb" "$elf" >"$work/gdb.log" 2>&1 || { echo "profile-avr: avr-gdb failed:" >&2; tail -5 "$work/gdb.log" >&2; exit 1; }
 # Rust's symbol names, demangled by the host's c++filt where it has one.
 if command -v c++filt >/dev/null 2>&1; then
@@ -71,10 +76,15 @@ if command -v c++filt >/dev/null 2>&1; then
 else
   avr-nm -n -S "$elf" >"$work/symbols.txt"
 fi
-python3 - "$work/symbols.txt" "$work/pcs.txt" "$estimator" <<'EOF'
+if [ -n "$listing" ]; then
+  avr-objdump -d "$elf" >"$work/listing.txt"
+else
+  : >"$work/listing.txt"
+fi
+python3 - "$work/symbols.txt" "$work/pcs.txt" "$estimator" "$work/listing.txt" "$listing" <<'EOF'
 import bisect, collections, re, sys
 
-symbols_path, pcs_path, estimator = sys.argv[1:]
+symbols_path, pcs_path, estimator, listing_path, listed = sys.argv[1:]
 symbols = []
 for line in open(symbols_path):
     parts = line.split(None, 3)
@@ -120,4 +130,21 @@ for name, count in own.most_common(25):
 print(f"\n{'calls':>12}  routine  <-  caller")
 for (routine, caller), count in calls.most_common(25):
     print(f"{count:12}  {routine}  <-  {caller}")
+
+if listed:
+    ran = collections.Counter()
+    for line in open(pcs_path):
+        line = line.strip()
+        if re.fullmatch(r"[0-9a-f]+", line):
+            ran[int(line, 16)] += 1
+    inside = False
+    for line in open(listing_path):
+        if re.match(r"^[0-9a-f]+ <", line):
+            inside = listed in line
+            if inside:
+                print(f"\n{line.strip()}\n{'ran':>6}  instruction")
+            continue
+        m = re.match(r"\s+([0-9a-f]+):\s+(?:[0-9a-f]{2} )+\s*(.*)", line)
+        if inside and m:
+            print(f"{ran[int(m.group(1), 16)]:6}  {m.group(1)}: {m.group(2).strip()}")
 EOF
