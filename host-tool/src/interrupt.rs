@@ -1,23 +1,51 @@
-//! Stopping on request. Ctrl-C (SIGINT), SIGTERM (`timeout`, `kill`, a
-//! service manager) and SIGHUP (the terminal was closed) all set one flag
-//! that the long-running commands poll, so that each ends its work cleanly:
-//! a recording gets its summary and footer, a simulation its last line.
+//! Stopping on request: Ctrl-C (SIGINT), SIGTERM (`timeout`, `kill`, a
+//! service manager) and SIGHUP (the terminal was closed). The long-running
+//! commands ([`catch`]) poll one flag that the signals set, so that each
+//! ends its work cleanly: a recording gets its summary and footer, a
+//! simulation its last line. The others ([`end_cleanly`]) stop at once,
+//! with the temporary files of their unfinished outputs removed.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::OnceLock;
 
 static REQUESTED: AtomicBool = AtomicBool::new(false);
+/// The signals set [`REQUESTED`] (else they end the process).
+static POLLED: AtomicBool = AtomicBool::new(false);
 
-/// Catches the three signals from now on (once per process; later calls
+/// Exit status after a signal: 128 + SIGINT's number, as a shell reports.
+const SIGNALLED: i32 = 130;
+
+/// The one handler of the three signals (once per process; later calls
 /// return the first call's result).
-pub fn catch() -> Result<(), String> {
+fn install() -> Result<(), String> {
     static INSTALLED: OnceLock<Result<(), String>> = OnceLock::new();
     INSTALLED
         .get_or_init(|| {
-            ctrlc::set_handler(|| REQUESTED.store(true, Ordering::SeqCst))
-                .map_err(|e| format!("cannot catch Ctrl-C, SIGTERM and SIGHUP: {e}"))
+            ctrlc::set_handler(|| {
+                if POLLED.load(Ordering::SeqCst) {
+                    REQUESTED.store(true, Ordering::SeqCst);
+                } else {
+                    crate::output::remove_temporaries();
+                    std::process::exit(SIGNALLED);
+                }
+            })
+            .map_err(|e| format!("cannot catch Ctrl-C, SIGTERM and SIGHUP: {e}"))
         })
         .clone()
+}
+
+/// Catches the three signals from now on: they set the flag that
+/// [`requested`] reads.
+pub fn catch() -> Result<(), String> {
+    POLLED.store(true, Ordering::SeqCst);
+    install()
+}
+
+/// Makes the three signals end the process at once, exit status 130, after
+/// removing the temporary files and folders of unfinished outputs (see
+/// [`crate::output`]).
+pub fn end_cleanly() -> Result<(), String> {
+    install()
 }
 
 /// Whether one of the signals has arrived.

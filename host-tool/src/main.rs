@@ -10,7 +10,7 @@ use host_tool::progress::Progress;
 use host_tool::record::{self, RecordOptions, StopReason};
 use host_tool::replay::{self, Mode, Numeric, ReplayOptions};
 use host_tool::report::{self, ReportOptions};
-use host_tool::{fixture, generate, output, plot, recording, sim};
+use host_tool::{fixture, generate, interrupt, output, plot, recording, sim};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -215,6 +215,11 @@ fn main() -> ExitCode {
 }
 
 fn run(command: Command) -> Result<(), String> {
+    // Record and sim poll for a signal; the rest stop at once, leaving no
+    // temporary file behind.
+    if !matches!(command, Command::Record { .. } | Command::Sim { .. }) {
+        interrupt::end_cleanly()?;
+    }
     match command {
         Command::Replay {
             input,

@@ -2,12 +2,55 @@
 //! the inputs (by path or by hard link), never a device, a directory or a
 //! symlink; a recording, written as it comes so that a killed recorder
 //! leaves its chunks, never replaces a file without `--force`; every other
-//! output is written whole or not at all.
+//! output is written whole or not at all, through a hidden temporary file
+//! or folder beside it, which a signal that ends the process removes too
+//! ([`remove_temporaries`]).
 
 use std::fs::File;
 use std::io;
 use std::os::unix::fs::MetadataExt;
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// The temporary files and folders being written now.
+static IN_PROGRESS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// A temporary file or folder, listed in [`IN_PROGRESS`] while it exists
+/// here (removed, or renamed into place, before this is dropped).
+struct Temporary(PathBuf);
+
+impl Temporary {
+    fn new(path: PathBuf) -> Self {
+        IN_PROGRESS
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner())
+            .push(path.clone());
+        Self(path)
+    }
+}
+
+impl Drop for Temporary {
+    fn drop(&mut self) {
+        let mut in_progress = IN_PROGRESS
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner());
+        in_progress.retain(|path| path != &self.0);
+    }
+}
+
+/// Removes every temporary file and folder still being written: what a
+/// signal that ends the process calls (`interrupt`), so that an
+/// interrupted export, replay or plot leaves nothing behind.
+pub fn remove_temporaries() {
+    let in_progress = IN_PROGRESS
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner());
+    for path in in_progress.iter() {
+        if std::fs::remove_file(path).is_err() {
+            let _ = std::fs::remove_dir_all(path);
+        }
+    }
+}
 
 /// Refuses `path` as an output when it exists and is not a regular file, or
 /// when it is the same file as one of `inputs`.
@@ -64,40 +107,58 @@ pub fn create(path: &Path, inputs: &[&Path], force: bool) -> Result<File, String
     })
 }
 
-/// A temporary file beside `path`, hidden, named after it and this process.
-fn temporary_beside(path: &Path) -> Result<PathBuf, String> {
+/// A temporary path beside `path`, hidden, named after it and this
+/// process, ending in `.tmp` and then `extension` if one is given.
+fn temporary_beside(path: &Path, extension: Option<&str>) -> Result<PathBuf, String> {
     let file_name = path
         .file_name()
         .ok_or_else(|| format!("cannot write {}: the path has no file name", path.display()))?;
     let mut temporary_name = std::ffi::OsString::from(".");
     temporary_name.push(file_name);
     temporary_name.push(format!(".{}.tmp", std::process::id()));
+    if let Some(extension) = extension {
+        temporary_name.push(format!(".{extension}"));
+    }
     Ok(path.with_file_name(temporary_name))
 }
 
-/// Writes `path` whole or not at all, after [`check`] (and [`check_new`]
-/// when not `replace`): `write` fills a temporary file beside it, which
-/// then is renamed over it; on an error the temporary file goes.
+/// Writes the file `path` whole or not at all, after [`check`] (and
+/// [`check_new`] when not `replace`): `write` makes a temporary file at the
+/// path it is given (beside `path`, ending in `extension` if one is given,
+/// for writers that choose the format by it), which then is renamed over
+/// `path`; on an error, or a signal meanwhile, the temporary file goes.
+pub fn write_through<T>(
+    path: &Path,
+    inputs: &[&Path],
+    replace: bool,
+    extension: Option<&str>,
+    write: impl FnOnce(&Path) -> Result<T, String>,
+) -> Result<T, String> {
+    check_new(path, inputs, replace)?;
+    let temporary = Temporary::new(temporary_beside(path, extension)?);
+    let result = write(&temporary.0).and_then(|value| {
+        std::fs::rename(&temporary.0, path)
+            .map(|()| value)
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))
+    });
+    if result.is_err() {
+        let _ = std::fs::remove_file(&temporary.0);
+    }
+    result
+}
+
+/// [`write_through`] for a writer of an open file.
 pub fn write_whole<T>(
     path: &Path,
     inputs: &[&Path],
     replace: bool,
     write: impl FnOnce(File) -> Result<T, String>,
 ) -> Result<T, String> {
-    check_new(path, inputs, replace)?;
-    let temporary = temporary_beside(path)?;
-    let result = File::create(&temporary)
-        .map_err(|e| format!("cannot write {}: {e}", path.display()))
-        .and_then(write)
-        .and_then(|value| {
-            std::fs::rename(&temporary, path)
-                .map(|()| value)
-                .map_err(|e| format!("cannot write {}: {e}", path.display()))
-        });
-    if result.is_err() {
-        let _ = std::fs::remove_file(&temporary);
-    }
-    result
+    write_through(path, inputs, replace, None, |temporary| {
+        File::create(temporary)
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))
+            .and_then(write)
+    })
 }
 
 /// Writes `contents` to `path` whole or not at all ([`write_whole`]),
@@ -135,13 +196,14 @@ pub fn write_folder<T>(
         Ok(_) => refuse_unless_an_export(path, inputs)?,
         _ => {}
     }
-    let temporary = temporary_beside(path)?;
-    let _ = std::fs::remove_dir_all(&temporary);
-    std::fs::create_dir(&temporary).map_err(|e| format!("cannot create {shown}: {e}"))?;
-    let result = write(&temporary).and_then(|value| {
+    let temporary = Temporary::new(temporary_beside(path, None)?);
+    let temporary = &temporary.0;
+    let _ = std::fs::remove_dir_all(temporary);
+    std::fs::create_dir(temporary).map_err(|e| format!("cannot create {shown}: {e}"))?;
+    let result = write(temporary).and_then(|value| {
         let old = temporary.with_extension("old");
         let had_one = std::fs::rename(path, &old).is_ok();
-        match std::fs::rename(&temporary, path) {
+        match std::fs::rename(temporary, path) {
             Ok(()) => {
                 if had_one {
                     let _ = std::fs::remove_dir_all(&old);
@@ -157,7 +219,7 @@ pub fn write_folder<T>(
         }
     });
     if result.is_err() {
-        let _ = std::fs::remove_dir_all(&temporary);
+        let _ = std::fs::remove_dir_all(temporary);
     }
     result
 }
@@ -186,4 +248,42 @@ fn refuse_unless_an_export(path: &Path, inputs: &[&Path]) -> Result<(), String> 
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_temporary_file_is_listed_while_written_and_removed_on_a_signal() {
+        let dir = std::env::temp_dir().join(format!("host-tool-output-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let out = dir.join("plot.png");
+        let _ = std::fs::remove_file(&out);
+        let result = write_through(&out, &[], false, Some("png"), |temporary| {
+            assert!(temporary.to_string_lossy().ends_with(".tmp.png"));
+            std::fs::write(temporary, b"half a plot").unwrap();
+            // What the signal handler does, mid-write.
+            remove_temporaries();
+            assert!(!temporary.exists());
+            Err::<(), _>("interrupted".to_string())
+        });
+        assert!(result.is_err());
+        assert!(!out.exists());
+        // Finished, it is no longer listed: a later signal leaves it alone.
+        write_atomically(&out, &[], b"a plot").unwrap();
+        remove_temporaries();
+        assert_eq!(std::fs::read(&out).unwrap(), b"a plot");
+        let hidden = std::fs::read_dir(&dir)
+            .unwrap()
+            .filter(|e| {
+                e.as_ref()
+                    .unwrap()
+                    .file_name()
+                    .to_string_lossy()
+                    .starts_with('.')
+            })
+            .count();
+        assert_eq!(hidden, 0);
+    }
 }

@@ -266,29 +266,13 @@ pub fn draw(series: &[Series], title: &str, out: &Path) -> Result<(), String> {
             }
             crate::output::write_atomically(out, &[], svg.as_bytes())
         }
-        Some("png") => {
-            // plotters encodes by the file's extension: a hidden .png beside
-            // the output, renamed over it once complete.
-            crate::output::check(out, &[])?;
-            let name = out
-                .file_name()
-                .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
-            let temporary = out.with_file_name(format!(".{name}.{}.tmp.png", std::process::id()));
-            let drawn = (|| {
-                let root = BitMapBackend::new(&temporary, SIZE).into_drawing_area();
-                draw_on(&root, series, title)?;
-                root.present()
-                    .map_err(|e| format!("cannot write {}: {e}", out.display()))
-            })()
-            .and_then(|()| {
-                std::fs::rename(&temporary, out)
-                    .map_err(|e| format!("cannot write {}: {e}", out.display()))
-            });
-            if drawn.is_err() {
-                let _ = std::fs::remove_file(&temporary);
-            }
-            drawn
-        }
+        // plotters encodes by the file's extension: a temporary .png.
+        Some("png") => crate::output::write_through(out, &[], true, Some("png"), |temporary| {
+            let root = BitMapBackend::new(temporary, SIZE).into_drawing_area();
+            draw_on(&root, series, title)?;
+            root.present()
+                .map_err(|e| format!("cannot write {}: {e}", out.display()))
+        }),
         _ => Err(format!(
             "{}: the plot's name must end in .png or .svg",
             out.display()

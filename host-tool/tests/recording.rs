@@ -1784,3 +1784,64 @@ fn a_live_port_in_use_fails_the_run_before_any_file_is_touched() {
     );
     assert_eq!(std::fs::read(&out).unwrap(), b"an earlier recording");
 }
+
+/// A recording of `samples` raw frames at 1 kHz (a board lying still),
+/// written in-process.
+fn long_recording(name: &str, samples: u32) -> PathBuf {
+    let path = fresh_scratch(name);
+    let file = std::io::BufWriter::new(std::fs::File::create(&path).unwrap());
+    let mut recorder = Recorder::new(file).unwrap();
+    let mut frame = [0u8; protocol::MAX_FRAME];
+    let mut decoder = Decoder::new();
+    for i in 0..samples {
+        let raw = protocol::RawFrame {
+            t_us: i * 1000,
+            accel_lsb: [(i % 7) as i16, -((i % 5) as i16), 16384],
+            temperature_lsb: -1200,
+            gyro_lsb: [(i % 3) as i16, 1, -1],
+        };
+        let len = Message::Raw(raw).encode(i as u16, &mut frame);
+        decoder.feed(&frame[..len], |frame| {
+            recorder.record(&frame.unwrap()).unwrap();
+        });
+    }
+    recorder.finish().unwrap();
+    path
+}
+
+#[test]
+fn an_interrupted_export_leaves_no_temporary_folder_behind() {
+    let input = long_recording("long.mcap", 60_000);
+    let out = fresh_scratch("long-export");
+    let _ = std::fs::remove_dir_all(&out);
+    let mut export = Command::new(env!("CARGO_BIN_EXE_host-tool"))
+        .arg("export")
+        .arg(&input)
+        .arg("--out")
+        .arg(&out)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The hidden folder beside the output, named after the output and the
+    // process, while the export is written.
+    let temporary = out.with_file_name(format!(".long-export.{}.tmp", export.id()));
+    let started = std::time::Instant::now();
+    while !temporary.exists() {
+        assert!(
+            started.elapsed() < Duration::from_secs(30),
+            "the export never started writing"
+        );
+        assert!(
+            export.try_wait().unwrap().is_none(),
+            "the export ended before it could be interrupted: make the recording longer"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    // SAFETY: sending a signal to our own child process.
+    unsafe { libc::kill(export.id() as i32, libc::SIGINT) };
+    let status = export.wait().unwrap();
+    assert_eq!(status.code(), Some(130), "{status:?}");
+    assert!(!temporary.exists(), "the temporary folder was removed");
+    assert!(!out.exists(), "no half export");
+}
