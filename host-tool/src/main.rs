@@ -215,8 +215,8 @@ fn main() -> ExitCode {
 }
 
 fn run(command: Command) -> Result<(), String> {
-    // Record and sim poll for a signal; the rest stop at once, leaving no
-    // temporary file behind.
+    // Record and sim --pty poll for a signal, and sim writes no file; the
+    // rest stop at once, leaving no temporary file behind.
     if !matches!(command, Command::Record { .. } | Command::Sim { .. }) {
         interrupt::end_cleanly()?;
     }

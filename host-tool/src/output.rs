@@ -10,46 +10,110 @@ use std::fs::File;
 use std::io;
 use std::os::unix::fs::MetadataExt;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
+use std::sync::{Mutex, MutexGuard};
 
-/// The temporary files and folders being written now.
+/// The temporary files and folders being written now. A temporary is
+/// created, moved into place and removed only under this lock, and the
+/// signal handler holds it until the process has exited
+/// ([`remove_temporaries_and_exit`]): after its sweep, nothing is created
+/// or committed any more.
 static IN_PROGRESS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 
-/// A temporary file or folder, listed in [`IN_PROGRESS`] while it exists
-/// here (removed, or renamed into place, before this is dropped).
-struct Temporary(PathBuf);
+fn in_progress() -> MutexGuard<'static, Vec<PathBuf>> {
+    IN_PROGRESS
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+/// Removes the file or folder at `path`, if there is one.
+fn remove_path(path: &Path) {
+    if std::fs::remove_file(path).is_err() {
+        let _ = std::fs::remove_dir_all(path);
+    }
+}
+
+/// A temporary file or folder beside an output, listed from its creation
+/// until it is committed (moved into place); dropped uncommitted (an error,
+/// a panic), it is removed.
+struct Temporary {
+    path: PathBuf,
+}
 
 impl Temporary {
-    fn new(path: PathBuf) -> Self {
-        IN_PROGRESS
-            .lock()
-            .unwrap_or_else(|poisoned| poisoned.into_inner())
-            .push(path.clone());
-        Self(path)
+    /// Creates the empty file at `path` (replacing one) and lists it.
+    fn file(path: PathBuf) -> io::Result<(Self, File)> {
+        let mut list = in_progress();
+        let file = File::create(&path)?;
+        list.push(path.clone());
+        Ok((Self { path }, file))
+    }
+
+    /// Creates the empty folder at `path` (replacing one) and lists it.
+    fn folder(path: PathBuf) -> io::Result<Self> {
+        let mut list = in_progress();
+        let _ = std::fs::remove_dir_all(&path);
+        std::fs::create_dir(&path)?;
+        list.push(path.clone());
+        Ok(Self { path })
+    }
+
+    /// Moves it in place of `target`. A folder already there is swapped
+    /// out first and removed once the new one is in, or put back if that
+    /// fails; all of it under the lock, so that a signal meanwhile finds
+    /// either the old output or the new one.
+    fn commit(self, target: &Path) -> io::Result<()> {
+        let mut list = in_progress();
+        let old = self.path.with_extension("old");
+        let swapped = target.is_dir() && std::fs::rename(target, &old).is_ok();
+        let moved = std::fs::rename(&self.path, target);
+        match &moved {
+            Ok(()) if swapped => {
+                let _ = std::fs::remove_dir_all(&old);
+            }
+            Err(_) if swapped => {
+                let _ = std::fs::rename(&old, target);
+            }
+            _ => {}
+        }
+        if moved.is_ok() {
+            list.retain(|path| path != &self.path);
+        }
+        drop(list);
+        // Dropped: removed if it is still here (the move failed).
+        drop(self);
+        moved
     }
 }
 
 impl Drop for Temporary {
     fn drop(&mut self) {
-        let mut in_progress = IN_PROGRESS
-            .lock()
-            .unwrap_or_else(|poisoned| poisoned.into_inner());
-        in_progress.retain(|path| path != &self.0);
+        let mut list = in_progress();
+        if list.contains(&self.path) {
+            remove_path(&self.path);
+            list.retain(|path| path != &self.path);
+        }
     }
 }
 
-/// Removes every temporary file and folder still being written: what a
-/// signal that ends the process calls (`interrupt`), so that an
-/// interrupted export, replay or plot leaves nothing behind.
-pub fn remove_temporaries() {
-    let in_progress = IN_PROGRESS
-        .lock()
-        .unwrap_or_else(|poisoned| poisoned.into_inner());
-    for path in in_progress.iter() {
-        if std::fs::remove_file(path).is_err() {
-            let _ = std::fs::remove_dir_all(path);
+/// Removes every temporary file and folder still being written, then runs
+/// `end` (which should end the process) and exits with `code` if it
+/// returns: what a signal does (`interrupt`), so that an interrupted
+/// export, replay or plot leaves nothing behind. A folder is renamed
+/// before it is removed, so that files the main thread still writes into
+/// it by path fail instead of appearing in a new one.
+pub fn remove_temporaries_and_exit(end: impl FnOnce(), code: i32) -> ! {
+    let list = in_progress();
+    for (i, path) in list.iter().enumerate() {
+        let gone = path.with_extension(format!("gone{i}"));
+        match std::fs::rename(path, &gone) {
+            Ok(()) => remove_path(&gone),
+            Err(_) => remove_path(path),
         }
     }
+    // The lock stays held: nothing is created or committed any more.
+    let _held = list;
+    end();
+    std::process::exit(code)
 }
 
 /// Refuses `path` as an output when it exists and is not a regular file, or
@@ -123,10 +187,11 @@ fn temporary_beside(path: &Path, extension: Option<&str>) -> Result<PathBuf, Str
 }
 
 /// Writes the file `path` whole or not at all, after [`check`] (and
-/// [`check_new`] when not `replace`): `write` makes a temporary file at the
+/// [`check_new`] when not `replace`): `write` fills a temporary file at the
 /// path it is given (beside `path`, ending in `extension` if one is given,
-/// for writers that choose the format by it), which then is renamed over
-/// `path`; on an error, or a signal meanwhile, the temporary file goes.
+/// for writers that choose the format by it, and that open it themselves),
+/// which then is renamed over `path`; on an error, or a signal meanwhile,
+/// the temporary file goes.
 pub fn write_through<T>(
     path: &Path,
     inputs: &[&Path],
@@ -134,31 +199,35 @@ pub fn write_through<T>(
     extension: Option<&str>,
     write: impl FnOnce(&Path) -> Result<T, String>,
 ) -> Result<T, String> {
-    check_new(path, inputs, replace)?;
-    let temporary = Temporary::new(temporary_beside(path, extension)?);
-    let result = write(&temporary.0).and_then(|value| {
-        std::fs::rename(&temporary.0, path)
-            .map(|()| value)
-            .map_err(|e| format!("cannot write {}: {e}", path.display()))
-    });
-    if result.is_err() {
-        let _ = std::fs::remove_file(&temporary.0);
-    }
-    result
+    write_whole_with(path, inputs, replace, extension, |temporary, _| {
+        write(temporary)
+    })
 }
 
-/// [`write_through`] for a writer of an open file.
+/// [`write_through`] for a writer of the open file.
 pub fn write_whole<T>(
     path: &Path,
     inputs: &[&Path],
     replace: bool,
     write: impl FnOnce(File) -> Result<T, String>,
 ) -> Result<T, String> {
-    write_through(path, inputs, replace, None, |temporary| {
-        File::create(temporary)
-            .map_err(|e| format!("cannot write {}: {e}", path.display()))
-            .and_then(write)
-    })
+    write_whole_with(path, inputs, replace, None, |_, file| write(file))
+}
+
+/// What [`write_through`] and [`write_whole`] share.
+fn write_whole_with<T>(
+    path: &Path,
+    inputs: &[&Path],
+    replace: bool,
+    extension: Option<&str>,
+    write: impl FnOnce(&Path, File) -> Result<T, String>,
+) -> Result<T, String> {
+    check_new(path, inputs, replace)?;
+    let cannot = |e: io::Error| format!("cannot write {}: {e}", path.display());
+    let (temporary, file) = Temporary::file(temporary_beside(path, extension)?).map_err(cannot)?;
+    let value = write(&temporary.path, file)?;
+    temporary.commit(path).map_err(cannot)?;
+    Ok(value)
 }
 
 /// Writes `contents` to `path` whole or not at all ([`write_whole`]),
@@ -196,32 +265,13 @@ pub fn write_folder<T>(
         Ok(_) => refuse_unless_an_export(path, inputs)?,
         _ => {}
     }
-    let temporary = Temporary::new(temporary_beside(path, None)?);
-    let temporary = &temporary.0;
-    let _ = std::fs::remove_dir_all(temporary);
-    std::fs::create_dir(temporary).map_err(|e| format!("cannot create {shown}: {e}"))?;
-    let result = write(temporary).and_then(|value| {
-        let old = temporary.with_extension("old");
-        let had_one = std::fs::rename(path, &old).is_ok();
-        match std::fs::rename(temporary, path) {
-            Ok(()) => {
-                if had_one {
-                    let _ = std::fs::remove_dir_all(&old);
-                }
-                Ok(value)
-            }
-            Err(e) => {
-                if had_one {
-                    let _ = std::fs::rename(&old, path);
-                }
-                Err(format!("cannot write {shown}: {e}"))
-            }
-        }
-    });
-    if result.is_err() {
-        let _ = std::fs::remove_dir_all(temporary);
-    }
-    result
+    let temporary = Temporary::folder(temporary_beside(path, None)?)
+        .map_err(|e| format!("cannot create {shown}: {e}"))?;
+    let value = write(&temporary.path)?;
+    temporary
+        .commit(path)
+        .map_err(|e| format!("cannot write {shown}: {e}"))?;
+    Ok(value)
 }
 
 /// Refuses to replace the folder `path` unless it holds only CSV files
@@ -254,34 +304,78 @@ fn refuse_unless_an_export(path: &Path, inputs: &[&Path]) -> Result<(), String> 
 mod tests {
     use super::*;
 
-    #[test]
-    fn a_temporary_file_is_listed_while_written_and_removed_on_a_signal() {
+    fn scratch(name: &str) -> PathBuf {
         let dir = std::env::temp_dir().join(format!("host-tool-output-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        let out = dir.join("plot.png");
-        let _ = std::fs::remove_file(&out);
+        let path = dir.join(name);
+        let _ = std::fs::remove_file(&path);
+        let _ = std::fs::remove_dir_all(&path);
+        path
+    }
+
+    fn listed(path: &Path) -> bool {
+        in_progress().iter().any(|p| p == path)
+    }
+
+    #[test]
+    fn a_temporary_is_listed_while_written_and_gone_after_an_error_or_a_panic() {
+        let out = scratch("plot.png");
+        let mut seen = PathBuf::new();
         let result = write_through(&out, &[], false, Some("png"), |temporary| {
             assert!(temporary.to_string_lossy().ends_with(".tmp.png"));
-            std::fs::write(temporary, b"half a plot").unwrap();
-            // What the signal handler does, mid-write.
-            remove_temporaries();
-            assert!(!temporary.exists());
-            Err::<(), _>("interrupted".to_string())
+            assert!(temporary.is_file() && listed(temporary));
+            seen = temporary.to_path_buf();
+            Err::<(), _>("the plot failed".to_string())
         });
         assert!(result.is_err());
-        assert!(!out.exists());
-        // Finished, it is no longer listed: a later signal leaves it alone.
-        write_atomically(&out, &[], b"a plot").unwrap();
-        remove_temporaries();
-        assert_eq!(std::fs::read(&out).unwrap(), b"a plot");
-        let hidden = std::fs::read_dir(&dir)
+        assert!(!out.exists() && !seen.exists() && !listed(&seen));
+        let panicked = std::panic::catch_unwind(|| {
+            write_whole(&out, &[], false, |_| -> Result<(), String> {
+                panic!("a bug")
+            })
+        });
+        assert!(panicked.is_err());
+        let hidden = std::fs::read_dir(out.parent().unwrap())
             .unwrap()
             .filter(|e| {
                 e.as_ref()
                     .unwrap()
                     .file_name()
                     .to_string_lossy()
-                    .starts_with('.')
+                    .starts_with(".plot")
+            })
+            .count();
+        assert_eq!(hidden, 0, "a panic leaves no temporary file");
+        write_atomically(&out, &[], b"a plot").unwrap();
+        assert_eq!(std::fs::read(&out).unwrap(), b"a plot");
+    }
+
+    #[test]
+    fn a_folder_replaces_the_old_one_whole() {
+        let out = scratch("export");
+        write_folder(&out, &[], false, |folder| {
+            std::fs::write(folder.join("a.csv"), "1").map_err(|e| e.to_string())
+        })
+        .unwrap();
+        let result = write_folder(&out, &[], true, |folder| {
+            std::fs::write(folder.join("b.csv"), "2").map_err(|e| e.to_string())?;
+            Err::<(), _>("failed halfway".to_string())
+        });
+        assert!(result.is_err());
+        assert!(out.join("a.csv").exists(), "the old export is kept");
+        write_folder(&out, &[], true, |folder| {
+            std::fs::write(folder.join("b.csv"), "2").map_err(|e| e.to_string())
+        })
+        .unwrap();
+        assert!(out.join("b.csv").exists() && !out.join("a.csv").exists());
+        let hidden = std::fs::read_dir(out.parent().unwrap())
+            .unwrap()
+            .filter(|e| {
+                e.as_ref()
+                    .unwrap()
+                    .file_name()
+                    .to_string_lossy()
+                    .starts_with(".export")
             })
             .count();
         assert_eq!(hidden, 0);

@@ -315,14 +315,23 @@ fn keys_pause_resume_and_show_status_and_help() {
 
 /// The series the Arduino IDE 2's Serial Plotter makes of `text`, by its
 /// parser (arduino-serial-plotter-webapp, `msgAggregatorWorker.ts`): a line
-/// with a `:` after its first character is split at commas, tabs and
-/// spaces, and each `label:value` part with both sides non-empty names a
-/// series; any other line is split the same way and each part is an
-/// unlabelled series (`value 1`, `value 2`, …), even a word.
+/// with a `:` after its first character is split at runs of commas, tabs
+/// and spaces, and each `label:value` part with both sides non-empty names
+/// a series; any other line is split the same way and each non-empty part
+/// is an unlabelled series, numbered by its place in the split (`value 1`,
+/// `value 2`, …), even a word.
 fn plotter_series(text: &str) -> std::collections::BTreeSet<String> {
     let mut series = std::collections::BTreeSet::new();
     for line in text.lines() {
-        let parts = line.split([',', ' ', '\t']).filter(|p| !p.is_empty());
+        let parts = line
+            .split([',', ' ', '\t'])
+            .fold(Vec::new(), |mut parts: Vec<&str>, part| {
+                // A run of separators is one split: drop the empties between.
+                if !part.is_empty() || parts.is_empty() {
+                    parts.push(part);
+                }
+                parts
+            });
         if line.find(':').is_some_and(|at| at > 0) {
             for part in parts {
                 let mut halves = part.split(':');
@@ -333,8 +342,10 @@ fn plotter_series(text: &str) -> std::collections::BTreeSet<String> {
                 }
             }
         } else {
-            for (i, _) in parts.enumerate() {
-                series.insert(format!("value {}", i + 1));
+            for (i, part) in parts.iter().enumerate() {
+                if !part.is_empty() {
+                    series.insert(format!("value {}", i + 1));
+                }
             }
         }
     }
@@ -370,15 +381,26 @@ fn the_plotter_view_draws_the_seven_readings_and_the_banner_draws_nothing() {
             number(&fields, reading);
         }
     }
-    // P again: full lines; an unknown key is named.
-    simulation.send(b"Pq");
+    // Unknown keys are named, even ':', without drawing a series.
+    simulation.send(b"q:");
     simulation.run_for(0.3, |_| {});
-    let tail = simulation.output_text()[on + view.len()..].to_string();
-    assert!(tail.contains("plotter: off, full lines"), "{tail}");
+    let text = simulation.output_text();
+    let after_on = &text[on..text.rfind('\n').unwrap() + 1];
     assert!(
-        tail.contains("error: unknown key 'q' (? for help)"),
-        "{tail}"
+        after_on.contains("error: unknown key 'q' (? for help)"),
+        "{after_on}"
     );
+    assert!(
+        after_on.contains("error: unknown key : (? for help)"),
+        "{after_on}"
+    );
+    assert_eq!(plotter_series(after_on), expected, "{after_on}");
+    // P again: full lines.
+    let before_off = text.len();
+    simulation.send(b"P");
+    simulation.run_for(0.3, |_| {});
+    let tail = simulation.output_text()[before_off..].to_string();
+    assert!(tail.contains("plotter: off, full lines"), "{tail}");
     assert!(
         data_lines(&tail).iter().any(|l| l.contains_key("t_ms")),
         "{tail}"

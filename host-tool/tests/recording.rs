@@ -1841,7 +1841,9 @@ fn an_interrupted_export_leaves_no_temporary_folder_behind() {
     // SAFETY: sending a signal to our own child process.
     unsafe { libc::kill(export.id() as i32, libc::SIGINT) };
     let status = export.wait().unwrap();
-    assert_eq!(status.code(), Some(130), "{status:?}");
+    // Ended by the signal, as a shell expects (a loop of exports stops).
+    use std::os::unix::process::ExitStatusExt;
+    assert_eq!(status.signal(), Some(libc::SIGINT), "{status:?}");
     assert!(!temporary.exists(), "the temporary folder was removed");
     assert!(!out.exists(), "no half export");
 }

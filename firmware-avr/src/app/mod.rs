@@ -33,6 +33,11 @@ const SAMPLE_RATES_HZ: [u32; 4] = [100, 200, 500, 1000];
 const RETRY_US: u32 = 1_000_000;
 /// A sensor silent for this long has stopped, µs.
 const SILENCE_US: u32 = 100_000;
+/// Keys taken from the serial port per pass of the main loop.
+const KEYS_PER_PASS: u8 = 4;
+/// Room the reply to an unknown key needs in the transmit buffer: it is
+/// dropped rather than waited for, so that a stream of them never blocks.
+const UNKNOWN_KEY_REPLY: usize = 40;
 
 /// Where the sensor is.
 #[derive(Clone, Copy)]
@@ -139,7 +144,13 @@ impl App {
         self.print_banner();
         loop {
             self.watchdog.feed();
-            while let Some(byte) = self.serial.read_byte() {
+            // A few keys a pass: a stream of bytes (an echoing terminal, a
+            // host at another baud) never keeps the loop from sampling and
+            // feeding the watchdog.
+            for _ in 0..KEYS_PER_PASS {
+                let Some(byte) = self.serial.read_byte() else {
+                    break;
+                };
                 self.on_key(byte);
             }
             match self.state {
@@ -614,16 +625,26 @@ impl App {
                 }
             }
             // A printable key that means nothing (line ends and spaces a
-            // terminal sends are not keys).
-            None if byte.is_ascii_graphic() => {
+            // terminal sends are not keys), when there is room to say so.
+            None if byte.is_ascii_graphic() && self.serial.free_space() >= UNKNOWN_KEY_REPLY => {
                 if let Some(s) = self.text() {
-                    let _ = uwrite!(
-                        s,
-                        "{}{}{}",
-                        firmware_avr::flash!("error: unknown key '"),
-                        byte as char,
-                        firmware_avr::flash!("' (? for help)\r\n")
-                    );
+                    // `':'` would be a label and a value to a plotter: that
+                    // key alone goes unquoted.
+                    let _ = if byte == b':' {
+                        uwrite!(
+                            s,
+                            "{}",
+                            firmware_avr::flash!("error: unknown key : (? for help)\r\n")
+                        )
+                    } else {
+                        uwrite!(
+                            s,
+                            "{}{}{}",
+                            firmware_avr::flash!("error: unknown key '"),
+                            byte as char,
+                            firmware_avr::flash!("' (? for help)\r\n")
+                        )
+                    };
                 }
             }
             None => {}
