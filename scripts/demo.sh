@@ -42,7 +42,8 @@ awk -F, 'NR > 1 && $15 != previous { printf "  %5.2f s  direction %-4s  displace
   target/demo/translation-kalman.csv
 
 printf '\n== The rotations and the moves plotted (Kalman and cf1 against the truth; the host estimate of the recording)\n'
-"$tool" plot fixtures/rotations.csv --mode kalman --mode cf1 --out docs/plot-rotations.png  # the README's picture
+# The README's picture: the board starts flat, so it may calibrate as level.
+"$tool" plot fixtures/rotations.csv --mode kalman --mode cf1 --level --out docs/plot-rotations.png
 "$tool" plot fixtures/translation.csv --mode kalman --out target/demo/translation.svg
 "$tool" plot target/demo/recording.mcap --out target/demo/recording.png
 

@@ -149,6 +149,11 @@ enum Command {
         /// gets kalman without one).
         #[arg(long)]
         mode: Vec<Mode>,
+        /// For the replayed modes: the device lies level while it
+        /// calibrates, so the accelerometer's offsets are subtracted too
+        /// (as `replay --level`).
+        #[arg(long)]
+        level: bool,
     },
     /// Write every channel of a recording as CSV into a new folder, and the
     /// raw samples as a fixture (`fixture.csv`) that replay and report take.
@@ -401,9 +406,14 @@ fn run(command: Command) -> Result<(), String> {
             }
             _ => Ok(()),
         }),
-        Command::Plot { input, out, mode } => {
+        Command::Plot {
+            input,
+            out,
+            mode,
+            level,
+        } => {
             plot::check_output(&out)?;
-            let series = plot_series(&input, &mode)?;
+            let series = plot_series(&input, &mode, level)?;
             let title = input
                 .file_name()
                 .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
@@ -585,7 +595,7 @@ fn parse_byte(text: &str) -> Result<u8, String> {
 }
 
 /// What `plot` draws from `input`: see [`Command::Plot`].
-fn plot_series(input: &Path, modes: &[Mode]) -> Result<Vec<plot::Series>, String> {
+fn plot_series(input: &Path, modes: &[Mode], level: bool) -> Result<Vec<plot::Series>, String> {
     let shown = input.display();
     if let Some(recording) = read_recording(input)? {
         let mut series = plot::from_recording(&recording);
@@ -593,7 +603,7 @@ fn plot_series(input: &Path, modes: &[Mode]) -> Result<Vec<plot::Series>, String
             let fixture = recording
                 .raw_fixture(&shown.to_string())
                 .map_err(|e| format!("{shown}: {e}"))?;
-            series.extend(plot::from_fixture(&fixture, modes));
+            series.extend(plot::from_fixture(&fixture, modes, level));
         }
         if series.is_empty() {
             return Err(format!(
@@ -616,7 +626,7 @@ fn plot_series(input: &Path, modes: &[Mode]) -> Result<Vec<plot::Series>, String
     } else {
         modes
     };
-    Ok(plot::from_fixture(&fixture, modes))
+    Ok(plot::from_fixture(&fixture, modes, level))
 }
 
 /// The recording at `path` if it is one (`.mcap`), with a warning when it

@@ -48,12 +48,17 @@ impl Series {
     }
 }
 
-/// The estimates of `modes` replayed over `fixture`, and its truth.
-pub fn from_fixture(fixture: &Fixture, modes: &[Mode]) -> Vec<Series> {
+/// The estimates of `modes` replayed over `fixture` (calibrated as if level
+/// when `assume_level`), and its truth.
+pub fn from_fixture(fixture: &Fixture, modes: &[Mode], assume_level: bool) -> Vec<Series> {
     let mut all = Vec::new();
     let progress = Progress::new("plot: replaying", (fixture.rows.len() * modes.len()) as u64);
     for &mode in modes {
-        let outputs = replay::run_showing(fixture, &ReplayOptions::new(mode), &progress);
+        let options = ReplayOptions {
+            assume_level,
+            ..ReplayOptions::new(mode)
+        };
+        let outputs = replay::run_showing(fixture, &options, &progress);
         let mut series = Series::named(mode.name());
         for (row, out) in fixture.rows.iter().zip(&outputs) {
             let e = out.euler();

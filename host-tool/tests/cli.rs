@@ -446,3 +446,38 @@ fn a_report_window_must_be_a_span() {
         assert!(stderr.contains("--window"), "{window}: {stderr}");
     }
 }
+
+#[test]
+fn a_level_calibration_keeps_the_accelerometer_offsets_out_of_the_displacement() {
+    // rotations.csv only turns (true displacement 0) and starts flat; its
+    // simulated accelerometer reads 0.02 g too much on y. Calibrated for
+    // the gyroscope alone, that offset turns into the world with the board
+    // and integrates to about a metre; calibrated as level, to centimetres.
+    let fixture = common::load("rotations");
+    let largest = |level: bool| {
+        let series = host_tool::plot::from_fixture(
+            &fixture,
+            &[host_tool::replay::Mode::Complementary1],
+            level,
+        );
+        series[0]
+            .displacement_m
+            .iter()
+            .flatten()
+            .fold(0.0f64, |m, d| m.max(d.abs()))
+    };
+    let (gyro_only, level) = (largest(false), largest(true));
+    println!("largest displacement: {gyro_only:.3} m gyro-only, {level:.3} m level");
+    assert!(gyro_only > 0.5, "{gyro_only} m");
+    assert!(level < 0.05, "{level} m");
+    // And plot takes the same option.
+    let png = scratch("level").join("rotations-level.png");
+    let said = run_ok(
+        host_tool()
+            .arg("plot")
+            .arg(common::fixtures_dir().join("rotations.csv"))
+            .args(["--mode", "cf1", "--level", "--out"])
+            .arg(&png),
+    );
+    assert!(said.contains("cf1, truth plotted"), "{said}");
+}
