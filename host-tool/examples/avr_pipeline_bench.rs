@@ -34,7 +34,7 @@ const OUTPUT: Limit = Limit::new(3_000, 4_150);
 /// The pipeline's code, bytes.
 const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 26_300);
 /// The whole benchmark binary, bytes.
-const BENCH_FLASH: Limit = Limit::new(16 * 1024, 29_750);
+const BENCH_FLASH: Limit = Limit::new(16 * 1024, 29_800);
 /// The pipeline's state, bytes.
 const STATE: Limit = Limit::new(160, 300);
 
@@ -120,43 +120,43 @@ fn main() -> ExitCode {
             name: "gyro integration",
             estimator: EstimatorKind::GyroIntegration,
             flags: 0,
-            cycles: Limit::new(4_000, 6_300),
+            cycles: Limit::new(4_000, 6_200),
         },
         Run {
             name: "average subtraction",
             estimator: EstimatorKind::GyroIntegration,
             flags: average,
-            cycles: Limit::new(4_000, 6_300),
+            cycles: Limit::new(4_000, 6_200),
         },
         Run {
             name: "accelerometer",
             estimator: EstimatorKind::Accelerometer,
             flags: average,
-            cycles: Limit::new(4_000, 6_300),
+            cycles: Limit::new(4_000, 6_200),
         },
         Run {
             name: "complementary 1st",
             estimator: EstimatorKind::Complementary1,
             flags: average,
-            cycles: Limit::new(5_000, 9_450),
+            cycles: Limit::new(5_000, 9_350),
         },
         Run {
             name: "complementary 2nd",
             estimator: EstimatorKind::Complementary2,
             flags: average,
-            cycles: Limit::new(5_000, 11_600),
+            cycles: Limit::new(5_000, 11_500),
         },
         Run {
             name: "Kalman",
             estimator: EstimatorKind::Kalman,
             flags: average,
-            cycles: Limit::new(6_000, 14_550),
+            cycles: Limit::new(6_000, 14_450),
         },
         Run {
             name: "Kalman, all filters",
             estimator: EstimatorKind::Kalman,
             flags: all,
-            cycles: Limit::new(7_000, 15_800),
+            cycles: Limit::new(7_000, 15_700),
         },
     ];
     println!(

@@ -278,8 +278,9 @@ pub(super) extern "C" fn turn(q: &mut [i32; 4], q14: &[i16; 4], p: &[i16; 4]) {
 }
 
 /// One component of `gyro_step`: the reading (X+) less the bias (at
-/// r11:r10, advanced), times k (r7:r6), shifted by n (r9), into the step
-/// (at r5:r4, advanced). r25 is zero.
+/// r11:r10, advanced), shifted up by `pre` (r3, 0 to 7), times k (r7:r6),
+/// then shifted by `post` (r9: down when positive, up when negative), into
+/// the step (at r5:r4, advanced). r25 is zero.
 macro_rules! step_component {
     () => {
         concat!(
@@ -294,14 +295,15 @@ macro_rules! step_component {
             "ldi r16, 0xff\nldi r17, 0xff\nldi r18, 0x7f\nsbrs r19, 7\nrjmp 1f\n",
             "ldi r16, 0\nldi r17, 0\nldi r18, 0x80\n",
             "1:\n",
-            // rate·2⁷ in r15‥r12, times k, over 2¹⁶ rounded: r24‥r21
-            "mov r15, r18\nmov r14, r17\nmov r13, r16\nclr r12\n",
-            "asr r15\nror r14\nror r13\nror r12\n",
+            // rate·2^pre in r15‥r12, times k, over 2¹⁶ rounded: r24‥r21
+            "mov r12, r16\nmov r13, r17\nmov r14, r18\nclr r15\nsbrc r18, 7\ncom r15\n",
+            "mov r24, r3\n30:\ntst r24\nbreq 31f\n",
+            "lsl r12\nrol r13\nrol r14\nrol r15\ndec r24\nrjmp 30b\n31:\n",
             mul_wide!(r20 r21 r22 r23 r24 = r12 r13 r14 r15 * r6 r7, r25),
             "subi r20, 0x80\nsbci r21, 0xff\nsbci r22, 0xff\nsbci r23, 0xff\nsbci r24, 0xff\n",
-            // over 2ⁿ, rounded half up: n − 1 single steps, then one more
-            // whose bit out is the rounding; for a negative n, limited to
-            // ±2²⁸ / 2⁻ⁿ first and then times 2⁻ⁿ.
+            // over 2^post, rounded half up: post − 1 single steps, then one
+            // more whose bit out is the rounding; for a negative post,
+            // limited to ±2²⁸ / 2^−post first and then times 2^−post.
             "mov r16, r9\ntst r16\nbreq 6f\nbrmi 7f\ndec r16\nbreq 5f\n",
             "4:\nasr r24\nror r23\nror r22\nror r21\ndec r16\nbrne 4b\n",
             "5:\nasr r24\nror r23\nror r22\nror r21\n",
@@ -328,15 +330,16 @@ macro_rules! step_component {
     };
 }
 
-/// See `Fixed::gyro_step`, with its shift as `n` to the right (negative:
-/// to the left): the readings less the bias (each [i32; 3]), times `k`,
-/// into `step` ([i32; 3], all of it written).
+/// See `Fixed::gyro_step`: the readings less the bias (each [i32; 3]),
+/// shifted up by `pre`, times `k`, then shifted by `post` to the right
+/// (negative: to the left), into `step` ([i32; 3], all of it written).
 #[inline(never)]
 pub(super) extern "C" fn gyro_step(
     gyro_q8: &[i32; 3],
     bias: &[i32; 3],
     k: u16,
-    n: i8,
+    pre: u8,
+    post: i8,
     step: *mut [i32; 3],
 ) {
     // SAFETY: reads the readings and the bias, writes the 12 bytes of
@@ -351,7 +354,8 @@ pub(super) extern "C" fn gyro_step(
             inout("r27r26") gyro_q8 => _,
             inout("r11r10") bias => _,
             in("r7r6") k,
-            in("r9") n,
+            in("r3") pre,
+            in("r9") post,
             inout("r5r4") step => _,
             out("r8") _, out("r12") _, out("r13") _, out("r14") _, out("r15") _, out("r16") _, out("r17") _,
             out("r18") _, out("r19") _, out("r20") _, out("r21") _, out("r22") _, out("r23") _,

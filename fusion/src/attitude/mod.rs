@@ -325,15 +325,23 @@ impl Attitude for Fixed {
 
     #[inline(never)]
     fn gyro_step(gyro_q8: &[i32; 3], bias: &[i32; 3], dt_us: u16, factor: &Factor) -> [i32; 3] {
-        // r·Δt·scale: Δt·mantissa as k·2^e with k of 16 bits, then one
-        // product a component, r·2⁷·k / 2¹⁶, and one shift by e − shift.
+        // r·Δt·scale: Δt·mantissa as k·2^e with k of 16 bits, so the step
+        // is r·k·2^(e − shift). The rate is shifted up by as much of that as
+        // it takes (at most 7 bits: it has 24), so that one product a
+        // component, r·2^pre·k / 2¹⁶, and its rounding are the whole step;
+        // what is left over (`post`) is a shift down, rounding once more,
+        // or, beyond 7 bits up (a sensitivity below 1 LSB per 10 °/s, or a
+        // long step), a shift up that clamps first, so that nothing
+        // overflows.
         let (k, e) = top_16_bits(umul(dt_us, factor.mantissa));
-        let shift = e as i8 - factor.shift;
+        let up = 7 + e as i8 - factor.shift;
+        let pre = up.clamp(0, 7);
+        let post = pre - up;
         #[cfg(target_arch = "avr")]
         #[allow(unsafe_code)]
         {
             let mut step = core::mem::MaybeUninit::<[i32; 3]>::uninit();
-            avr::gyro_step(gyro_q8, bias, k, -shift, step.as_mut_ptr());
+            avr::gyro_step(gyro_q8, bias, k, pre as u8, post, step.as_mut_ptr());
             // SAFETY: the kernel writes all of it.
             unsafe { step.assume_init() }
         }
@@ -343,15 +351,14 @@ impl Attitude for Fixed {
             for i in 0..3 {
                 let rate =
                     (gyro_q8[i] - round_shift::<8>(bias[i])).clamp(-(1 << 23), (1 << 23) - 1);
-                let unscaled = mul_hi(rate << 7, k);
-                step[i] = if shift > 0 {
-                    // A shift to the left (a sensitivity below 1 LSB per
-                    // 10 °/s, or a long step) clamps first, so that nothing
-                    // overflows.
-                    let limit = STEP_LIMIT >> shift.min(30);
-                    unscaled.clamp(-limit, limit) << shift
+                let unscaled = mul_hi(rate << pre, k);
+                step[i] = if post < 0 {
+                    let up = post.unsigned_abs();
+                    let limit = STEP_LIMIT >> up.min(30);
+                    // (Beyond 28 bits up the limit is zero.)
+                    unscaled.clamp(-limit, limit) << up.min(31)
                 } else {
-                    shr_round(unscaled, shift.unsigned_abs())
+                    shr_round(unscaled, post as u8)
                 }
                 .clamp(-STEP_LIMIT, STEP_LIMIT);
             }
