@@ -326,13 +326,13 @@ impl Attitude for Fixed {
     #[inline(never)]
     fn gyro_step(gyro_q8: &[i32; 3], bias: &[i32; 3], dt_us: u16, factor: &Factor) -> [i32; 3] {
         // r·Δt·scale: Δt·mantissa as k·2^e with k of 16 bits, so the step
-        // is r·k·2^(e − shift). The rate is shifted up by as much of that as
-        // it takes (at most 7 bits: it has 24), so that one product a
-        // component, r·2^pre·k / 2¹⁶, and its rounding are the whole step;
-        // what is left over (`post`) is a shift down, rounding once more,
-        // or, beyond 7 bits up (a sensitivity below 1 LSB per 10 °/s, or a
-        // long step), a shift up that clamps first, so that nothing
-        // overflows.
+        // is r·k / 2¹⁶ · 2^up with up = 7 + e − shift. The rate (24 bits) is
+        // shifted up by `up` where that is 0 to 7 bits, so that one product
+        // a component and its rounding are the whole step (1 bit at 200 Hz
+        // and ±250 °/s); what is left over (`post`) is a shift down,
+        // rounding once more (a coarse gyro, a very short step), or, beyond
+        // 7 bits up (a sensitivity below 1 LSB per 10 °/s, a long step), a
+        // shift up that clamps first, so that nothing overflows.
         let (k, e) = top_16_bits(umul(dt_us, factor.mantissa));
         let up = 7 + e as i8 - factor.shift;
         let pre = up.clamp(0, 7);
