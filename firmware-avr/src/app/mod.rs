@@ -309,24 +309,26 @@ impl App {
             self.sample_pending = None;
         }
         burst::enable(ADDRESS_AD0_LOW, !self.polling);
-        if let (true, Some(s)) = (self.polling, self.text()) {
-            let _ = uwrite!(
-                s,
-                "{}",
-                firmware_avr::flash!("sensor: no pulse on INT (D2); polling\r\n")
-            );
+        if self.polling {
+            self.say(firmware_avr::flash!(
+                "sensor: no pulse on INT (D2); polling\r\n"
+            ));
         }
         self.last_sample_us = self.clock.micros();
         self.repeats = 0;
         self.state = SensorState::Running;
     }
 
-    /// Reports `error` and schedules a retry of the bring-up.
-    /// Tells the user: `text` in text mode, an event frame in binary mode.
-    fn report(&mut self, text: FlashText, kind: EventKind, value: u16) {
+    /// Prints `text` (a whole line) in text mode; nothing in binary mode.
+    fn say(&mut self, text: FlashText) {
         if let Some(s) = self.text() {
             let _ = uwrite!(s, "{}", text);
         }
+    }
+
+    /// Tells the user: `text` in text mode, an event frame in binary mode.
+    fn report(&mut self, text: FlashText, kind: EventKind, value: u16) {
+        self.say(text);
         self.event(kind, value);
     }
 
@@ -566,18 +568,11 @@ impl App {
             Some(Command::Status) => self.print_banner(),
             Some(Command::End) => {
                 self.streaming = !self.streaming;
-                let streaming = self.streaming;
-                if let Some(s) = self.text() {
-                    let _ = uwrite!(
-                        s,
-                        "{}",
-                        if streaming {
-                            firmware_avr::flash!("lines: resumed\r\n")
-                        } else {
-                            firmware_avr::flash!("lines: paused (E resumes)\r\n")
-                        }
-                    );
-                }
+                self.say(if self.streaming {
+                    firmware_avr::flash!("lines: resumed\r\n")
+                } else {
+                    firmware_avr::flash!("lines: paused (E resumes)\r\n")
+                });
             }
             Some(mode @ (Command::Binary | Command::Text)) => {
                 let was_binary = self.binary;
@@ -604,20 +599,13 @@ impl App {
             }
             Some(Command::Plotter) => {
                 self.plotter = !self.plotter;
-                let plotter = self.plotter;
-                if let Some(s) = self.text() {
-                    let _ = uwrite!(
-                        s,
-                        "{}",
-                        if plotter {
-                            firmware_avr::flash!(
-                                "plotter: on, the seven readings alone (P for full lines)\r\n"
-                            )
-                        } else {
-                            firmware_avr::flash!("plotter: off, full lines\r\n")
-                        }
-                    );
-                }
+                self.say(if self.plotter {
+                    firmware_avr::flash!(
+                        "plotter: on, the seven readings alone (P for full lines)\r\n"
+                    )
+                } else {
+                    firmware_avr::flash!("plotter: off, full lines\r\n")
+                });
             }
             Some(Command::Help) => {
                 if let Some(s) = self.text() {
@@ -627,24 +615,20 @@ impl App {
             // A printable key that means nothing (line ends and spaces a
             // terminal sends are not keys), when there is room to say so.
             None if byte.is_ascii_graphic() && self.serial.free_space() >= UNKNOWN_KEY_REPLY => {
-                if let Some(s) = self.text() {
-                    // `':'` would be a label and a value to a plotter: that
-                    // key alone goes unquoted.
-                    let _ = if byte == b':' {
-                        uwrite!(
-                            s,
-                            "{}",
-                            firmware_avr::flash!("error: unknown key : (? for help)\r\n")
-                        )
-                    } else {
-                        uwrite!(
-                            s,
-                            "{}{}{}",
-                            firmware_avr::flash!("error: unknown key '"),
-                            byte as char,
-                            firmware_avr::flash!("' (? for help)\r\n")
-                        )
-                    };
+                // `':'` would be a label and a value to a plotter: that key
+                // alone goes unquoted.
+                if byte == b':' {
+                    self.say(firmware_avr::flash!(
+                        "error: unknown key : (? for help)\r\n"
+                    ));
+                } else if let Some(s) = self.text() {
+                    let _ = uwrite!(
+                        s,
+                        "{}{}{}",
+                        firmware_avr::flash!("error: unknown key '"),
+                        byte as char,
+                        firmware_avr::flash!("' (? for help)\r\n")
+                    );
                 }
             }
             None => {}
