@@ -317,6 +317,20 @@ mod tests {
         in_progress().iter().any(|p| p == path)
     }
 
+    /// Hidden entries beside `out` whose names start with `prefix`.
+    fn hidden_beside(out: &Path, prefix: &str) -> usize {
+        std::fs::read_dir(out.parent().unwrap())
+            .unwrap()
+            .filter(|e| {
+                e.as_ref()
+                    .unwrap()
+                    .file_name()
+                    .to_string_lossy()
+                    .starts_with(prefix)
+            })
+            .count()
+    }
+
     #[test]
     fn a_temporary_is_listed_while_written_and_gone_after_an_error_or_a_panic() {
         let out = scratch("plot.png");
@@ -335,17 +349,11 @@ mod tests {
             })
         });
         assert!(panicked.is_err());
-        let hidden = std::fs::read_dir(out.parent().unwrap())
-            .unwrap()
-            .filter(|e| {
-                e.as_ref()
-                    .unwrap()
-                    .file_name()
-                    .to_string_lossy()
-                    .starts_with(".plot")
-            })
-            .count();
-        assert_eq!(hidden, 0, "a panic leaves no temporary file");
+        assert_eq!(
+            hidden_beside(&out, ".plot"),
+            0,
+            "a panic leaves no temporary file"
+        );
         write_atomically(&out, &[], b"a plot").unwrap();
         assert_eq!(std::fs::read(&out).unwrap(), b"a plot");
     }
@@ -368,16 +376,6 @@ mod tests {
         })
         .unwrap();
         assert!(out.join("b.csv").exists() && !out.join("a.csv").exists());
-        let hidden = std::fs::read_dir(out.parent().unwrap())
-            .unwrap()
-            .filter(|e| {
-                e.as_ref()
-                    .unwrap()
-                    .file_name()
-                    .to_string_lossy()
-                    .starts_with(".export")
-            })
-            .count();
-        assert_eq!(hidden, 0);
+        assert_eq!(hidden_beside(&out, ".export"), 0);
     }
 }

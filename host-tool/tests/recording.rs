@@ -540,20 +540,23 @@ fn record_with(args: &[&str]) -> std::process::Output {
         .unwrap()
 }
 
+/// `host-tool record` with `args` on a [`silent_port`], into the fresh
+/// scratch file `name`: its output, the port and the file.
+fn record_on_a_silent_port(name: &str, args: &[&str]) -> (std::process::Output, String, PathBuf) {
+    let (_quiet_master, port) = silent_port();
+    let out = fresh_scratch(name);
+    let output = {
+        let mut all = vec!["--port", port.as_str()];
+        all.extend_from_slice(args);
+        all.extend(["--out", out.to_str().unwrap()]);
+        record_with(&all)
+    };
+    (output, port, out)
+}
+
 #[test]
 fn a_silent_port_is_warned_about_and_the_stop_is_explained() {
-    // A port where nothing answers: the wrong device, or a board at
-    // another baud rate.
-    let (_quiet_master, port) = silent_port();
-    let out = fresh_scratch("silent.mcap");
-    let output = record_with(&[
-        "--port",
-        &port,
-        "--duration",
-        "3",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let (output, port, out) = record_on_a_silent_port("silent.mcap", &["--duration", "3"]);
     let stderr = String::from_utf8_lossy(&output.stderr);
     let stdout = String::from_utf8_lossy(&output.stdout);
     assert!(output.status.success(), "{stderr}");
@@ -1160,16 +1163,7 @@ fn a_rate_the_link_cannot_carry_is_refused_with_what_fits() {
 
 #[test]
 fn a_board_that_never_answers_the_setup_fails_the_run_with_why() {
-    let (_quiet_master, port) = silent_port();
-    let out = fresh_scratch("never-set-up.mcap");
-    let output = record_with(&[
-        "--port",
-        &port,
-        "--rate",
-        "100",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let (output, _port, out) = record_on_a_silent_port("never-set-up.mcap", &["--rate", "100"]);
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(!output.status.success(), "{stderr}");
     assert!(
