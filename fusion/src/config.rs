@@ -5,6 +5,7 @@
 //! estimators are named here, once, for every user: the host's modes and
 //! channels, the protocol's codes and the firmware's keys.
 
+use crate::fixed::bytes::{ByteReader, ByteWriter};
 use crate::reading::SensorScale;
 
 /// Which estimator turns rates and accelerations into orientation (the
@@ -180,6 +181,20 @@ pub struct DirectionSettings {
     /// How long motion must last after rest before a direction is named
     /// (the listing's `motion >= 1` reading), ms. Default 100.
     pub motion_delay_ms: u16,
+}
+
+impl DirectionSettings {
+    pub(crate) fn write_to(&self, w: &mut ByteWriter) {
+        w.u16(self.change_delay_ms);
+        w.u16(self.motion_delay_ms);
+    }
+
+    pub(crate) const fn read_from(r: &mut ByteReader) -> Self {
+        Self {
+            change_delay_ms: r.u16(),
+            motion_delay_ms: r.u16(),
+        }
+    }
 }
 
 impl Default for DirectionSettings {

@@ -20,6 +20,8 @@ use crate::config::{DirectionSettings, EstimatorKind, PipelineConfig};
 use crate::direction::{Direction, DirectionDetector};
 use crate::estimators::kalman::Covariance;
 use crate::estimators::{Estimator, Gains};
+use crate::fixed::bytes::{ByteReader, ByteWriter};
+use crate::fixed::gain::Factor;
 use crate::fixed::product::saturating_square;
 use crate::median::Median3;
 use crate::noise_gate::gate;
@@ -59,9 +61,17 @@ impl PipelineOutput {
     }
 }
 
-/// The pipeline's constants, derived from its configuration.
+/// The pipeline's constants, derived from its configuration: the gains,
+/// factors and limits every sample uses, as the arithmetic `N` needs them.
+///
+/// A host derives them ([`new`](Self::new)). The 8-bit chip gets them as
+/// bytes instead ([`to_bytes`](Self::to_bytes)): from the host that
+/// configures it (`pipeline-bench`), or, for a firmware, computed when it
+/// is built, for each rate it offers. It never runs the derivation, whose
+/// divisions and normalising loops would take a tenth of its pipeline's
+/// flash.
 #[derive(Clone, Copy, Debug, PartialEq)]
-struct Constants<N: Fusion> {
+pub struct Constants<N: Fusion> {
     step_factor: N::StepFactor,
     gains: Gains<N>,
     translation: TranslationGains<N>,
@@ -74,8 +84,8 @@ struct Constants<N: Fusion> {
 }
 
 impl<N: Fusion> Constants<N> {
-    #[inline(never)]
-    fn new(config: &PipelineConfig) -> Self {
+    /// The constants of `config`.
+    pub fn new(config: &PipelineConfig) -> Self {
         let gyro_lsb = |mdps: u16| config.scale.gyro_lsb(u32::from(mdps));
         Self {
             step_factor: N::step_factor(config.scale),
@@ -90,6 +100,50 @@ impl<N: Fusion> Constants<N> {
             calibration_ms: config.calibration_ms,
             max_dt_us: config.max_dt_us,
             lsb_per_g: config.scale.accel_lsb_per_g,
+        }
+    }
+}
+
+impl Constants<Fixed> {
+    /// Length of [`to_bytes`](Self::to_bytes)'s encoding.
+    pub const BYTES: usize = 77;
+
+    /// The constants as bytes: every field in turn, little-endian.
+    pub fn to_bytes(&self) -> [u8; Self::BYTES] {
+        let mut bytes = [0; Self::BYTES];
+        let mut w = ByteWriter::new(&mut bytes);
+        self.step_factor.write_to(&mut w);
+        self.gains.write_to(&mut w);
+        self.translation.write_to(&mut w);
+        self.direction.write_to(&mut w);
+        w.u32(self.gate_squared);
+        w.u32(self.calibration_variance_limit);
+        w.u16(self.calibration_ms);
+        w.u16(self.max_dt_us);
+        w.u16(self.lsb_per_g);
+        assert_eq!(w.position(), Self::BYTES);
+        bytes
+    }
+
+    /// The constants [`to_bytes`](Self::to_bytes) encoded (at compile time
+    /// too, in a `const`). Out of line: on the chip it is the pipeline's
+    /// code, not its caller's.
+    #[inline(never)]
+    pub const fn from_bytes(bytes: &[u8; Self::BYTES]) -> Self {
+        Self::read_from(&mut ByteReader::new(bytes))
+    }
+
+    const fn read_from(r: &mut ByteReader) -> Self {
+        Self {
+            step_factor: Factor::read_from(r),
+            gains: Gains::read_from(r),
+            translation: TranslationGains::read_from(r),
+            direction: DirectionSettings::read_from(r),
+            gate_squared: r.u32(),
+            calibration_variance_limit: r.u32(),
+            calibration_ms: r.u16(),
+            max_dt_us: r.u16(),
+            lsb_per_g: r.u16(),
         }
     }
 }
@@ -241,15 +295,22 @@ impl<N: Fusion> Stage<N> {
 
 impl<N: Fusion> Pipeline<N> {
     /// A pipeline that has seen no reading yet.
-    #[inline(never)]
     pub fn new(config: PipelineConfig) -> Self {
+        Self::with_constants(&config, Constants::new(&config))
+    }
+
+    /// [`new`](Self::new) with `config`'s constants derived elsewhere
+    /// (`constants` is `Constants::new(config)`, on a host or at build
+    /// time): of `config` only the estimator and the switches are read.
+    #[inline(never)]
+    pub fn with_constants(config: &PipelineConfig, constants: Constants<N>) -> Self {
         Self {
             stage: if config.subtract_average {
                 Stage::calibrating()
             } else {
                 Stage::Starting { from_rest: false }
             },
-            constants: Constants::new(&config),
+            constants,
             estimator: config.estimator,
             switches: Switches {
                 subtract_average: config.subtract_average,
@@ -647,6 +708,31 @@ mod tests {
             rate_hz: 100,
             calibration_ms: 1000,
             ..PipelineConfig::default()
+        }
+    }
+
+    /// Decoded at compile time: `from_bytes` is a `const fn`, as a firmware
+    /// with constants computed at build time needs it.
+    const ZERO_CONSTANTS: Constants<Fixed> = Constants::from_bytes(&[0; Constants::<Fixed>::BYTES]);
+
+    #[test]
+    fn constants_cross_to_the_chip_as_bytes_unchanged() {
+        assert_eq!(ZERO_CONSTANTS.max_dt_us, 0);
+        let mut unlimited = PipelineConfig::default();
+        unlimited.estimators.accel_limit_mdeg = 0;
+        unlimited.estimators.kalman.gate_tenths_sigma = 0;
+        unlimited.calibration_max_noise_mdps = 0;
+        let rates = [16, 100, 286, 500, 1000].map(|rate_hz| PipelineConfig {
+            rate_hz,
+            ..PipelineConfig::default()
+        });
+        for config in rates.into_iter().chain([unlimited]) {
+            let constants = Constants::<Fixed>::new(&config);
+            let bytes = constants.to_bytes();
+            assert_eq!(Constants::from_bytes(&bytes), constants, "{config:?}");
+            let mut reader = ByteReader::new(&bytes);
+            Constants::read_from(&mut reader);
+            assert_eq!(reader.position(), Constants::<Fixed>::BYTES);
         }
     }
 

@@ -7,7 +7,7 @@
 //!
 //! | record | bytes |
 //! |---|---|
-//! | configure (host → chip; the first one after boot counts) | `0xC1`, estimator code ([`EstimatorKind::code`]), [`flags`], rate u16 (Hz) |
+//! | configure (host → chip; the first one after boot counts) | `0xC1`, estimator code ([`EstimatorKind::code`]), [`flags`], rate u16 (Hz), the pipeline's constants for that rate ([`Constants::to_bytes`], derived by the host: the chip never derives them) |
 //! | ready (chip → host) | `0xC2` |
 //! | sample (host → chip) | `0x5A`, `t_us` u32, the sensor's 14-byte burst |
 //! | result (chip → host) | `0xA5`, then [`ChipResult`]'s fields in order |
@@ -20,6 +20,7 @@ use fusion::fixed::angle::atan2;
 use fusion::fixed::gain::Factor;
 use fusion::fixed::product::{mul, mul_hi, mul_hi_signed, mul_su, round_carrying, umul};
 use fusion::fixed::root::{inverse_sqrt, sqrt};
+use fusion::pipeline::Constants;
 use fusion::{EstimatorKind, Fixed, Pipeline, PipelineConfig};
 use mpu6050::RawSample;
 
@@ -37,7 +38,7 @@ pub const STATUS_REQUEST: u8 = 0x57;
 pub const STATUS: u8 = 0x58;
 
 /// Length of a configure record.
-pub const CONFIGURE_LEN: usize = 5;
+pub const CONFIGURE_LEN: usize = 5 + Constants::<Fixed>::BYTES;
 /// Length of a sample record.
 pub const SAMPLE_LEN: usize = 1 + 4 + RawSample::BURST_LEN;
 /// Length of a result record.
@@ -61,21 +62,29 @@ pub fn pipeline_config(estimator: EstimatorKind, flag_bits: u8, rate_hz: u16) ->
     }
 }
 
-/// A configure record.
+/// A configure record, with the constants of its configuration.
 pub fn encode_configure(
     estimator: EstimatorKind,
     flag_bits: u8,
     rate_hz: u16,
 ) -> [u8; CONFIGURE_LEN] {
+    let constants = Constants::<Fixed>::new(&pipeline_config(estimator, flag_bits, rate_hz));
+    let mut record = [0; CONFIGURE_LEN];
     let [r0, r1] = rate_hz.to_le_bytes();
-    [CONFIGURE, estimator.code(), flag_bits, r0, r1]
+    record[..5].copy_from_slice(&[CONFIGURE, estimator.code(), flag_bits, r0, r1]);
+    record[5..].copy_from_slice(&constants.to_bytes());
+    record
 }
 
 /// The configuration of a configure record's body (the bytes after its
-/// type byte); the default estimator for an unknown code.
-pub fn decode_configure(body: &[u8; CONFIGURE_LEN - 1]) -> PipelineConfig {
+/// type byte), with its constants; the default estimator for an unknown
+/// code.
+pub fn decode_configure(body: &[u8; CONFIGURE_LEN - 1]) -> (PipelineConfig, Constants<Fixed>) {
     let estimator = EstimatorKind::from_code(body[0]).unwrap_or_default();
-    pipeline_config(estimator, body[1], u16::from_le_bytes([body[2], body[3]]))
+    let config = pipeline_config(estimator, body[1], u16::from_le_bytes([body[2], body[3]]));
+    let mut constants = [0; Constants::<Fixed>::BYTES];
+    constants.copy_from_slice(&body[4..]);
+    (config, Constants::from_bytes(&constants))
 }
 
 /// What the chip computed for one sample, in the fixed-point pipeline's
@@ -387,7 +396,8 @@ mod tests {
             | flags::NOISE_GATE
             | flags::LEVEL;
         let record = encode_configure(EstimatorKind::Complementary2, all, 285);
-        let config = decode_configure(&record[1..].try_into().unwrap());
+        let (config, constants) = decode_configure(&record[1..].try_into().unwrap());
+        assert_eq!(constants, Constants::new(&config));
         assert_eq!(config.estimator, EstimatorKind::Complementary2);
         assert_eq!(config.rate_hz, 285);
         assert!(

@@ -1,6 +1,8 @@
 //! The fixed-point `fusion` pipeline alone on the chip, fed over the serial
 //! port at 1 Mbaud (records in `protocol::bench`): the host configures a
-//! `Pipeline` (once per boot), sends raw sensor bursts one at a time, and
+//! `Pipeline` (once per boot, with the constants it derived for the
+//! configuration: the chip never derives them), sends raw sensor bursts
+//! one at a time, and
 //! gets back the outputs and the CPU cycles they took. `host-tool`
 //! uses it to check that the chip computes exactly what the host does and to
 //! benchmark the pipeline (`cargo run -p host-tool --release --example
@@ -17,7 +19,8 @@ use firmware_avr::drivers::cycle_counter::{self, CycleCounter};
 use firmware_avr::drivers::halt::halt;
 use firmware_avr::drivers::stack;
 use firmware_avr::drivers::usart::{Baud, Serial};
-use fusion::{Pipeline, PipelineConfig};
+use fusion::pipeline::Constants;
+use fusion::{Fixed, Pipeline, PipelineConfig};
 use mpu6050::RawSample;
 use protocol::bench::{self, ChipResult};
 
@@ -33,7 +36,8 @@ fn main() -> ! {
     unsafe { avr_device::interrupt::enable() };
     // One configuration per boot: the pipeline lives in this frame, and a
     // second one built beside it would not fit the 2 KB of RAM.
-    let mut pipeline: Pipeline = Pipeline::new(await_configuration(&mut serial));
+    let (config, constants) = await_configuration(&mut serial);
+    let mut pipeline: Pipeline = Pipeline::with_constants(&config, constants);
     serial.write_blocking(&[bench::READY]);
     loop {
         let mut kind = [0u8];
@@ -55,10 +59,11 @@ fn send_status(serial: &mut Serial) {
     serial.write_blocking(&[bench::STATUS, s0, s1, p0, p1, q0, q1]);
 }
 
-/// Skips bytes up to a configure record and returns its configuration.
-/// Out of line, like the other steps, to keep `main`'s frame small.
+/// Skips bytes up to a configure record and returns its configuration and
+/// constants. Out of line, like the other steps, to keep `main`'s frame
+/// small.
 #[inline(never)]
-fn await_configuration(serial: &mut Serial) -> PipelineConfig {
+fn await_configuration(serial: &mut Serial) -> (PipelineConfig, Constants<Fixed>) {
     loop {
         let mut kind = [0u8];
         let _ = serial.read_exact(&mut kind);

@@ -28,6 +28,7 @@
 //! acceleration, which may then drag the estimate only at a bounded rate.
 
 use crate::fixed::angle::{atan2, half_angle};
+use crate::fixed::bytes::{ByteReader, ByteWriter};
 use crate::fixed::gain::Factor;
 use crate::fixed::product::{
     mul, mul_hi, mul_hi_signed, round_carrying, round_shift, saturate_i16, shift_by, shr_round,
@@ -181,10 +182,24 @@ pub struct FixedCarry {
 }
 
 /// A fixed-point innovation limit: sin L in 2⁻¹⁴ and sin² L in 2⁻²⁸.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct FixedLimit {
     sin: i16,
     sin_squared: u32,
+}
+
+impl FixedLimit {
+    pub(crate) fn write_to(&self, w: &mut ByteWriter) {
+        w.i16(self.sin);
+        w.u32(self.sin_squared);
+    }
+
+    pub(crate) const fn read_from(r: &mut ByteReader) -> Self {
+        Self {
+            sin: r.i16(),
+            sin_squared: r.u32(),
+        }
+    }
 }
 
 /// π·2³⁰/(18·10⁶), the gyroscope's scale for 1 LSB per 10 °/s in 2⁻³⁰

@@ -8,7 +8,9 @@
 
 use crate::attitude::{Attitude, Innovation};
 use crate::config::EstimatorSettings;
-use crate::numeric::Numeric;
+use crate::fixed::bytes::{ByteReader, ByteWriter};
+use crate::fixed::gain::{Factor, Gain};
+use crate::numeric::{Fixed, Numeric};
 use crate::reading::SensorScale;
 
 /// First-order complementary filter (2.13): θ ← k(θ + ωΔt) + (1 − k)φ
@@ -47,6 +49,36 @@ pub struct SecondOrderGains<N: Numeric> {
     per_rad_s: N::Factor,
     /// Δt/τ of the averaged disagreement.
     averaging: N::Gain,
+}
+
+impl FirstOrder<Fixed> {
+    pub(crate) fn write_to(&self, w: &mut ByteWriter) {
+        self.weight.write_to(w);
+    }
+
+    pub(crate) const fn read_from(r: &mut ByteReader) -> Self {
+        Self {
+            weight: Gain::read_from(r),
+        }
+    }
+}
+
+impl SecondOrderGains<Fixed> {
+    pub(crate) fn write_to(&self, w: &mut ByteWriter) {
+        self.proportional.write_to(w);
+        self.integral.write_to(w);
+        self.per_rad_s.write_to(w);
+        self.averaging.write_to(w);
+    }
+
+    pub(crate) const fn read_from(r: &mut ByteReader) -> Self {
+        Self {
+            proportional: Gain::read_from(r),
+            integral: Gain::read_from(r),
+            per_rad_s: Factor::read_from(r),
+            averaging: Gain::read_from(r),
+        }
+    }
 }
 
 impl<N: Numeric> SecondOrderGains<N> {

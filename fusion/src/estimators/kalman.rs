@@ -48,6 +48,7 @@
 
 use crate::attitude::{Attitude, Innovation};
 use crate::config::{KalmanSettings, PipelineConfig};
+use crate::fixed::bytes::{ByteReader, ByteWriter};
 use crate::fixed::gain::Factor;
 use crate::fixed::product::{
     mul, mul_hi, mul_hi_signed, mul_su, round_shift, saturate_i16, shift_by, shr_round, shr_u32,
@@ -143,6 +144,26 @@ pub struct FixedNoise {
     gate: Factor,
     /// LSB per radian per 2^m samples.
     bias_factor: Factor,
+}
+
+impl FixedNoise {
+    pub(crate) fn write_to(&self, w: &mut ByteWriter) {
+        w.i32(self.q_angle);
+        w.i32(self.q_bias);
+        w.u8(self.bias_shift);
+        self.gate.write_to(w);
+        self.bias_factor.write_to(w);
+    }
+
+    pub(crate) const fn read_from(r: &mut ByteReader) -> Self {
+        Self {
+            q_angle: r.i32(),
+            q_bias: r.i32(),
+            bias_shift: r.u8(),
+            gate: Factor::read_from(r),
+            bias_factor: Factor::read_from(r),
+        }
+    }
 }
 
 /// π/180 ≈ 355/(113·180); squared per 10⁹ n°², R in rad² is r·(π/180)²·10⁻⁹.

@@ -10,8 +10,11 @@
 pub mod complementary;
 pub mod kalman;
 
+use crate::attitude::FixedLimit;
 use crate::attitude::Innovation;
 use crate::config::{EstimatorKind, PipelineConfig};
+use crate::fixed::bytes::{ByteReader, ByteWriter};
+use crate::numeric::Fixed;
 use complementary::{FirstOrder, SecondOrder, SecondOrderGains};
 use kalman::{Covariance, Kalman};
 
@@ -33,6 +36,29 @@ impl<N: Covariance> Gains<N> {
             second_order: SecondOrderGains::new(settings, config.rate_hz, config.scale),
             limit: (settings.accel_limit_mdeg > 0).then(|| N::limit(settings.accel_limit_mdeg)),
             kalman: N::noise(&settings.kalman, config),
+        }
+    }
+}
+
+impl Gains<Fixed> {
+    pub(crate) fn write_to(&self, w: &mut ByteWriter) {
+        self.first_order.write_to(w);
+        self.second_order.write_to(w);
+        w.u8(u8::from(self.limit.is_some()));
+        self.limit.unwrap_or_default().write_to(w);
+        self.kalman.write_to(w);
+    }
+
+    pub(crate) const fn read_from(r: &mut ByteReader) -> Self {
+        let first_order = FirstOrder::read_from(r);
+        let second_order = SecondOrderGains::read_from(r);
+        let limited = r.u8() != 0;
+        let limit = FixedLimit::read_from(r);
+        Self {
+            first_order,
+            second_order,
+            limit: if limited { Some(limit) } else { None },
+            kalman: kalman::FixedNoise::read_from(r),
         }
     }
 }

@@ -5,6 +5,7 @@
 //! takes a 16-bit product and byte moves, no bit-by-bit shifting (at least
 //! nine significant bits, where a gain needs a few).
 
+use super::bytes::{ByteReader, ByteWriter};
 use super::product::{mul_hi, mul_su};
 
 /// The factor `mantissa / 2^shift`.
@@ -83,6 +84,18 @@ impl Factor {
         }
     }
 
+    pub(crate) fn write_to(&self, w: &mut ByteWriter) {
+        w.u16(self.mantissa);
+        w.i8(self.shift);
+    }
+
+    pub(crate) const fn read_from(r: &mut ByteReader) -> Self {
+        Self {
+            mantissa: r.u16(),
+            shift: r.i8(),
+        }
+    }
+
     /// `self · other`, rounded to 16 significant bits.
     pub fn times(self, other: Factor) -> Self {
         let product = u32::from(self.mantissa) * u32::from(other.mantissa);
@@ -142,6 +155,18 @@ impl Gain {
         Self {
             mantissa: mantissa.min(u32::from(u16::MAX)) as u16,
             bytes,
+        }
+    }
+
+    pub(crate) fn write_to(&self, w: &mut ByteWriter) {
+        w.u16(self.mantissa);
+        w.u8(self.bytes);
+    }
+
+    pub(crate) const fn read_from(r: &mut ByteReader) -> Self {
+        Self {
+            mantissa: r.u16(),
+            bytes: r.u8(),
         }
     }
 

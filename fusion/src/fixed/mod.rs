@@ -9,6 +9,8 @@
 //!   once from ratios of whole numbers.
 //! - [`root`]: square roots and inverse square roots without a division.
 //! - [`angle`]: angles as binary fractions of a turn; atan2, millidegrees.
+//! - `bytes`: the pipeline's constants as bytes, for a chip that does not
+//!   derive them itself.
 //! - `asm` (AVR only): the instruction sequences the assembly kernels of
 //!   the algorithms are built from.
 //!
@@ -19,6 +21,7 @@
 pub mod angle;
 #[cfg(target_arch = "avr")]
 pub(crate) mod asm;
+pub(crate) mod bytes;
 pub mod gain;
 pub mod product;
 pub mod root;

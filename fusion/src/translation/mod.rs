@@ -24,6 +24,8 @@
 use crate::attitude::Attitude;
 use crate::config::PipelineConfig;
 use crate::direction::Direction;
+use crate::fixed::bytes::{ByteReader, ByteWriter};
+use crate::fixed::gain::Gain;
 use crate::fixed::product::{mul_hi_signed, round_shift, saturate_i16, saturating_square, umul};
 use crate::numeric::{Fixed, Float};
 use core::fmt::Debug;
@@ -112,6 +114,28 @@ impl<N: Motion> TranslationGains<N> {
     /// displacement in fixed point).
     pub fn lsb_per_g(&self) -> u16 {
         self.lsb_per_g
+    }
+}
+
+impl TranslationGains<Fixed> {
+    pub(crate) fn write_to(&self, w: &mut ByteWriter) {
+        self.gravity.write_to(w);
+        w.u16(self.warm_up_readings);
+        w.u32(self.hold_us);
+        w.u32(self.rest_threshold);
+        w.u32(self.rest_hold_us);
+        w.u16(self.lsb_per_g);
+    }
+
+    pub(crate) const fn read_from(r: &mut ByteReader) -> Self {
+        Self {
+            gravity: Gain::read_from(r),
+            warm_up_readings: r.u16(),
+            hold_us: r.u32(),
+            rest_threshold: r.u32(),
+            rest_hold_us: r.u32(),
+            lsb_per_g: r.u16(),
+        }
     }
 }
 
