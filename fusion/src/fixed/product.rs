@@ -165,12 +165,17 @@ pub fn saturate_i31(value: i32) -> i32 {
 /// `value` limited to the `i16` range.
 #[inline]
 pub fn saturate_i16(value: i32) -> i16 {
-    if value > i32::from(i16::MAX) {
-        i16::MAX
-    } else if value < i32::from(i16::MIN) {
+    // In range when the top 17 bits agree: the top half is the sign of
+    // the low one (one comparison of two bytes pairs on the AVR, where
+    // two 32-bit bounds take four bytes each).
+    let [_, b1, b2, b3] = value.to_le_bytes();
+    let sign = (b1 as i8 >> 7) as u8;
+    if b2 == sign && b3 == sign {
+        value as i16
+    } else if value < 0 {
         i16::MIN
     } else {
-        value as i16
+        i16::MAX
     }
 }
 
@@ -462,5 +467,25 @@ mod tests {
         }
         assert_eq!(saturating_square(65_535), 65_535 * 65_535);
         assert_eq!(saturating_square(65_536), u32::MAX);
+    }
+
+    #[test]
+    fn the_i16_range_saturates_on_the_top_bytes() {
+        let clamp = |v: i32| v.clamp(i16::MIN.into(), i16::MAX.into()) as i16;
+        let edges = [i16::MIN, i16::MAX].map(i32::from);
+        for v in (-70_000..70_000)
+            .chain(edges.iter().flat_map(|&e| e - 3..e + 3))
+            .chain((0..32).flat_map(|bit| {
+                [
+                    1 << bit,
+                    (1i32 << bit).wrapping_neg(),
+                    (1i32 << bit).wrapping_sub(1),
+                    !(1 << bit),
+                ]
+            }))
+            .chain([i32::MIN, i32::MAX, 0x0001_8000, -0x0001_8000, 0x7fff_0000])
+        {
+            assert_eq!(saturate_i16(v), clamp(v), "{v}");
+        }
     }
 }
