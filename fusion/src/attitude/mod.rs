@@ -155,6 +155,21 @@ pub trait Attitude: Numeric {
 /// would lose its norm and its angle; a faster turn is taken as this.
 const STEP_LIMIT: i32 = 1 << 28;
 
+/// `value` clamped to ±[`STEP_LIMIT`], decided on its top byte (2⁻²⁴ of the
+/// limit's 2²⁸ is 16): the AVR tests one byte where a 32-bit clamp
+/// compares four twice.
+#[inline(always)]
+fn limit_step(value: i32) -> i32 {
+    let top = (value >> 24) as i8;
+    if top >= 16 {
+        STEP_LIMIT
+    } else if top < -16 {
+        -STEP_LIMIT
+    } else {
+        value
+    }
+}
+
 /// A fixed-point orientation prepared for a sample (laid out for the AVR
 /// kernels: the quaternion at byte 0, the matrix at 8, the norm at 26).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -367,15 +382,14 @@ impl Attitude for Fixed {
                 let rate =
                     (gyro_q8[i] - round_shift::<8>(bias[i])).clamp(-(1 << 23), (1 << 23) - 1);
                 let unscaled = mul_hi(rate << pre, k);
-                step[i] = if post < 0 {
+                step[i] = limit_step(if post < 0 {
                     let up = post.unsigned_abs();
                     let limit = STEP_LIMIT >> up.min(30);
                     // (Beyond 28 bits up the limit is zero.)
                     unscaled.clamp(-limit, limit) << up.min(31)
                 } else {
                     shr_round(unscaled, post as u8)
-                }
-                .clamp(-STEP_LIMIT, STEP_LIMIT);
+                });
             }
             step
         }
@@ -482,8 +496,7 @@ impl Attitude for Fixed {
             let cx = round_carrying::<15>(correction[0], &mut carry.correction[0]);
             let cy = round_carrying::<15>(correction[1], &mut carry.correction[1]);
             for (i, s) in step.iter_mut().enumerate() {
-                *s = (*s + mul(frame.r[0][i], cx) + mul(frame.r[1][i], cy))
-                    .clamp(-STEP_LIMIT, STEP_LIMIT);
+                *s = limit_step(*s + mul(frame.r[0][i], cx) + mul(frame.r[1][i], cy));
             }
         }
         // p = (½(1 − |q|² − |h|²), h) in 2⁻¹⁶ rad: q ⊗ p of the 16-bit copy
@@ -763,6 +776,23 @@ mod avr;
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn steps_are_limited_on_the_top_byte_as_by_a_clamp() {
+        let edges = [STEP_LIMIT, -STEP_LIMIT, 1 << 24, -(1 << 24), 0];
+        for v in edges
+            .iter()
+            .flat_map(|&e| (-300..300).map(move |d| e.wrapping_add(d << 16).wrapping_add(d)))
+            .chain([
+                i32::MIN,
+                i32::MAX,
+                STEP_LIMIT + (1 << 24),
+                -STEP_LIMIT - (1 << 24),
+            ])
+        {
+            assert_eq!(limit_step(v), v.clamp(-STEP_LIMIT, STEP_LIMIT), "{v}");
+        }
+    }
 
     fn close(a: f32, b: f32, tol: f32) -> bool {
         (a - b).abs() <= tol
