@@ -51,8 +51,8 @@ use crate::config::{KalmanSettings, PipelineConfig};
 use crate::fixed::bytes::{ByteReader, ByteWriter};
 use crate::fixed::gain::Factor;
 use crate::fixed::product::{
-    mul, mul_hi, mul_hi_signed, mul_su, round_shift, saturate_i16, shift_by, shr_round, shr_u32,
-    umul,
+    mul, mul_hi, mul_hi_signed, mul_su, round_shift, saturate_i16, saturating_shl, shift_by,
+    shr_round, shr_u32, umul,
 };
 use crate::fixed::root::{inverse_sqrt, sqrt};
 use crate::numeric::{Fixed, Float};
@@ -316,7 +316,7 @@ impl Covariance for Fixed {
             scaled(clipped[0], beta_squared),
             scaled(clipped[1], beta_squared),
         ];
-        let apply = |gain: i32, e: i16| mul_hi_signed(gain, e).saturating_mul(8);
+        let apply = |gain: i32, e: i16| saturating_shl::<3>(mul_hi_signed(gain, e));
         let angle = [apply(k0, clipped[0]), apply(k0, clipped[1])];
         let bias = [apply(k1, weak[0]), apply(k1, weak[1])];
         // P ← (I − KH)P: P₀₀·R/S, P₀₁·R/S, P₁₁ − K₁P₀₁.

@@ -162,6 +162,23 @@ pub fn saturate_i31(value: i32) -> i32 {
     }
 }
 
+/// `value · 2^SHIFT` (`SHIFT` from 1 to 7), saturated: whether it
+/// overflows is decided on the top byte alone, which the AVR tests in a
+/// few instructions where `saturating_mul` checks the whole product.
+#[inline(always)]
+pub fn saturating_shl<const SHIFT: u32>(value: i32) -> i32 {
+    const { assert!(SHIFT >= 1 && SHIFT <= 7) };
+    let room = 1i8 << (7 - SHIFT);
+    let top = (value >> 24) as i8;
+    if top >= room {
+        i32::MAX
+    } else if top < -room {
+        i32::MIN
+    } else {
+        value << SHIFT
+    }
+}
+
 /// `value` limited to the `i16` range.
 #[inline]
 pub fn saturate_i16(value: i32) -> i16 {
@@ -467,6 +484,28 @@ mod tests {
         }
         assert_eq!(saturating_square(65_535), 65_535 * 65_535);
         assert_eq!(saturating_square(65_536), u32::MAX);
+    }
+
+    #[test]
+    fn shifts_saturate_as_products_do() {
+        let edges = [0, 1 << 24, 1 << 28, 1 << 30, i32::MAX];
+        for v in edges
+            .iter()
+            .flat_map(|&e| {
+                [
+                    e,
+                    -e,
+                    e.wrapping_sub(1),
+                    (-e).wrapping_sub(1),
+                    e.wrapping_add(1),
+                ]
+            })
+            .chain([i32::MIN, 12_345_678, -12_345_678])
+        {
+            assert_eq!(saturating_shl::<3>(v), v.saturating_mul(8), "{v}");
+            assert_eq!(saturating_shl::<1>(v), v.saturating_mul(2), "{v}");
+            assert_eq!(saturating_shl::<7>(v), v.saturating_mul(128), "{v}");
+        }
     }
 
     #[test]
