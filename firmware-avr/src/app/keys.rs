@@ -1,6 +1,7 @@
 //! Key commands. The thesis's mode keys (Table 3.1) arrive with the on-chip
 //! fusion; these are the ones the raw readout has.
 
+use firmware_avr::drivers::flash_text::FlashText;
 use firmware_avr::drivers::usart::Baud;
 
 /// What a key asks for.
@@ -51,8 +52,8 @@ impl Command {
 }
 
 /// The help text for `?` (kept in flash).
-pub fn help() -> &'static impl ufmt::uDisplay {
-    avr_progmem::progmem_display!(
+pub fn help() -> FlashText {
+    firmware_avr::flash!(
         "keys: B status, E end/resume lines, P plotter view, X binary frames, T text, +/- sample rate, 0/5/1 baud 115200/500000/1000000, ? help\r\n"
     )
 }

@@ -165,9 +165,17 @@ impl App {
         }
     }
 
-    /// The port for text, or `None` in binary mode.
-    fn text(&mut self) -> Option<&mut Serial> {
-        (!self.binary).then_some(&mut self.serial)
+    /// In text mode, formats one line with `write` and sends it whole,
+    /// waiting for room: for status lines and replies to keys, never for
+    /// samples. (Every text goes through a [`Line`], so that the formatting
+    /// code exists for one writer only.)
+    fn tell(&mut self, write: impl FnOnce(&mut Line)) {
+        if self.binary {
+            return;
+        }
+        let mut line = Line::new();
+        write(&mut line);
+        self.serial.write_blocking(line.as_bytes());
     }
 
     /// Sends `message` as the next frame in binary mode; a frame the link has
@@ -211,54 +219,55 @@ impl App {
             return self.send_device_info();
         }
         let c = self.sensor_config;
-        let s = &mut self.serial;
-        let [major, minor, patch] = VERSION;
-        let _ = uwrite!(
-            s,
-            "{}{}.{}.{}{}",
-            firmware_avr::flash!("firmware: imu-fusion firmware-avr "),
-            major,
-            minor,
-            patch,
-            firmware_avr::flash!("\r\n")
-        );
-        let _ = uwrite!(
-            s,
-            "{}{}{}{}{}{}{}{}{}{}{}",
-            firmware_avr::flash!("config: rate "),
-            c.sample_rate_hz(),
-            firmware_avr::flash!(" Hz, dlpf "),
-            c.dlpf as u8,
-            firmware_avr::flash!(", gyro +-"),
-            c.gyro_range.full_scale_dps(),
-            firmware_avr::flash!(" dps, accel +-"),
-            c.accel_range.full_scale_g(),
-            firmware_avr::flash!(" g, display "),
-            DISPLAY_HZ,
-            firmware_avr::flash!(" Hz\r\n")
-        );
-        let _ = uwrite!(
-            s,
-            "{}{}{}{}{}",
-            firmware_avr::flash!("ram: static "),
-            stack::static_bytes() as u16,
-            firmware_avr::flash!(" B, stack peak "),
-            stack::peak_stack_bytes() as u16,
-            firmware_avr::flash!(" B, of 2048\r\n")
-        );
-        if self.reset_cause == ResetCause::Watchdog {
+        let [major, minor, patch] = VERSION.map(|part| Decimal(part.into()));
+        self.tell(|s| {
             let _ = uwrite!(
                 s,
-                "{}",
-                firmware_avr::flash!("error: watchdog reset (the firmware hung)\r\n")
+                "{}{}.{}.{}{}",
+                firmware_avr::flash!("firmware: imu-fusion firmware-avr "),
+                major,
+                minor,
+                patch,
+                firmware_avr::flash!("\r\n")
             );
+        });
+        self.tell(|s| {
+            let _ = uwrite!(
+                s,
+                "{}{}{}{}{}{}{}{}{}{}{}",
+                firmware_avr::flash!("config: rate "),
+                Decimal(c.sample_rate_hz() as i32),
+                firmware_avr::flash!(" Hz, dlpf "),
+                Decimal(c.dlpf as i32),
+                firmware_avr::flash!(", gyro +-"),
+                Decimal(c.gyro_range.full_scale_dps().into()),
+                firmware_avr::flash!(" dps, accel +-"),
+                Decimal(c.accel_range.full_scale_g().into()),
+                firmware_avr::flash!(" g, display "),
+                Decimal(DISPLAY_HZ as i32),
+                firmware_avr::flash!(" Hz\r\n")
+            );
+        });
+        self.tell(|s| {
+            let _ = uwrite!(
+                s,
+                "{}{}{}{}{}",
+                firmware_avr::flash!("ram: static "),
+                Decimal(stack::static_bytes() as i32),
+                firmware_avr::flash!(" B, stack peak "),
+                Decimal(stack::peak_stack_bytes() as i32),
+                firmware_avr::flash!(" B, of 2048\r\n")
+            );
+        });
+        if self.reset_cause == ResetCause::Watchdog {
+            self.say(firmware_avr::flash!(
+                "error: watchdog reset (the firmware hung)\r\n"
+            ));
         }
-        let _ = uwrite!(
-            s,
-            "{}",
-            firmware_avr::flash!("calibration: none (on-chip fusion comes next)\r\n")
-        );
-        let _ = uwrite!(s, "{}", keys::help());
+        self.say(firmware_avr::flash!(
+            "calibration: none (on-chip fusion comes next)\r\n"
+        ));
+        self.say(keys::help());
     }
 
     /// Resets, wakes, identifies and configures the sensor; on success starts
@@ -267,13 +276,11 @@ impl App {
         match self.sensor.init(&mut self.clock, &self.sensor_config) {
             Ok(identity) => {
                 self.who_am_i = identity.who_am_i();
-                match (identity, self.text()) {
-                    (_, None) => {}
-                    (Identity::Genuine, Some(s)) => {
-                        let _ =
-                            uwrite!(s, "{}", firmware_avr::flash!("sensor: MPU-6050 ready\r\n"));
+                match identity {
+                    Identity::Genuine => {
+                        self.say(firmware_avr::flash!("sensor: MPU-6050 ready\r\n"));
                     }
-                    (Identity::Clone(id), Some(s)) => {
+                    Identity::Clone(id) => self.tell(|s| {
                         let _ = uwrite!(
                             s,
                             "{}{}{}",
@@ -281,7 +288,7 @@ impl App {
                             Hex(id),
                             firmware_avr::flash!(" is a clone\r\n")
                         );
-                    }
+                    }),
                 }
                 self.event(EventKind::SensorReady, u16::from(self.who_am_i));
                 self.start_sampling();
@@ -321,8 +328,9 @@ impl App {
 
     /// Prints `text` (a whole line) in text mode; nothing in binary mode.
     fn say(&mut self, text: FlashText) {
-        if let Some(s) = self.text() {
-            let _ = uwrite!(s, "{}", text);
+        if !self.binary {
+            let serial = &mut self.serial;
+            text.for_each_chunk(|chunk| serial.write_blocking(chunk));
         }
     }
 
@@ -340,7 +348,7 @@ impl App {
             SensorError::UnknownDevice(_) => error_code::UNKNOWN_DEVICE,
             SensorError::ConfigMismatch { .. } => error_code::CONFIG_MISMATCH,
         };
-        if let Some(s) = self.text() {
+        self.tell(|s| {
             let _ = match error {
                 SensorError::Bus(TwiError::AddressNack) => {
                     uwrite!(
@@ -373,7 +381,7 @@ impl App {
                     firmware_avr::flash!(" lost its value; retrying\r\n")
                 ),
             };
-        }
+        });
         self.event(EventKind::Error, code);
         self.retry_later();
     }
@@ -586,15 +594,15 @@ impl App {
             Some(Command::FasterSampling) => self.step_sample_rate(1),
             Some(Command::SlowerSampling) => self.step_sample_rate(-1),
             Some(Command::Baud(baud)) => {
-                if let Some(s) = self.text() {
+                self.tell(|s| {
                     let _ = uwrite!(
                         s,
                         "{}{}{}",
                         firmware_avr::flash!("serial: now "),
-                        baud.bits_per_second(),
+                        Decimal(baud.bits_per_second() as i32),
                         firmware_avr::flash!(" baud\r\n")
                     );
-                }
+                });
                 self.serial.set_baud(baud);
             }
             Some(Command::Plotter) => {
@@ -607,11 +615,7 @@ impl App {
                     firmware_avr::flash!("plotter: off, full lines\r\n")
                 });
             }
-            Some(Command::Help) => {
-                if let Some(s) = self.text() {
-                    let _ = uwrite!(s, "{}", keys::help());
-                }
-            }
+            Some(Command::Help) => self.say(keys::help()),
             // A printable key that means nothing (line ends and spaces a
             // terminal sends are not keys), when there is room to say so.
             None if byte.is_ascii_graphic() && self.serial.free_space() >= UNKNOWN_KEY_REPLY => {
@@ -621,14 +625,16 @@ impl App {
                     self.say(firmware_avr::flash!(
                         "error: unknown key : (? for help)\r\n"
                     ));
-                } else if let Some(s) = self.text() {
-                    let _ = uwrite!(
-                        s,
-                        "{}{}{}",
-                        firmware_avr::flash!("error: unknown key '"),
-                        byte as char,
-                        firmware_avr::flash!("' (? for help)\r\n")
-                    );
+                } else {
+                    self.tell(|s| {
+                        let _ = uwrite!(
+                            s,
+                            "{}{}{}",
+                            firmware_avr::flash!("error: unknown key '"),
+                            byte as char,
+                            firmware_avr::flash!("' (? for help)\r\n")
+                        );
+                    });
                 }
             }
             None => {}

@@ -75,6 +75,23 @@ fn digit<W: uWrite + ?Sized>(
     Ok(())
 }
 
+avr_progmem::progmem! {
+    /// The powers of ten a `u32` has digits for, largest first (in flash:
+    /// a table in RAM would take 40 of its 2048 bytes).
+    static progmem POWERS_OF_TEN: [u32; 10] = [
+        1_000_000_000,
+        100_000_000,
+        10_000_000,
+        1_000_000,
+        100_000,
+        10_000,
+        1_000,
+        100,
+        10,
+        1,
+    ];
+}
+
 impl uDisplay for Decimal {
     fn fmt<W: uWrite + ?Sized>(&self, f: &mut Formatter<'_, W>) -> Result<(), W::Error> {
         if self.0 < 0 {
@@ -82,14 +99,10 @@ impl uDisplay for Decimal {
         }
         let mut rest = self.0.unsigned_abs();
         let mut started = false;
-        // Constants in the code, not a table: a table would sit in RAM.
-        if rest >= 100_000 {
-            for power in [1_000_000_000, 100_000_000, 10_000_000, 1_000_000, 100_000] {
-                digit(f, &mut rest, power, &mut started)?;
-            }
-        }
-        for power in [10_000, 1_000, 100, 10, 1] {
-            digit(f, &mut rest, power, &mut started)?;
+        // Below 10⁵ (most values) the first five powers are leading zeros.
+        let first = if rest >= 100_000 { 0 } else { 5 };
+        for i in first..POWERS_OF_TEN.len() {
+            digit(f, &mut rest, POWERS_OF_TEN.load_at(i), &mut started)?;
         }
         Ok(())
     }

@@ -22,8 +22,10 @@ impl FlashText {
     }
 }
 
-impl uDisplay for FlashText {
-    fn fmt<W: uWrite + ?Sized>(&self, f: &mut Formatter<'_, W>) -> Result<(), W::Error> {
+impl FlashText {
+    /// Hands the text to `write` in pieces of at most 16 bytes, copied out
+    /// of program memory, every byte ASCII (others become `?`).
+    pub fn for_each_chunk(&self, mut write: impl FnMut(&[u8])) {
         let mut chunk = [0u8; 16];
         let mut offset = 0;
         while offset < self.len {
@@ -34,11 +36,22 @@ impl uDisplay for FlashText {
                 let byte = unsafe { avr_progmem::raw::read_byte(self.address.add(offset + i)) };
                 *slot = if byte.is_ascii() { byte } else { b'?' };
             }
-            // SAFETY: every byte is ASCII, so the chunk is valid UTF-8.
-            f.write_str(unsafe { core::str::from_utf8_unchecked(&chunk[..count]) })?;
+            write(&chunk[..count]);
             offset += count;
         }
-        Ok(())
+    }
+}
+
+impl uDisplay for FlashText {
+    fn fmt<W: uWrite + ?Sized>(&self, f: &mut Formatter<'_, W>) -> Result<(), W::Error> {
+        let mut result = Ok(());
+        self.for_each_chunk(|chunk| {
+            if result.is_ok() {
+                // SAFETY: every byte is ASCII, so the chunk is valid UTF-8.
+                result = f.write_str(unsafe { core::str::from_utf8_unchecked(chunk) });
+            }
+        });
+        result
     }
 }
 
