@@ -79,14 +79,12 @@ pub trait Numeric: Copy + Debug + Default + PartialEq + 'static {
     fn correction_toward(value: &mut Self::Correction, target: &Self::Tilt, gain: Self::Gain);
     /// `value −= value · gain`: one step of a decay to zero.
     fn decay(value: &mut Self::Correction, gain: Self::Gain);
-    /// `value += change`.
-    fn add_rate(value: &mut Self::Rate, change: &Self::Rate);
 }
 
 /// `value + change`, each limited to 31 bits ([`saturate_i31`]): a
 /// fixed-point correction within ±1 rad in 2⁻³⁰, a rate within ±16 384 LSB
 /// in 2⁻¹⁶.
-fn add_saturating_i31(value: &mut i32, change: i32) {
+pub(crate) fn add_saturating_i31(value: &mut i32, change: i32) {
     debug_assert_eq!(saturate_i31(*value), *value, "kept within 31 bits");
     *value = saturate_i31(value.wrapping_add(saturate_i31(change)));
 }
@@ -134,11 +132,6 @@ impl Numeric for Fixed {
             *c -= gain.of(*c);
         }
     }
-    fn add_rate(value: &mut [i32; 3], change: &[i32; 3]) {
-        for (value, &change) in value.iter_mut().zip(change) {
-            add_saturating_i31(value, change);
-        }
-    }
 }
 
 impl Numeric for Float {
@@ -183,11 +176,6 @@ impl Numeric for Float {
     fn decay(value: &mut [f32; 2], gain: f32) {
         for c in value {
             *c -= *c * gain;
-        }
-    }
-    fn add_rate(value: &mut [f32; 3], change: &[f32; 3]) {
-        for i in 0..3 {
-            value[i] += change[i];
         }
     }
 }

@@ -35,7 +35,7 @@ use crate::fixed::product::{
     umul,
 };
 use crate::fixed::root::{inverse_sqrt, sqrt};
-use crate::numeric::{Fixed, Float, Numeric};
+use crate::numeric::{add_saturating_i31, Fixed, Float, Numeric};
 use crate::quaternion::{EulerAngles, Quaternion};
 use crate::reading::SensorScale;
 use core::fmt::Debug;
@@ -473,14 +473,12 @@ impl Attitude for Fixed {
         // Rᵀc in 2⁻²⁸ (a Q14 entry times a Q30 rotation over 2¹⁶), times
         // mantissa / 2^shift (LSB per radian), in 2⁻¹⁶ LSB.
         let shift = (4 - factor.shift).max(-31);
-        let mut change = [0; 3];
-        for (i, c) in change.iter_mut().enumerate() {
+        for (i, rate) in bias.iter_mut().enumerate() {
             let body = mul_hi_signed(rotation[0], frame.r[0][i])
                 + mul_hi_signed(rotation[1], frame.r[1][i]);
             let scaled = shift_by(mul_hi(body, factor.mantissa), shift);
-            *c = if subtract { -scaled } else { scaled };
+            add_saturating_i31(rate, if subtract { -scaled } else { scaled });
         }
-        Fixed::add_rate(bias, &change);
     }
 
     #[inline(never)]
