@@ -84,7 +84,7 @@ pub fn mul_hi_signed(a: i32, b: i16) -> i32 {
 
 /// `value · 2^shift` for a positive `shift`, `value / 2^−shift` rounded
 /// half up for a negative one.
-#[inline]
+#[inline(never)]
 pub fn shift_by(value: i32, shift: i8) -> i32 {
     if shift >= 0 {
         value << shift
@@ -180,7 +180,7 @@ pub fn saturating_shl<const SHIFT: u32>(value: i32) -> i32 {
 }
 
 /// `value` limited to the `i16` range.
-#[inline]
+#[inline(never)]
 pub fn saturate_i16(value: i32) -> i16 {
     // In range when the top 17 bits agree: the top half is the sign of
     // the low one (one comparison of two bytes pairs on the AVR, where
