@@ -179,6 +179,19 @@ fn s_q14(p00: i32) -> u16 {
     ((1 << 14) + (p00 >> 16)) as u16
 }
 
+/// `e · factor / 2¹⁵`, rounded and saturated: a tilt error scaled by a
+/// weight below one in 2⁻¹⁵.
+#[inline(never)]
+fn scaled(e: i16, factor: u16) -> i16 {
+    saturate_i16(round_shift::<15>(mul_su(e, factor)))
+}
+
+/// `gain · e` in 2⁻³⁰: a gain in 2⁻²⁹ times a 2⁻¹⁴ tilt error, saturated.
+#[inline(never)]
+fn apply(gain: i32, e: i16) -> i32 {
+    saturating_shl::<3>(mul_hi_signed(gain, e))
+}
+
 /// A factor as an `i32` in 2⁻³⁰, saturated at 2.
 fn q30(factor: Factor) -> i32 {
     let shift = 30 - factor.shift;
@@ -308,7 +321,7 @@ impl Covariance for Fixed {
         let k0 = mul_hi(p.p00, p.inverse); // 2⁻²⁹
         let k1 = mul_hi(p.p01, p.inverse);
         // β·y: a gated innovation pulls with gσ at most.
-        let scaled = |e: i16, factor: u16| saturate_i16(round_shift::<15>(mul_su(e, factor)));
+
         let clipped = [scaled(y[0], beta), scaled(y[1], beta)];
         // The bias learns β³ of an outlier.
         let beta_squared = (umul(beta, beta) >> 15) as u16;
@@ -316,7 +329,7 @@ impl Covariance for Fixed {
             scaled(clipped[0], beta_squared),
             scaled(clipped[1], beta_squared),
         ];
-        let apply = |gain: i32, e: i16| saturating_shl::<3>(mul_hi_signed(gain, e));
+
         let angle = [apply(k0, clipped[0]), apply(k0, clipped[1])];
         let bias = [apply(k1, weak[0]), apply(k1, weak[1])];
         // P ← (I − KH)P: P₀₀·R/S, P₀₁·R/S, P₁₁ − K₁P₀₁.
