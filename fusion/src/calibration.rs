@@ -7,7 +7,7 @@
 //! and the bias is kept to 2⁻⁸ LSB: half a unit of a ±250 °/s reading would
 //! drift 0.2° a minute.
 
-use crate::fixed::product::{mul, umul};
+use crate::fixed::product::{mul, saturate_i16, umul};
 
 /// What a stationary window found, in LSB.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -63,7 +63,7 @@ impl CalibrationWindow {
         self.elapsed_us = self.elapsed_us.saturating_add(u32::from(dt_us));
         for i in 0..3 {
             let deviation =
-                (i32::from(gyro[i]) - i32::from(self.first_gyro[i])).clamp(-32767, 32767) as i16;
+                saturate_i16(i32::from(gyro[i]) - i32::from(self.first_gyro[i])).max(-32767);
             self.gyro_deviations[i] += i32::from(deviation);
             self.gyro_squares[i] =
                 self.gyro_squares[i].saturating_add(mul(deviation, deviation) as u32);
@@ -108,7 +108,9 @@ impl Finishing {
         }
         if part + 1 >= Self::STEPS {
             let ideal = ideal_rest_reading(c.accel_mean, lsb_per_g);
-            c.accel_offset = [0, 1, 2].map(|i| c.accel_mean[i].saturating_sub(ideal[i]));
+            for i in 0..3 {
+                c.accel_offset[i] = c.accel_mean[i].saturating_sub(ideal[i]);
+            }
             return true;
         }
         let axis = usize::from((part - 1) >> 2);
@@ -206,7 +208,11 @@ fn mul_high(a: u32, b: u32) -> u32 {
 /// closest to `mean`: ±1 g on the axis with the largest magnitude, 0
 /// elsewhere.
 fn ideal_rest_reading(mean: [i16; 3], lsb_per_g: u16) -> [i16; 3] {
-    let [x, y, z] = mean.map(|c| i32::from(c).abs());
+    let [x, y, z] = [
+        mean[0].unsigned_abs(),
+        mean[1].unsigned_abs(),
+        mean[2].unsigned_abs(),
+    ];
     let axis = if x >= y && x >= z {
         0
     } else if y >= z {

@@ -677,12 +677,10 @@ fn calibrate(
     accel: &mut [i16; 3],
 ) {
     if let (Some(c), true) = (calibration, switches.subtract_average) {
-        for (rate, bias) in gyro_q8.iter_mut().zip(c.gyro_bias_q8) {
-            *rate -= bias;
-        }
-        if switches.assume_level {
-            for (reading, offset) in accel.iter_mut().zip(c.accel_offset) {
-                *reading = reading.wrapping_sub(offset);
+        for i in 0..3 {
+            gyro_q8[i] -= c.gyro_bias_q8[i];
+            if switches.assume_level {
+                accel[i] = accel[i].wrapping_sub(c.accel_offset[i]);
             }
         }
     }
