@@ -108,8 +108,9 @@ impl Finishing {
         }
         if part + 1 >= Self::STEPS {
             let ideal = ideal_rest_reading(c.accel_mean, lsb_per_g);
-            for i in 0..3 {
-                c.accel_offset[i] = c.accel_mean[i].saturating_sub(ideal[i]);
+            for ((offset, mean), ideal) in c.accel_offset.iter_mut().zip(&c.accel_mean).zip(&ideal)
+            {
+                *offset = mean.saturating_sub(*ideal);
             }
             return true;
         }

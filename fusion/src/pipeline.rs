@@ -64,12 +64,14 @@ impl PipelineOutput {
 /// The pipeline's constants, derived from its configuration: the gains,
 /// factors and limits every sample uses, as the arithmetic `N` needs them.
 ///
-/// A host derives them ([`new`](Self::new)). The 8-bit chip gets them as
-/// bytes instead ([`to_bytes`](Self::to_bytes)): from the host that
-/// configures it (`pipeline-bench`), or, for a firmware, computed when it
-/// is built, for each rate it offers. It never runs the derivation, whose
-/// divisions and normalising loops would take a tenth of its pipeline's
-/// flash.
+/// A host derives them ([`new`](Self::new)); so do [`Pipeline::new`] and
+/// [`Pipeline::reconfigure`], wherever they run. The 8-bit chip need not:
+/// it can take them as bytes ([`to_bytes`](Self::to_bytes)), as
+/// `pipeline-bench` does from the host that configures it, and a firmware
+/// can carry them for each rate it offers, computed when it is built
+/// ([`from_bytes`](Self::from_bytes) is a `const fn`). The derivation's
+/// divisions and normalising loops, a tenth of the pipeline's flash, then
+/// stay off the chip.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Constants<N: Fusion> {
     step_factor: N::StepFactor,
@@ -333,7 +335,13 @@ impl<N: Fusion> Pipeline<N> {
     /// gains), switches and estimator; the state is kept, the calibration
     /// too (recalibrate if the ranges changed).
     pub fn reconfigure(&mut self, config: &PipelineConfig) {
-        self.constants = Constants::new(config);
+        self.reconfigure_with_constants(config, Constants::new(config));
+    }
+
+    /// [`reconfigure`](Self::reconfigure) with `config`'s constants derived
+    /// elsewhere (as for [`with_constants`](Self::with_constants)).
+    pub fn reconfigure_with_constants(&mut self, config: &PipelineConfig, constants: Constants<N>) {
+        self.constants = constants;
         self.set_estimator(config.estimator);
         self.set_subtract_average(config.subtract_average);
         self.switches = Switches {

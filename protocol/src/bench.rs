@@ -78,7 +78,10 @@ pub fn encode_configure(
 
 /// The configuration of a configure record's body (the bytes after its
 /// type byte), with its constants; the default estimator for an unknown
-/// code.
+/// code. The chip's pipeline takes the estimator and the switches from the
+/// configuration and everything else from the constants (the rate in the
+/// record is what the host derived them for; nothing on the chip checks
+/// that they agree).
 pub fn decode_configure(body: &[u8; CONFIGURE_LEN - 1]) -> (PipelineConfig, Constants<Fixed>) {
     let estimator = EstimatorKind::from_code(body[0]).unwrap_or_default();
     let config = pipeline_config(estimator, body[1], u16::from_le_bytes([body[2], body[3]]));

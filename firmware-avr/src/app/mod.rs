@@ -167,8 +167,9 @@ impl App {
 
     /// In text mode, formats one line with `write` and sends it whole,
     /// waiting for room: for status lines and replies to keys, never for
-    /// samples. (Every text goes through a [`Line`], so that the formatting
-    /// code exists for one writer only.)
+    /// samples. A line is cut at [`Line::CAPACITY`] bytes (today's are at
+    /// most about 80). (Every text goes through a [`Line`], so that the
+    /// formatting code exists for one writer only.)
     fn tell(&mut self, write: impl FnOnce(&mut Line)) {
         if self.binary {
             return;

@@ -180,7 +180,7 @@ fn s_q14(p00: i32) -> u16 {
 }
 
 /// `e · factor / 2¹⁵`, rounded and saturated: a tilt error scaled by a
-/// weight below one in 2⁻¹⁵.
+/// weight of at most one in 2⁻¹⁵.
 #[inline(never)]
 fn scaled(e: i16, factor: u16) -> i16 {
     saturate_i16(round_shift::<15>(mul_su(e, factor)))
@@ -321,7 +321,6 @@ impl Covariance for Fixed {
         let k0 = mul_hi(p.p00, p.inverse); // 2⁻²⁹
         let k1 = mul_hi(p.p01, p.inverse);
         // β·y: a gated innovation pulls with gσ at most.
-
         let clipped = [scaled(y[0], beta), scaled(y[1], beta)];
         // The bias learns β³ of an outlier.
         let beta_squared = (umul(beta, beta) >> 15) as u16;
@@ -329,7 +328,6 @@ impl Covariance for Fixed {
             scaled(clipped[0], beta_squared),
             scaled(clipped[1], beta_squared),
         ];
-
         let angle = [apply(k0, clipped[0]), apply(k0, clipped[1])];
         let bias = [apply(k1, weak[0]), apply(k1, weak[1])];
         // P ← (I − KH)P: P₀₀·R/S, P₀₁·R/S, P₁₁ − K₁P₀₁.

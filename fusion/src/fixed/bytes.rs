@@ -1,9 +1,10 @@
 //! The fixed-point pipeline's constants as bytes, little-endian, field
 //! after field (see [`Constants::to_bytes`](crate::pipeline::Constants::to_bytes)):
-//! derived on a host, they reach the 8-bit chip as integers, and the chip
-//! never runs the derivation (its divisions and loops are a tenth of the
-//! pipeline's code). The reader is a `const fn`, so that a firmware can
-//! turn bytes computed at build time into constants at compile time.
+//! derived on a host, they can reach the 8-bit chip as integers, so that
+//! the chip need not run the derivation (its divisions and loops are a
+//! tenth of the pipeline's code). The reader is a `const fn`, so that a
+//! firmware can turn bytes computed at build time into constants at
+//! compile time.
 
 /// Writes values one after the other (on the host).
 pub(crate) struct ByteWriter<'a> {
