@@ -771,6 +771,41 @@ mod tests {
     }
 
     #[test]
+    fn a_live_reconfiguration_takes_the_new_constants_and_keeps_the_calibration() {
+        let mut p: Pipeline = Pipeline::new(config(EstimatorKind::Kalman, true));
+        let mut t = 0;
+        while p.is_calibrating() {
+            p.update(level(t, [65, 0, 0]));
+            t += 10_000;
+        }
+        let calibration = *p.calibration().unwrap();
+        let faster = PipelineConfig {
+            rate_hz: 500,
+            ..config(EstimatorKind::Complementary1, true)
+        };
+        p.reconfigure(&faster);
+        assert_eq!(p.constants, Constants::new(&faster));
+        assert_ne!(
+            p.constants,
+            Constants::new(&config(EstimatorKind::Kalman, true))
+        );
+        assert_eq!(p.estimator(), EstimatorKind::Complementary1);
+        assert_eq!(p.calibration(), Some(&calibration));
+        assert!(!p.is_calibrating());
+        // The same from constants derived elsewhere, as a chip takes them.
+        let bytes = Constants::<Fixed>::new(&config(EstimatorKind::Kalman, true)).to_bytes();
+        p.reconfigure_with_constants(
+            &config(EstimatorKind::Kalman, true),
+            Constants::from_bytes(&bytes),
+        );
+        assert_eq!(
+            p.constants,
+            Constants::new(&config(EstimatorKind::Kalman, true))
+        );
+        assert_eq!(p.estimator(), EstimatorKind::Kalman);
+    }
+
+    #[test]
     fn a_window_taken_while_moving_is_recorded_again() {
         let mut p: Pipeline = Pipeline::new(config(EstimatorKind::Kalman, true));
         let mut t = 0;
