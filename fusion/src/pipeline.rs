@@ -82,7 +82,6 @@ pub struct Constants<N: Fusion> {
     calibration_variance_limit: u32,
     calibration_ms: u16,
     max_dt_us: u16,
-    lsb_per_g: u16,
 }
 
 impl<N: Fusion> Constants<N> {
@@ -101,14 +100,13 @@ impl<N: Fusion> Constants<N> {
             },
             calibration_ms: config.calibration_ms,
             max_dt_us: config.max_dt_us,
-            lsb_per_g: config.scale.accel_lsb_per_g,
         }
     }
 }
 
 impl Constants<Fixed> {
     /// Length of [`to_bytes`](Self::to_bytes)'s encoding.
-    pub const BYTES: usize = 77;
+    pub const BYTES: usize = 75;
 
     /// The constants as bytes: every field in turn, little-endian.
     pub fn to_bytes(&self) -> [u8; Self::BYTES] {
@@ -122,7 +120,6 @@ impl Constants<Fixed> {
         w.u32(self.calibration_variance_limit);
         w.u16(self.calibration_ms);
         w.u16(self.max_dt_us);
-        w.u16(self.lsb_per_g);
         assert_eq!(w.position(), Self::BYTES);
         bytes
     }
@@ -145,7 +142,6 @@ impl Constants<Fixed> {
             calibration_variance_limit: r.u32(),
             calibration_ms: r.u16(),
             max_dt_us: r.u16(),
-            lsb_per_g: r.u16(),
         }
     }
 }
@@ -483,7 +479,7 @@ impl<N: Fusion> Pipeline<N> {
                     window.add(&reading.gyro, &reading.accel, dt_us);
                     let window_us = u32::from(self.constants.calibration_ms) * 1000;
                     *complete = window.elapsed_us() >= window_us || window.is_full();
-                } else if finishing.step(window, self.constants.lsb_per_g) {
+                } else if finishing.step(window, self.constants.translation.lsb_per_g()) {
                     let calibration = *finishing.calibration();
                     self.conclude_calibration(&calibration);
                 }
@@ -646,7 +642,7 @@ impl<N: Fusion> Pipeline<N> {
     /// The accelerometer's sensitivity, LSB per g: the unit of the
     /// fixed-point velocity and displacement.
     pub fn accel_lsb_per_g(&self) -> u16 {
-        self.constants.lsb_per_g
+        self.constants.translation.lsb_per_g()
     }
 
     /// Direction of travel along the world axes.
@@ -663,11 +659,11 @@ impl<N: Fusion> Pipeline<N> {
             orientation: N::to_f32(&self.orientation()),
             velocity_mps: Vec3::from_array(N::velocity_f32(
                 &self.velocity(),
-                self.constants.lsb_per_g,
+                self.constants.translation.lsb_per_g(),
             )),
             displacement_m: Vec3::from_array(N::displacement_f32(
                 &self.displacement(),
-                self.constants.lsb_per_g,
+                self.constants.translation.lsb_per_g(),
             )),
             direction: self.direction(),
             calibrating: self.is_calibrating(),

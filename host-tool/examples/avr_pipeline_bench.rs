@@ -36,7 +36,7 @@ const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 21_700);
 /// The whole benchmark binary, bytes.
 const BENCH_FLASH: Limit = Limit::new(16 * 1024, 25_250);
 /// The pipeline's state, bytes.
-const STATE: Limit = Limit::new(160, 300);
+const STATE: Limit = Limit::new(160, 297);
 
 /// What a figure must not exceed: the budget, and the ceiling, the
 /// figure the code reached when the ceiling was last lowered (a change may
