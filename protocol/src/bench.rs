@@ -18,7 +18,7 @@ use crate::frame::flags;
 use fusion::attitude::Attitude;
 use fusion::fixed::angle::atan2;
 use fusion::fixed::gain::Factor;
-use fusion::fixed::product::{mul, mul_hi, mul_hi_signed, mul_su, round_carrying, umul};
+use fusion::fixed::product::{mul, mul_hi, mul_hi_signed, mul_su, round_carrying, shr_round, umul};
 use fusion::fixed::root::{inverse_sqrt, sqrt};
 use fusion::pipeline::Constants;
 use fusion::{EstimatorKind, Fixed, Pipeline, PipelineConfig};
@@ -231,7 +231,7 @@ pub fn decode_sample(body: &[u8; SAMPLE_LEN - 1]) -> (u32, [u8; RawSample::BURST
 
 /// A digest of the fixed-point primitives over `count` inputs (pairs of
 /// edge values, then pseudo-random words of every magnitude): the products,
-/// the carried rounding, square roots and inverse square roots, `atan2` and
+/// the rounding shift by a run-time count, the carried rounding, square roots and inverse square roots, `atan2` and
 /// millidegrees, constant factors, and the tilt quaternion with its Euler
 /// angles, each folded into one word. On the AVR these run hand-written
 /// code; the chip's digest (firmware-avr's `arith-check`) must equal the
@@ -288,7 +288,11 @@ pub fn arithmetic_digest(count: u16) -> [u32; 10] {
             mul_su(a16, b as u16) as i32
                 ^ umul(a as u16, b as u16) as i32
                 ^ umul(0, b as u16) as i32,
-            mul_hi(a, b as u16) ^ mul_hi(0, b as u16) ^ mul_hi(a, 0),
+            mul_hi(a, b as u16)
+                ^ mul_hi(0, b as u16)
+                ^ mul_hi(a, 0)
+                ^ shr_round(a, (x & 31) as u8).rotate_left(7)
+                ^ shr_round(b, 0).rotate_left(3),
             mul_hi_signed(a, b16)
                 ^ mul_hi_signed(0, b16)
                 ^ i32::from(round_carrying::<14>(a >> 1, &mut carry)),

@@ -111,15 +111,24 @@ fn shr_bytes_first<T: core::ops::ShrAssign<u8>>(mut value: T, mut shift: u8) -> 
 }
 
 /// `value / 2^shift`, rounded half up (`shift` < 32), for a shift known
-/// only at run time (whole bytes first: `shr_bytes_first`).
-#[inline(never)]
+/// only at run time (whole bytes first: `shr_bytes_first`; on the AVR in
+/// assembly, where LLVM's version took some 70 instructions for a
+/// four-bit shift and this takes 44).
+#[inline]
 pub fn shr_round(value: i32, shift: u8) -> i32 {
-    if shift == 0 {
-        return value;
+    #[cfg(target_arch = "avr")]
+    {
+        avr::shr_round(value, shift)
     }
-    // ⌊v / 2^(n−1)⌋, then halved rounding up: ⌊v / 2ⁿ + ½⌋.
-    let v = shr_bytes_first(value, shift - 1);
-    (v >> 1) + (v & 1)
+    #[cfg(not(target_arch = "avr"))]
+    {
+        if shift == 0 {
+            return value;
+        }
+        // ⌊v / 2^(n−1)⌋, then halved rounding up: ⌊v / 2ⁿ + ½⌋.
+        let v = shr_bytes_first(value, shift - 1);
+        (v >> 1) + (v & 1)
+    }
 }
 
 /// `value >> shift` (zero for a shift of 32 or more) for a shift known only
@@ -343,6 +352,34 @@ mod avr {
                 ((u32::from(high) << 16) | u32::from(low)) as i32
             }
         };
+    }
+
+    /// See `shr_round`: `value` (r25‥r22) shifted right by `shift` − 1
+    /// (r20), two bytes, then one byte, then bit by bit, sign-extended;
+    /// then once more, the bit shifted out (the carry) added back.
+    #[inline(never)]
+    pub(super) extern "C" fn shr_round(value: i32, shift: u8) -> i32 {
+        let (low, high): (u16, u16);
+        // SAFETY: register-only arithmetic on the registers declared.
+        unsafe {
+            asm!(
+                "tst r20\nbreq 9f\ndec r20",
+                "cpi r20, 16\nbrlo 1f",
+                "movw r22, r24\nlsl r25\nsbc r25, r25\nmov r24, r25\nsubi r20, 16",
+                "1:\ncpi r20, 8\nbrlo 2f",
+                "mov r22, r23\nmov r23, r24\nmov r24, r25\nlsl r25\nsbc r25, r25\nsubi r20, 8",
+                "2:\ntst r20\nbreq 4f",
+                "3:\nasr r25\nror r24\nror r23\nror r22\ndec r20\nbrne 3b",
+                "4:\nasr r25\nror r24\nror r23\nror r22",
+                "clr r20\nadc r22, r20\nadc r23, r20\nadc r24, r20\nadc r25, r20",
+                "9:",
+                inout("r25r24") (value >> 16) as u16 => high,
+                inout("r23r22") value as u16 => low,
+                inout("r20") shift => _,
+                options(pure, nomem, nostack),
+            );
+        }
+        ((u32::from(high) << 16) | u32::from(low)) as i32
     }
 
     product_32x16!(mul_hi(u16), wide_16x32!(""));
