@@ -497,21 +497,26 @@ impl<N: Fusion> Pipeline<N> {
                 self.start(from_rest);
             }
             Stage::Running(fusing) => {
-                let mut accel = [channels[3], channels[4], channels[5]];
-                calibrate(&self.calibration, self.switches, &mut gyro_q8, &mut accel);
+                // The previous reading goes with the orientation as it is;
+                // this one with it after this sample's gyroscope reading.
+                let previous = self.accel;
+                self.accel = [channels[3], channels[4], channels[5]];
+                calibrate(
+                    &self.calibration,
+                    self.switches,
+                    &mut gyro_q8,
+                    &mut self.accel,
+                );
                 if self.switches.noise_gate {
                     gate(&mut gyro_q8, self.constants.gate_squared);
                 }
-                // The previous reading goes with the orientation as it is;
-                // this one with it after this sample's gyroscope reading.
                 fusing.update(
                     &self.constants,
                     &gyro_q8,
-                    &self.accel,
+                    &previous,
                     dt_us,
                     self.switches.noise_gate,
                 );
-                self.accel = accel;
             }
         }
     }
