@@ -34,7 +34,7 @@ const OUTPUT: Limit = Limit::new(3_000, 4_150);
 /// The pipeline's code, bytes.
 const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 21_650);
 /// The whole benchmark binary, bytes.
-const BENCH_FLASH: Limit = Limit::new(16 * 1024, 25_200);
+const BENCH_FLASH: Limit = Limit::new(16 * 1024, 25_210);
 /// The pipeline's state, bytes.
 const STATE: Limit = Limit::new(160, 297);
 
@@ -120,43 +120,43 @@ fn main() -> ExitCode {
             name: "gyro integration",
             estimator: EstimatorKind::GyroIntegration,
             flags: 0,
-            cycles: Limit::new(4_000, 6_000),
+            cycles: Limit::new(4_000, 5_900),
         },
         Run {
             name: "average subtraction",
             estimator: EstimatorKind::GyroIntegration,
             flags: average,
-            cycles: Limit::new(4_000, 6_000),
+            cycles: Limit::new(4_000, 5_900),
         },
         Run {
             name: "accelerometer",
             estimator: EstimatorKind::Accelerometer,
             flags: average,
-            cycles: Limit::new(4_000, 6_000),
+            cycles: Limit::new(4_000, 5_900),
         },
         Run {
             name: "complementary 1st",
             estimator: EstimatorKind::Complementary1,
             flags: average,
-            cycles: Limit::new(5_000, 9_020),
+            cycles: Limit::new(5_000, 8_940),
         },
         Run {
             name: "complementary 2nd",
             estimator: EstimatorKind::Complementary2,
             flags: average,
-            cycles: Limit::new(5_000, 10_980),
+            cycles: Limit::new(5_000, 10_880),
         },
         Run {
             name: "Kalman",
             estimator: EstimatorKind::Kalman,
             flags: average,
-            cycles: Limit::new(6_000, 13_560),
+            cycles: Limit::new(6_000, 13_470),
         },
         Run {
             name: "Kalman, all filters",
             estimator: EstimatorKind::Kalman,
             flags: all,
-            cycles: Limit::new(7_000, 14_820),
+            cycles: Limit::new(7_000, 14_720),
         },
     ];
     println!(

@@ -366,7 +366,9 @@ pub(super) extern "C" fn gyro_step(
 }
 
 /// See `top_16_bits`: single right shifts until the top half is clear, the
-/// last bit out rounding (saturated at 2¹⁶ − 1).
+/// last bit out rounding (saturated at 2¹⁶ − 1); a whole byte first when
+/// the top byte is set (a product of 25 bits or more needs nine shifts at
+/// least, so the byte's last bit is never the one that rounds).
 #[inline(always)]
 pub(super) fn top_16_bits(p: u32) -> (u16, u8) {
     let [mut b0, mut b1, mut b2, mut b3] = p.to_le_bytes();
@@ -375,12 +377,14 @@ pub(super) fn top_16_bits(p: u32) -> (u16, u8) {
     unsafe {
         asm!(
             "clr {e}\nclr {last}",
+            "tst {b3}\nbreq 1f",
+            "mov {b0}, {b1}\nmov {b1}, {b2}\nmov {b2}, {b3}\nclr {b3}\nldi {e}, 8",
             "1:\nmov {t}, {b2}\nor {t}, {b3}\nbreq 2f",
             "lsr {b3}\nror {b2}\nror {b1}\nror {b0}\nclr {last}\nrol {last}\ninc {e}\nrjmp 1b",
             "2:\nclr {t}\nadd {b0}, {last}\nadc {b1}, {t}\nbrcc 3f\nldi {b0}, 0xff\nldi {b1}, 0xff\n3:",
             b0 = inout(reg_upper) b0, b1 = inout(reg_upper) b1,
             b2 = inout(reg) b2, b3 = inout(reg) b3,
-            e = out(reg) e, t = out(reg) _, last = out(reg) _,
+            e = out(reg_upper) e, t = out(reg) _, last = out(reg) _,
             options(pure, nomem, nostack),
         );
     }
