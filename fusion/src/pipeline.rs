@@ -156,6 +156,19 @@ struct Switches {
     noise_gate: bool,
 }
 
+impl Switches {
+    /// The switches `config` sets.
+    fn of(config: &PipelineConfig) -> Self {
+        Self {
+            subtract_average: config.subtract_average,
+            assume_level: config.assume_level,
+            median: config.median,
+            average: config.average,
+            noise_gate: config.noise_gate,
+        }
+    }
+}
+
 /// What the pipeline integrates once it fuses.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Fusing<N: Fusion> {
@@ -310,13 +323,7 @@ impl<N: Fusion> Pipeline<N> {
             },
             constants,
             estimator: config.estimator,
-            switches: Switches {
-                subtract_average: config.subtract_average,
-                assume_level: config.assume_level,
-                median: config.median,
-                average: config.average,
-                noise_gate: config.noise_gate,
-            },
+            switches: Switches::of(config),
             calibration: None,
             median: Median3::default(),
             average: Average2::default(),
@@ -340,13 +347,7 @@ impl<N: Fusion> Pipeline<N> {
         self.constants = constants;
         self.set_estimator(config.estimator);
         self.set_subtract_average(config.subtract_average);
-        self.switches = Switches {
-            subtract_average: config.subtract_average,
-            assume_level: config.assume_level,
-            median: config.median,
-            average: config.average,
-            noise_gate: config.noise_gate,
-        };
+        self.switches = Switches::of(config);
     }
 
     /// The active estimator.
