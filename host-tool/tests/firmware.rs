@@ -30,10 +30,17 @@ fn data_lines(text: &str) -> Vec<HashMap<&str, &str>> {
 
 /// How many data lines `text` has from byte `from` on.
 fn lines_from(text: &str, from: usize) -> usize {
-    text[from..]
-        .lines()
-        .filter(|l| l.starts_with("t_ms:"))
-        .count()
+    data_lines(&text[from..]).len()
+}
+
+/// The time of the first of `lines` after `after_ms`, ms: when the lines
+/// resumed after a fault that ended then.
+fn first_line_after(lines: &[HashMap<&str, &str>], after_ms: i64) -> i64 {
+    lines
+        .iter()
+        .map(|l| number(l, "t_ms"))
+        .find(|&t| t > after_ms)
+        .unwrap_or_else(|| panic!("no line after {after_ms} ms"))
 }
 
 fn number(fields: &HashMap<&str, &str>, key: &str) -> i64 {
@@ -170,11 +177,7 @@ fn a_sensor_that_vanishes_is_reported_and_picked_up_again() {
         + lost;
     assert!(lines_from(&text, back) > 20, "lines resume:\n{text}");
     let lines = data_lines(&text);
-    let resumed = lines
-        .iter()
-        .map(|l| number(l, "t_ms"))
-        .find(|&t| t > 3000)
-        .unwrap();
+    let resumed = first_line_after(&lines, 3000);
     assert!(resumed < 4200, "resumed at {resumed} ms");
     assert_eq!(simulation.resets(), 0);
 }
@@ -251,11 +254,7 @@ fn frozen_readings_are_reported_and_sampling_resumes_when_they_live_again() {
     let back = text[last_error..].find("sensor: MPU-6050 ready").unwrap() + last_error;
     assert!(lines_from(&text, back) > 40, "lines resume:\n{text}");
     // Within the retry period (1 s) and a detection after the fault ends.
-    let resumed = lines
-        .iter()
-        .map(|l| number(l, "t_ms"))
-        .find(|&t| t > 6000)
-        .unwrap();
+    let resumed = first_line_after(&lines, 6000);
     assert!(resumed < 7400, "resumed at {resumed} ms");
     assert_eq!(simulation.resets(), 0);
 }
