@@ -10,8 +10,9 @@ fn host_tool() -> Command {
     Command::new(env!("CARGO_BIN_EXE_host-tool"))
 }
 
+/// A folder `name` in this run's scratch folder.
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("host-tool-cli-{}-{name}", std::process::id()));
+    let dir = common::scratch_dir("cli").join(name);
     std::fs::create_dir_all(&dir).unwrap();
     dir
 }

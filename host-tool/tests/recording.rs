@@ -309,10 +309,9 @@ fn corrupted_bytes_are_never_recorded_and_losses_are_counted_exactly() {
     assert_eq!(counts.raw + counts.device_info, intact);
 }
 
+/// `name` in this run's scratch folder.
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("host-tool-recording-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+    common::scratch_dir("recording").join(name)
 }
 
 /// The scratch path `name`, with nothing at it.
