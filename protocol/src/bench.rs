@@ -313,13 +313,20 @@ pub fn arithmetic_digest(count: u16) -> [u32; 10] {
 }
 
 /// The attitude kernels on one input: a quaternion of norm up to about
-/// 1.4, the frame of it and a reading of any size, turned into the world.
+/// 1.4, the frame of it and a reading of any size, turned into the world,
+/// and the quaternion turned by a step and a correction.
 fn attitude_word(x: u32, y: u32, a: i32, b: i32, carry: &mut <Fixed as Attitude>::Carry) -> i32 {
     let q = [a >> 2, b >> 2, (x as i32) >> 2, (y as i32) >> 2];
     let frame = Fixed::frame(&q, carry);
     let accel = [(x >> 16) as i16, y as i16, (a >> 8) as i16];
     let world = Fixed::to_world(&frame, &accel);
-    world[0] ^ world[1].rotate_left(11) ^ world[2].rotate_left(22)
+    // A step near its limit and a correction of any size, folded in.
+    let mut turned = q;
+    let mut step = [a >> 3, b >> 3, (x as i32) >> 3];
+    let correction = [b >> 1, (y as i32) >> 1];
+    Fixed::rotate(&mut turned, &frame, &mut step, Some(&correction), carry);
+    let turned = turned.iter().fold(0, |h: i32, &c| h.rotate_left(7) ^ c);
+    world[0] ^ world[1].rotate_left(11) ^ world[2].rotate_left(22) ^ turned
 }
 
 /// The translation kernels and the gyroscope's step on one input: a gain

@@ -212,6 +212,46 @@ pub(super) extern "C" fn to_world(frame: &FixedFrame, accel: &[i16; 3], world: *
     }
 }
 
+/// See `Fixed::rotate`: the world correction (`cx`, `cy`, in 2⁻¹⁵ rad)
+/// taken to the body by the frame's first two rows and added to the step
+/// ([i32; 3]), each component limited to ±2²⁸ (`limit_step`).
+#[inline(never)]
+pub(super) extern "C" fn fold_correction(
+    step: &mut [i32; 3],
+    frame: &FixedFrame,
+    cx: i16,
+    cy: i16,
+) {
+    // SAFETY: reads the frame's first two rows, reads and writes `step`;
+    // every register it writes is declared, r1 is cleared at the end.
+    unsafe {
+        asm!(
+            "movw r26, r24\nmovw r30, r22\nadiw r30, 8\nclr r10\nldi r24, 3\n20:",
+            // r15‥r12 = R[0][i]·cx + R[1][i]·cy (the rows at Z+0 and Z+6)
+            "ld r16, Z\nldd r17, Z+1\nldd r22, Z+6\nldd r23, Z+7\nadiw r30, 2",
+            mul_set!(r12 r13 r14 r15 = r16 r17 * r20 r21, r10),
+            mul_add!(r12 r13 r14 r15 += r22 r23 * r18 r19, r10),
+            "ld r16, X+\nld r17, X+\nld r22, X+\nld r23, X+\nsbiw r26, 4",
+            add4!(r12 r13 r14 r15 += r16 r17 r22 r23),
+            // limited on the top byte: ≥ 16 to 2²⁸, below −16 to −2²⁸
+            "mov r16, r15\ncpi r16, 0x10\nbrlt 1f",
+            "clr r12\nclr r13\nclr r14\nldi r16, 0x10\nmov r15, r16\nrjmp 2f",
+            "1:\ncpi r16, 0xf0\nbrge 2f",
+            "clr r12\nclr r13\nclr r14\nldi r16, 0xf0\nmov r15, r16",
+            "2:\nst X+, r12\nst X+, r13\nst X+, r14\nst X+, r15",
+            "dec r24\nbreq 21f\nrjmp 20b\n21:",
+            "clr r1",
+            inout("r25r24") step => _,
+            inout("r23r22") frame => _,
+            in("r21r20") cx,
+            in("r19r18") cy,
+            out("r10") _, out("r12") _, out("r13") _, out("r14") _, out("r15") _,
+            out("r16") _, out("r17") _, out("r26") _, out("r27") _, out("r30") _, out("r31") _,
+            options(nostack),
+        );
+    }
+}
+
 /// r18‥r21 added to the quaternion component at Z (Z advanced past it),
 /// then cleared for the next one.
 macro_rules! add_to_component {

@@ -156,8 +156,9 @@ pub trait Attitude: Numeric {
 const STEP_LIMIT: i32 = 1 << 28;
 
 /// `value` clamped to ±[`STEP_LIMIT`], decided on its top byte (2⁻²⁴ of the
-/// limit's 2²⁸ is 16): the AVR tests one byte where a 32-bit clamp
-/// compares four twice.
+/// limit's 2²⁸ is 16), as `avr::fold_correction` decides it on the chip:
+/// one byte tested where a 32-bit clamp compares four twice.
+#[cfg(not(target_arch = "avr"))]
 #[inline(always)]
 fn limit_step(value: i32) -> i32 {
     let top = (value >> 24) as i8;
@@ -493,6 +494,9 @@ impl Attitude for Fixed {
             // In 2⁻¹⁵ rad, a Q14 matrix entry times it is half the angle in 2⁻³⁰.
             let cx = round_carrying::<15>(correction[0], &mut carry.correction[0]);
             let cy = round_carrying::<15>(correction[1], &mut carry.correction[1]);
+            #[cfg(target_arch = "avr")]
+            avr::fold_correction(step, frame, cx, cy);
+            #[cfg(not(target_arch = "avr"))]
             for (i, s) in step.iter_mut().enumerate() {
                 *s = limit_step(*s + mul(frame.r[0][i], cx) + mul(frame.r[1][i], cy));
             }
