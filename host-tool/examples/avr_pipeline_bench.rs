@@ -32,9 +32,9 @@ const CALIBRATING: Limit = Limit::new(1_500, 2_400);
 /// The output's worst (orientation and Euler angles), cycles.
 const OUTPUT: Limit = Limit::new(3_000, 4_150);
 /// The pipeline's code, bytes.
-const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 21_640);
+const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 21_620);
 /// The whole benchmark binary, bytes.
-const BENCH_FLASH: Limit = Limit::new(16 * 1024, 25_200);
+const BENCH_FLASH: Limit = Limit::new(16 * 1024, 25_180);
 /// The pipeline's state, bytes.
 const STATE: Limit = Limit::new(160, 297);
 
@@ -138,25 +138,25 @@ fn main() -> ExitCode {
             name: "complementary 1st",
             estimator: EstimatorKind::Complementary1,
             flags: average,
-            cycles: Limit::new(5_000, 8_700),
+            cycles: Limit::new(5_000, 8_610),
         },
         Run {
             name: "complementary 2nd",
             estimator: EstimatorKind::Complementary2,
             flags: average,
-            cycles: Limit::new(5_000, 10_660),
+            cycles: Limit::new(5_000, 10_560),
         },
         Run {
             name: "Kalman",
             estimator: EstimatorKind::Kalman,
             flags: average,
-            cycles: Limit::new(6_000, 13_240),
+            cycles: Limit::new(6_000, 13_150),
         },
         Run {
             name: "Kalman, all filters",
             estimator: EstimatorKind::Kalman,
             flags: all,
-            cycles: Limit::new(7_000, 14_500),
+            cycles: Limit::new(7_000, 14_400),
         },
     ];
     println!(

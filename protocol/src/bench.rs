@@ -330,7 +330,7 @@ fn attitude_word(x: u32, y: u32, a: i32, b: i32, carry: &mut <Fixed as Attitude>
 }
 
 /// The translation kernels and the gyroscope's step on one input: a gain
-/// of any whole bytes, readings and states of any size.
+/// of any whole bytes, readings, states and offsets of any size.
 fn translation_word(x: u32, y: u32, a: i32, b: i32) -> i32 {
     use fusion::fixed::gain::Gain;
     use fusion::translation::Motion;
@@ -363,7 +363,11 @@ fn translation_word(x: u32, y: u32, a: i32, b: i32) -> i32 {
         (y >> 16) as u16,
         &factor,
     );
-    let words = [value, linear, velocity, displacement, step];
+    // A world reading of any size (saturating to whole LSB) turned back by
+    // an offset of any size.
+    let mut turned = [a >> 1, b >> 1, (x as i32) >> 1];
+    Fixed::turn_back(&mut turned, &[(y as i32) >> 2, b >> 2]);
+    let words = [value, linear, velocity, displacement, step, turned];
     words
         .iter()
         .flatten()

@@ -26,7 +26,9 @@ use crate::config::PipelineConfig;
 use crate::direction::Direction;
 use crate::fixed::bytes::{ByteReader, ByteWriter};
 use crate::fixed::gain::Gain;
-use crate::fixed::product::{mul_hi_signed, round_shift, saturate_i16, saturating_square, umul};
+#[cfg(not(target_arch = "avr"))]
+use crate::fixed::product::{mul_hi_signed, round_shift, saturate_i16};
+use crate::fixed::product::{saturating_square, umul};
 use crate::numeric::{Fixed, Float};
 use core::fmt::Debug;
 
@@ -288,12 +290,17 @@ impl Motion for Fixed {
         // Γ in 2⁻³⁰ rad times a reading in whole LSB, over 2¹⁶, is in 2⁻¹⁴
         // LSB: the offset keeps its resolution, the reading's sub-LSB part
         // is below the offset's effect on it.
-        let [gx, gy] = *offset;
-        let lsb = |c: i32| saturate_i16(round_shift::<14>(c));
-        let [ax, ay, az] = [lsb(world[0]), lsb(world[1]), lsb(world[2])];
-        world[0] -= mul_hi_signed(gy, az);
-        world[1] += mul_hi_signed(gx, az);
-        world[2] += mul_hi_signed(gy, ax) - mul_hi_signed(gx, ay);
+        #[cfg(target_arch = "avr")]
+        avr::turn_back(world, offset);
+        #[cfg(not(target_arch = "avr"))]
+        {
+            let [gx, gy] = *offset;
+            let lsb = |c: i32| saturate_i16(round_shift::<14>(c));
+            let [ax, ay, az] = [lsb(world[0]), lsb(world[1]), lsb(world[2])];
+            world[0] -= mul_hi_signed(gy, az);
+            world[1] += mul_hi_signed(gx, az);
+            world[2] += mul_hi_signed(gy, ax) - mul_hi_signed(gx, ay);
+        }
     }
 
     #[inline(never)]
