@@ -105,10 +105,9 @@ pub(super) extern "C" fn separate(
     // writes is declared, r1 is cleared at the end.
     unsafe {
         asm!(
-            "clr r15\nclr r6\nclr r7\nclr r8\nclr r9",
+            "clr r15\nclr r6\nclr r7\nclr r8\nclr r9\nldi r24, 3\n20:",
             separate_axis!(),
-            separate_axis!(),
-            separate_axis!(),
+            "dec r24\nbreq 21f\nrjmp 20b\n21:",
             // threshold − sum borrows when the sum is larger.
             "ldi r24, 1\ncp r2, r6\ncpc r3, r7\ncpc r4, r8\ncpc r5, r9\nbrcc 1f\nclr r24\n1:",
             "clr r1",
