@@ -25,11 +25,12 @@ macro_rules! twice_q14 {
     };
 }
 
-/// One matrix entry from r24‥r27 into the frame (Z) at `offset`.
+/// One matrix entry from r24‥r27 into the frame (Z) at `offset`, by the
+/// kernel's subroutine `70` (twice into 2⁻¹⁴, in r27:r26).
 macro_rules! store_twice {
     ($offset:literal) => {
         concat!(
-            twice_q14!(),
+            "rcall 70f\n",
             "std Z+",
             $offset,
             ", r26\n",
@@ -41,10 +42,26 @@ macro_rules! store_twice {
 }
 
 /// A diagonal entry, 2¹⁴ − twice(r24‥r27) with the rounding carried (the
-/// carry at r13:r12, advanced), into the frame (r11:r10) at `offset`.
+/// carry at r13:r12, advanced), into the frame (r11:r10) at `offset`: the
+/// kernel's subroutine `71` leaves it in r25:r24 with Z at the frame.
 /// r0, r1 and r15 are scratch (no product runs meanwhile).
 macro_rules! store_diagonal {
     ($offset:literal) => {
+        concat!(
+            "rcall 71f\n",
+            "std Z+",
+            $offset,
+            ", r24\n",
+            "std Z+",
+            $offset,
+            "+1, r25\n",
+        )
+    };
+}
+
+/// The body of `store_diagonal` (subroutine `71`).
+macro_rules! diagonal_entry {
+    () => {
         concat!(
             shl4!(r24 r25 r26 r27),
             shl4!(r24 r25 r26 r27),
@@ -56,17 +73,23 @@ macro_rules! store_diagonal {
             "st Z+, r24\nsubi r25, 0x80\nst Z+, r25\nmovw r12, r30\n",
             "ldi r24, 0\nldi r25, 0x40\nsub r24, r26\nsbc r25, r27\n",
             "movw r30, r10\n",
-            "std Z+", $offset, ", r24\n",
-            "std Z+", $offset, "+1, r25\n",
         )
     };
 }
 
 /// One component of the quaternion's 16-bit copy: q (Z+, 4 bytes) plus
-/// the carry (X, 2 bytes) plus 2¹⁵; its top half into `$high:$low`, the
-/// low half less 2¹⁵ back to the carry. r24 holds 0x80, r14 zero.
+/// the carry (X, 2 bytes) plus 2¹⁵; its top half into `$low:$high` (from
+/// r5:r4, where the kernel's subroutine `72` leaves it), the low half less
+/// 2¹⁵ back to the carry. r24 holds 0x80, r14 zero.
 macro_rules! copy_component {
     ($low:ident $high:ident) => {
+        concat!("rcall 72f\nmovw ", stringify!($low), ", r4\n")
+    };
+}
+
+/// The body of `copy_component` (subroutine `72`).
+macro_rules! component_copy {
+    () => {
         concat!(
             "ld r2, Z+\nld r3, Z+\nld r4, Z+\nld r5, Z+\n",
             "ld r6, X+\nld r7, X+\n",
@@ -75,9 +98,6 @@ macro_rules! copy_component {
             "add r3, r24\nadc r4, r14\nadc r5, r14\n",
             "eor r3, r24\n",
             "st -X, r3\nst -X, r2\nadiw r26, 2\n",
-            "movw ",
-            stringify!($low),
-            ", r4\n",
         )
     };
 }
@@ -95,7 +115,7 @@ pub(super) extern "C" fn frame(
     // SAFETY: reads `q` and the carries, writes the carries and the 30
     // bytes of `frame` (valid for writes: the caller's uninitialised
     // frame); every register it writes is declared, r1 is cleared at the
-    // end.
+    // end; the subroutine calls use two bytes of stack.
     unsafe {
         asm!(
             "movw r30, r24\nmovw r26, r22\nmovw r10, r20\nmovw r12, r18",
@@ -156,6 +176,15 @@ pub(super) extern "C" fn frame(
             copy4!(r24 r25 r26 r27 = r2 r3 r4 r5),
             add4!(r24 r25 r26 r27 += r6 r7 r8 r9),
             store_twice!("22"),
+            "rjmp 99f",
+            // the subroutines
+            "70:",
+            twice_q14!(),
+            "ret\n71:",
+            diagonal_entry!(),
+            "ret\n72:",
+            component_copy!(),
+            "ret\n99:",
             "clr r1",
             inout("r25r24") q => _,
             inout("r23r22") carry => _,
@@ -165,7 +194,6 @@ pub(super) extern "C" fn frame(
             out("r8") _, out("r9") _, out("r10") _, out("r11") _, out("r12") _, out("r13") _,
             out("r14") _, out("r15") _, out("r16") _, out("r17") _,
             out("r26") _, out("r27") _, out("r30") _, out("r31") _,
-            options(nostack),
         );
     }
 }
