@@ -478,9 +478,24 @@ macro_rules! compensate_component {
 }
 
 /// One half-angle of `half_angles`: the step component (Z+) plus its carry
-/// (X, advanced) rounded to 2⁻¹⁶ into `$low:$high`, the rest carried.
+/// (X, advanced) rounded to 2⁻¹⁶ into `$low:$high` (from r19:r18, where
+/// the kernel's subroutine `70` leaves it), the rest carried.
 macro_rules! carried_half_angle {
     ($low:ident $high:ident) => {
+        concat!(
+            "rcall 70f\n",
+            "mov ",
+            stringify!($low),
+            ", r18\nmov ",
+            stringify!($high),
+            ", r19\n",
+        )
+    };
+}
+
+/// The body of `carried_half_angle` (subroutine `70`).
+macro_rules! half_angle_with_carry {
+    () => {
         concat!(
             "ld r16, Z+\nld r17, Z+\nld r18, Z+\nld r19, Z+\n",
             "ld r20, X+\nld r21, X+\n",
@@ -491,7 +506,6 @@ macro_rules! carried_half_angle {
             "mov r20, r16\nmov r21, r17\nandi r21, 0x3f\nsubi r21, 0x20\n",
             "st -X, r21\nst -X, r20\nadiw r26, 2\n",
             "lsl r17\nrol r18\nrol r19\nlsl r17\nrol r18\nrol r19\n",
-            "mov ", stringify!($low), ", r18\nmov ", stringify!($high), ", r19\n",
         )
     };
 }
@@ -507,7 +521,8 @@ pub(super) extern "C" fn half_angles(
 ) {
     let [n0, n1, n2, n3] = norm_error.to_le_bytes();
     // SAFETY: reads and writes `step` and `carry`, writes the 8 bytes of
-    // `p`; every register it writes is declared, r1 is cleared at the end.
+    // `p`; every register it writes is declared, r1 is cleared at the end;
+    // the subroutine calls use two bytes of stack.
     unsafe {
         asm!(
             "clr r14\nclr r6\nclr r7\nclr r8\nclr r9",
@@ -548,6 +563,9 @@ pub(super) extern "C" fn half_angles(
             carried_half_angle!(r8 r9),
             "movw r30, r12",
             "st Z+, r2\nst Z+, r3\nst Z+, r4\nst Z+, r5\nst Z+, r6\nst Z+, r7\nst Z+, r8\nst Z+, r9",
+            "rjmp 99f\n70:",
+            half_angle_with_carry!(),
+            "ret\n99:",
             "clr r1",
             inout("r31r30") step => _,
             inout("r27r26") carry => _,
@@ -556,7 +574,6 @@ pub(super) extern "C" fn half_angles(
             out("r6") _, out("r7") _, out("r8") _, out("r9") _, out("r10") _, out("r11") _,
             out("r14") _, out("r15") _, out("r16") _, out("r17") _, out("r18") _, out("r19") _,
             out("r20") _, out("r21") _, out("r22") _, out("r23") _, out("r24") _,
-            options(nostack),
         );
     }
 }
