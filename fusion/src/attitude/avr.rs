@@ -300,7 +300,8 @@ macro_rules! add_to_component {
 #[inline(never)]
 pub(super) extern "C" fn turn(q: &mut [i32; 4], q14: &[i16; 4], p: &[i16; 4]) {
     // SAFETY: reads `q14` and `p`, reads and writes `q`; every register it
-    // writes is declared, r1 is cleared at the end.
+    // writes is declared, r1 is cleared at the end; the subroutine calls
+    // use two bytes of stack.
     unsafe {
         asm!(
             "movw r30, r24\nmovw r26, r22",
@@ -309,29 +310,36 @@ pub(super) extern "C" fn turn(q: &mut [i32; 4], q14: &[i16; 4], p: &[i16; 4]) {
             "ld r10, X+\nld r11, X+\nld r12, X+\nld r13, X+\nld r14, X+\nld r15, X+\nld r16, X+\nld r17, X+",
             "clr r22\nclr r18\nclr r19\nclr r20\nclr r21",
             // w′ = w·s − x·hx − y·hy − z·hz
-            mac_any!(r18 r19 r20 r21 += r2 r3 * r10 r11, r22),
-            msc_any!(r18 r19 r20 r21 -= r4 r5 * r12 r13, r22),
-            msc_any!(r18 r19 r20 r21 -= r6 r7 * r14 r15, r22),
-            msc_any!(r18 r19 r20 r21 -= r8 r9 * r16 r17, r22),
+            "movw r24, r2\nmovw r26, r10\nrcall 80f",
+            "movw r24, r4\nmovw r26, r12\nrcall 81f",
+            "movw r24, r6\nmovw r26, r14\nrcall 81f",
+            "movw r24, r8\nmovw r26, r16\nrcall 81f",
             add_to_component!(),
             // x′ = x·s + w·hx + y·hz − z·hy
-            mac_any!(r18 r19 r20 r21 += r4 r5 * r10 r11, r22),
-            mac_any!(r18 r19 r20 r21 += r2 r3 * r12 r13, r22),
-            mac_any!(r18 r19 r20 r21 += r6 r7 * r16 r17, r22),
-            msc_any!(r18 r19 r20 r21 -= r8 r9 * r14 r15, r22),
+            "movw r24, r4\nmovw r26, r10\nrcall 80f",
+            "movw r24, r2\nmovw r26, r12\nrcall 80f",
+            "movw r24, r6\nmovw r26, r16\nrcall 80f",
+            "movw r24, r8\nmovw r26, r14\nrcall 81f",
             add_to_component!(),
             // y′ = y·s + w·hy − x·hz + z·hx
-            mac_any!(r18 r19 r20 r21 += r6 r7 * r10 r11, r22),
-            mac_any!(r18 r19 r20 r21 += r2 r3 * r14 r15, r22),
-            msc_any!(r18 r19 r20 r21 -= r4 r5 * r16 r17, r22),
-            mac_any!(r18 r19 r20 r21 += r8 r9 * r12 r13, r22),
+            "movw r24, r6\nmovw r26, r10\nrcall 80f",
+            "movw r24, r2\nmovw r26, r14\nrcall 80f",
+            "movw r24, r4\nmovw r26, r16\nrcall 81f",
+            "movw r24, r8\nmovw r26, r12\nrcall 80f",
             add_to_component!(),
             // z′ = z·s + w·hz + x·hy − y·hx
-            mac_any!(r18 r19 r20 r21 += r8 r9 * r10 r11, r22),
-            mac_any!(r18 r19 r20 r21 += r2 r3 * r16 r17, r22),
-            mac_any!(r18 r19 r20 r21 += r4 r5 * r14 r15, r22),
-            msc_any!(r18 r19 r20 r21 -= r6 r7 * r12 r13, r22),
+            "movw r24, r8\nmovw r26, r10\nrcall 80f",
+            "movw r24, r2\nmovw r26, r16\nrcall 80f",
+            "movw r24, r4\nmovw r26, r14\nrcall 80f",
+            "movw r24, r6\nmovw r26, r12\nrcall 81f",
             add_to_component!(),
+            "rjmp 99f",
+            // the subroutines: r21‥r18 ± r25:r24 · r27:r26 (r22 zero)
+            "80:",
+            mac_any!(r18 r19 r20 r21 += r24 r25 * r26 r27, r22),
+            "ret\n81:",
+            msc_any!(r18 r19 r20 r21 -= r24 r25 * r26 r27, r22),
+            "ret\n99:",
             "clr r1",
             inout("r25r24") q => _,
             inout("r23r22") q14 => _,
@@ -340,7 +348,6 @@ pub(super) extern "C" fn turn(q: &mut [i32; 4], q14: &[i16; 4], p: &[i16; 4]) {
             out("r8") _, out("r9") _, out("r10") _, out("r11") _, out("r12") _, out("r13") _,
             out("r14") _, out("r15") _, out("r16") _, out("r17") _, out("r18") _, out("r19") _,
             out("r26") _, out("r27") _, out("r30") _, out("r31") _,
-            options(nostack),
         );
     }
 }
