@@ -32,9 +32,9 @@ const CALIBRATING: Limit = Limit::new(1_500, 2_400);
 /// The output's worst (orientation and Euler angles), cycles.
 const OUTPUT: Limit = Limit::new(3_000, 4_150);
 /// The pipeline's code, bytes.
-const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 20_210);
+const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 20_310);
 /// The whole benchmark binary, bytes.
-const BENCH_FLASH: Limit = Limit::new(16 * 1024, 23_780);
+const BENCH_FLASH: Limit = Limit::new(16 * 1024, 23_870);
 /// The pipeline's state, bytes.
 const STATE: Limit = Limit::new(160, 297);
 
@@ -144,19 +144,19 @@ fn main() -> ExitCode {
             name: "complementary 2nd",
             estimator: EstimatorKind::Complementary2,
             flags: average,
-            cycles: Limit::new(5_000, 10_850),
+            cycles: Limit::new(5_000, 10_700),
         },
         Run {
             name: "Kalman",
             estimator: EstimatorKind::Kalman,
             flags: average,
-            cycles: Limit::new(6_000, 13_440),
+            cycles: Limit::new(6_000, 13_360),
         },
         Run {
             name: "Kalman, all filters",
             estimator: EstimatorKind::Kalman,
             flags: all,
-            cycles: Limit::new(7_000, 14_700),
+            cycles: Limit::new(7_000, 14_600),
         },
     ];
     println!(

@@ -314,7 +314,8 @@ pub fn arithmetic_digest(count: u16) -> [u32; 10] {
 
 /// The attitude kernels on one input: a quaternion of norm up to about
 /// 1.4, the frame of it and a reading of any size, turned into the world,
-/// and the quaternion turned by a step and a correction.
+/// the quaternion turned by a step and a correction, and a bias learning
+/// from a rotation.
 fn attitude_word(x: u32, y: u32, a: i32, b: i32, carry: &mut <Fixed as Attitude>::Carry) -> i32 {
     let q = [a >> 2, b >> 2, (x as i32) >> 2, (y as i32) >> 2];
     let frame = Fixed::frame(&q, carry);
@@ -326,7 +327,16 @@ fn attitude_word(x: u32, y: u32, a: i32, b: i32, carry: &mut <Fixed as Attitude>
     let correction = [b >> 1, (y as i32) >> 1];
     Fixed::rotate(&mut turned, &frame, &mut step, Some(&correction), carry);
     let turned = turned.iter().fold(0, |h: i32, &c| h.rotate_left(7) ^ c);
-    world[0] ^ world[1].rotate_left(11) ^ world[2].rotate_left(22) ^ turned
+    // A bias learning a rotation of any size, shifted 31 bits down to 8 up.
+    let mut bias = [a >> 2, b >> 2, (x as i32) >> 2];
+    let factor = Factor {
+        mantissa: (y >> 8) as u16,
+        shift: (x % 40) as i8 - 4,
+    };
+    let rotation = [(y as i32) >> 1, a >> 1];
+    Fixed::learn(&mut bias, &frame, &rotation, &factor, y & 1 != 0);
+    let learned = bias.iter().fold(0, |h: i32, &c| h.rotate_left(9) ^ c);
+    world[0] ^ world[1].rotate_left(11) ^ world[2].rotate_left(22) ^ turned ^ learned
 }
 
 /// The translation kernels and the gyroscope's step on one input: a gain

@@ -8,7 +8,8 @@
 
 use super::FixedFrame;
 use crate::fixed::asm::{
-    add4, copy4, mac_any, msc_any, mul_add, mul_any, mul_set, mul_wide, shl4, sub4,
+    add4, copy4, mac_any, msc_any, mul_add, mul_any, mul_hi_subroutines, mul_set, mul_wide, shl4,
+    sub4,
 };
 use core::arch::asm;
 
@@ -276,6 +277,85 @@ pub(super) extern "C" fn fold_correction(
             out("r10") _, out("r12") _, out("r13") _, out("r14") _, out("r15") _,
             out("r16") _, out("r17") _, out("r26") _, out("r27") _, out("r30") _, out("r31") _,
             options(nostack),
+        );
+    }
+}
+
+/// See `Fixed::learn`: for each axis i, the rotation ([i32; 2], 2⁻³⁰)
+/// taken to the body by the frame's rows, R₀ᵢ·c₀ + R₁ᵢ·c₁ (two
+/// `mul_hi_signed`), times `mantissa` (`mul_hi`), shifted by `shift`
+/// (`shift_by`: up when positive, down and rounded when negative; |shift|
+/// below 32), negated when `subtract`, and added to the bias (`[i32; 3]`,
+/// each within 31 bits) as `add_saturating_i31` adds.
+#[inline(never)]
+pub(super) extern "C" fn learn(
+    bias: &mut [i32; 3],
+    frame: &FixedFrame,
+    rotation: &[i32; 2],
+    mantissa: u16,
+    shift: i8,
+    subtract: bool,
+) {
+    // SAFETY: reads the frame's first two rows and the rotation, reads and
+    // writes `bias`; every register it writes is declared, r1 is cleared
+    // at the end; the subroutine calls and the saved sum use six bytes of
+    // stack.
+    unsafe {
+        asm!(
+            "clr r18\nldi r19, 3\nmov r12, r19\nmovw r30, r4\nadiw r30, 8\nmovw r4, r30",
+            "20:",
+            // R₀ᵢ·c₀, kept on the stack, plus R₁ᵢ·c₁
+            "movw r30, r2\nld r24, Z\nldd r25, Z+1\nldd r26, Z+2\nldd r27, Z+3",
+            "movw r30, r4\nld r16, Z\nldd r17, Z+1\nrcall 60f",
+            "push r20\npush r21\npush r22\npush r23",
+            "movw r30, r2\nldd r24, Z+4\nldd r25, Z+5\nldd r26, Z+6\nldd r27, Z+7",
+            "movw r30, r4\nldd r16, Z+6\nldd r17, Z+7\nrcall 60f",
+            "pop r27\npop r26\npop r25\npop r24",
+            add4!(r24 r25 r26 r27 += r20 r21 r22 r23),
+            // times the mantissa
+            "movw r16, r8\nrcall 61f",
+            // shifted: up by shift ≥ 0; else down by n = −shift, rounded:
+            // n − 1 steps (whole bytes first), then one whose bit out rounds
+            "mov r19, r10\ntst r19\nbreq 6f\nbrmi 2f",
+            "1:\nlsl r20\nrol r21\nrol r22\nrol r23\ndec r19\nbrne 1b\nrjmp 6f",
+            "2:\nneg r19\ndec r19",
+            "cpi r19, 16\nbrlo 3f\nmovw r20, r22\nlsl r23\nsbc r23, r23\nmov r22, r23\nsubi r19, 16",
+            "3:\ncpi r19, 8\nbrlo 4f\nmov r20, r21\nmov r21, r22\nmov r22, r23\nlsl r23\nsbc r23, r23\nsubi r19, 8",
+            "4:\ntst r19\nbreq 5f",
+            "7:\nasr r23\nror r22\nror r21\nror r20\ndec r19\nbrne 7b",
+            "5:\nasr r23\nror r22\nror r21\nror r20",
+            "adc r20, r18\nadc r21, r18\nadc r22, r18\nadc r23, r18",
+            "6:",
+            // negated when subtracting
+            "tst r11\nbreq 8f",
+            "com r23\ncom r22\ncom r21\nneg r20\nsbci r21, 0xff\nsbci r22, 0xff\nsbci r23, 0xff",
+            "8:",
+            // limited to 31 bits, added to the bias, limited again
+            "rcall 70f",
+            "movw r30, r6\nld r24, Z\nldd r25, Z+1\nldd r26, Z+2\nldd r27, Z+3",
+            add4!(r20 r21 r22 r23 += r24 r25 r26 r27),
+            "rcall 70f",
+            "st Z+, r20\nst Z+, r21\nst Z+, r22\nst Z+, r23\nmovw r6, r30",
+            "movw r30, r4\nadiw r30, 2\nmovw r4, r30",
+            "dec r12\nbreq 21f\nrjmp 20b\n21:",
+            "rjmp 99f",
+            // 70: r23‥r20 limited to [−2³⁰, 2³⁰ − 1] on its top byte
+            "70:\ncpi r23, 0x40\nbrlt 71f",
+            "ldi r20, 0xff\nldi r21, 0xff\nldi r22, 0xff\nldi r23, 0x3f\nret",
+            "71:\ncpi r23, 0xc0\nbrge 72f",
+            "ldi r20, 0\nldi r21, 0\nldi r22, 0\nldi r23, 0xc0",
+            "72:\nret",
+            mul_hi_subroutines!(),
+            "99:\nclr r1",
+            inout("r7r6") bias => _,
+            inout("r5r4") frame => _,
+            in("r3r2") rotation,
+            in("r9r8") mantissa,
+            in("r10") shift,
+            in("r11") u8::from(subtract),
+            out("r12") _, out("r16") _, out("r17") _, out("r18") _, out("r19") _,
+            out("r20") _, out("r21") _, out("r22") _, out("r23") _, out("r24") _, out("r25") _,
+            out("r26") _, out("r27") _, out("r30") _, out("r31") _,
         );
     }
 }

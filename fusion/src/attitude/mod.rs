@@ -31,11 +31,14 @@ use crate::fixed::angle::{atan2, half_angle};
 use crate::fixed::bytes::{ByteReader, ByteWriter};
 use crate::fixed::gain::Factor;
 use crate::fixed::product::{
-    mul, mul_hi, mul_hi_signed, round_carrying, round_shift, saturate_i16, shift_by, shr_round,
-    umul,
+    mul, mul_hi, round_carrying, round_shift, saturate_i16, shr_round, umul,
 };
+#[cfg(not(target_arch = "avr"))]
+use crate::fixed::product::{mul_hi_signed, shift_by};
 use crate::fixed::root::{inverse_sqrt, sqrt};
-use crate::numeric::{add_saturating_i31, Fixed, Float, Numeric};
+#[cfg(not(target_arch = "avr"))]
+use crate::numeric::add_saturating_i31;
+use crate::numeric::{Fixed, Float, Numeric};
 use crate::quaternion::{EulerAngles, Quaternion};
 use crate::reading::SensorScale;
 use core::fmt::Debug;
@@ -474,6 +477,9 @@ impl Attitude for Fixed {
         // Rᵀc in 2⁻²⁸ (a Q14 entry times a Q30 rotation over 2¹⁶), times
         // mantissa / 2^shift (LSB per radian), in 2⁻¹⁶ LSB.
         let shift = (4 - factor.shift).max(-31);
+        #[cfg(target_arch = "avr")]
+        avr::learn(bias, frame, rotation, factor.mantissa, shift, subtract);
+        #[cfg(not(target_arch = "avr"))]
         for (i, rate) in bias.iter_mut().enumerate() {
             let body = mul_hi_signed(rotation[0], frame.r[0][i])
                 + mul_hi_signed(rotation[1], frame.r[1][i]);

@@ -3,16 +3,15 @@
 //! kernels, `crate::attitude`, for the conventions).
 #![allow(unsafe_code)]
 
-use crate::fixed::asm::{add4, add4_saturating, mul_set, mul_wide, sub4};
+use crate::fixed::asm::{add4, add4_saturating, mul_hi_subroutines, mul_set, mul_wide, sub4};
 use core::arch::asm;
 
 /// See `Fixed::turn_back`: `world −= Γ × world` for the offset Γ
-/// ([i32; 2], 2⁻³⁰ rad), the world ([i32; 3]) in place. Two subroutines
-/// inside the block, each called where Rust called its twin: `50`, the
-/// world component at Z+ (2⁻¹⁴ LSB) rounded to whole LSB and saturated to
-/// an i16, into r25:r24 (r20, r22, r23 scratch); `60`, `mul_hi_signed` of
-/// r27‥r24 and r17:r16 into r23‥r20 (bytes 1‥5 of the product in r19‥r23,
-/// r18 zero, a negative second factor's 2¹⁶·a taken off, 2¹⁵ added).
+/// ([i32; 2], 2⁻³⁰ rad), the world ([i32; 3]) in place. Subroutines inside
+/// the block, each called where Rust called its twin: `50`, the world
+/// component at Z+ (2⁻¹⁴ LSB) rounded to whole LSB and saturated to an
+/// i16, into r25:r24 (r20, r22, r23 scratch); `60`, `mul_hi_signed` (see
+/// `mul_hi_subroutines`).
 #[inline(never)]
 pub(super) extern "C" fn turn_back(world: &mut [i32; 3], offset: &[i32; 2]) {
     // SAFETY: reads `offset`, reads and writes `world`; every register it
@@ -52,10 +51,7 @@ pub(super) extern "C" fn turn_back(world: &mut [i32; 3], offset: &[i32; 2]) {
             "mov r20, r25\nandi r20, 0xe0\nbreq 3f\ncpi r20, 0xe0\nbreq 3f",
             "ldi r24, 0xff\nldi r25, 0x7f\nsbrs r20, 7\nret\nldi r24, 0\nldi r25, 0x80\nret",
             "3:\nlsl r23\nrol r24\nrol r25\nlsl r23\nrol r24\nrol r25\nret",
-            "60:",
-            mul_wide!(r19 r20 r21 r22 r23 = r24 r25 r26 r27 * r16 r17, r18),
-            "sbrs r17, 7\nrjmp 2f\nsub r20, r24\nsbc r21, r25\nsbc r22, r26\nsbc r23, r27\n2:",
-            "subi r19, 0x80\nsbci r20, 0xff\nsbci r21, 0xff\nsbci r22, 0xff\nsbci r23, 0xff\nret",
+            mul_hi_subroutines!(),
             "99:\nclr r1",
             inout("r25r24") world => _,
             inout("r23r22") offset => _,
