@@ -19,7 +19,7 @@ use fusion::attitude::Attitude;
 use fusion::fixed::angle::atan2;
 use fusion::fixed::gain::Factor;
 use fusion::fixed::product::{mul, mul_hi, mul_hi_signed, mul_su, round_carrying, shr_round, umul};
-use fusion::fixed::root::{inverse_sqrt, sqrt};
+use fusion::fixed::root::{inverse_sqrt, root_of_ratio, sqrt};
 use fusion::pipeline::Constants;
 use fusion::{EstimatorKind, Fixed, Pipeline, PipelineConfig};
 use mpu6050::RawSample;
@@ -296,7 +296,9 @@ pub fn arithmetic_digest(count: u16) -> [u32; 10] {
             mul_hi_signed(a, b16)
                 ^ mul_hi_signed(0, b16)
                 ^ i32::from(round_carrying::<14>(a >> 1, &mut carry)),
-            i32::from(sqrt(a as u32)) ^ (i32::from(root.mantissa) << 8 | i32::from(root.shift)),
+            i32::from(sqrt(a as u32))
+                ^ (i32::from(root.mantissa) << 8 | i32::from(root.shift))
+                ^ i32::from(root_of_ratio(b as u32 >> (x & 31), (a as u32).max(1))) << 13,
             atan2(a, b) ^ atan2(b >> 9, a >> 3).rotate_left(16),
             i32::from(factor.mantissa) << 8
                 | i32::from(factor.shift)

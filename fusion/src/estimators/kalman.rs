@@ -54,7 +54,7 @@ use crate::fixed::product::{
     mul, mul_hi, mul_hi_signed, mul_su, round_shift, saturate_i16, saturating_shl, shift_by,
     shr_round, shr_u32, umul,
 };
-use crate::fixed::root::{inverse_sqrt, sqrt};
+use crate::fixed::root::root_of_ratio;
 use crate::numeric::{Fixed, Float};
 use core::fmt::Debug;
 
@@ -311,12 +311,7 @@ impl Covariance for Fixed {
         let beta = if y_squared <= threshold {
             1u16 << 15
         } else {
-            let inverse_y = inverse_sqrt(y_squared);
-            let ratio = shr_round(
-                (umul(sqrt(threshold), inverse_y.mantissa) >> 1) as i32,
-                15 - inverse_y.shift,
-            );
-            ratio.clamp(1, 1 << 15) as u16
+            root_of_ratio(threshold, y_squared).max(1)
         };
         let k0 = mul_hi(p.p00, p.inverse); // 2⁻²⁹
         let k1 = mul_hi(p.p01, p.inverse);

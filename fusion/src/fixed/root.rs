@@ -6,7 +6,7 @@
 
 #[cfg(not(target_arch = "avr"))]
 use super::product::mul_su;
-use super::product::umul;
+use super::product::{shr_u32, umul};
 
 /// `1/(2√x)` in units of 2⁻¹⁶ at the lower end of each of 24 intervals of
 /// width 2⁻⁵ that cover x ∈ [¼, 1), chosen to halve the largest relative
@@ -37,10 +37,22 @@ pub struct InverseSqrt {
     pub shift: u8,
 }
 
-/// `s · 4^shift` in [2³⁰, 2³²) as its top 16 bits (rounded), and `shift`.
-/// Zero for zero.
+/// `s · 4^shift` in [2³⁰, 2³²) as its top 16 bits (rounded, at most
+/// 2¹⁶ − 1), and `shift`: s ≈ x · 2¹⁶ / 4^shift. Zero for zero.
+pub fn normalized(s: u32) -> (u16, u8) {
+    #[cfg(target_arch = "avr")]
+    {
+        avr::normalized(s)
+    }
+    #[cfg(not(target_arch = "avr"))]
+    {
+        normalized_portable(s)
+    }
+}
+
+/// See [`normalized`].
 #[cfg(not(target_arch = "avr"))]
-fn normalized(s: u32) -> (u16, u8) {
+fn normalized_portable(s: u32) -> (u16, u8) {
     if s == 0 {
         return (0, 0);
     }
@@ -79,15 +91,12 @@ fn half_inverse_root(x: u16) -> u16 {
 /// `s` normalised (see [`normalized`]) and `1/(2√x)` of it: (the root,
 /// x, shift), for `s` > 0.
 fn root_of(s: u32) -> (u16, u16, u8) {
+    let (x, shift) = normalized(s);
     #[cfg(target_arch = "avr")]
-    {
-        avr::root_of(s, HALF_INVERSE_ROOT.as_ptr())
-    }
+    let root = avr::half_inverse_root(x, HALF_INVERSE_ROOT.as_ptr());
     #[cfg(not(target_arch = "avr"))]
-    {
-        let (x, shift) = normalized(s);
-        (half_inverse_root(x), x, shift)
-    }
+    let root = half_inverse_root(x);
+    (root, x, shift)
 }
 
 /// `1/√s` for `s` > 0; for zero, the largest value.
@@ -117,6 +126,28 @@ pub fn sqrt(s: u32) -> u16 {
     let root_x = (umul(x, root) >> 15).min(u32::from(u16::MAX));
     let root = (root_x + ((1u32 << shift) >> 1)) >> shift;
     root.min(u32::from(u16::MAX)) as u16
+}
+
+/// √(numerator / denominator) in 2⁻¹⁵, saturated at one, for a
+/// `denominator` > 0: the numerator's normalised mantissa times one inverse
+/// root, of the product of both mantissas (where a root of each would take
+/// two).
+#[inline(never)]
+pub fn root_of_ratio(numerator: u32, denominator: u32) -> u16 {
+    if numerator == 0 {
+        return 0;
+    }
+    let (xn, kn) = normalized(numerator);
+    let (xd, kd) = normalized(denominator);
+    // n·d ≈ xn·xd · 2³² / 4^(kn + kd), so √(n/d) = n / √(n·d)
+    // = xn·r · 2^(kp + kd − kn − 31) for 1/√(xn·xd) = r · 2^(kp − 31).
+    let (root, _, kp) = root_of(umul(xn, xd));
+    let shift = 16 + kn as i8 - kd as i8 - kp as i8;
+    if shift <= 0 {
+        return 1 << 15;
+    }
+    let value = (shr_u32(umul(xn, root), shift as u8 - 1) + 1) >> 1;
+    value.min(1 << 15) as u16
 }
 
 /// The AVR assembly of [`root_of`], the same bits as the Rust beside it.
@@ -165,13 +196,13 @@ mod avr {
         };
     }
 
-    /// See `root_of`, with the table at `table` in flash.
+    /// See `normalized`.
     #[inline(never)]
-    pub(super) fn root_of(s: u32, table: *const u16) -> (u16, u16, u8) {
+    pub(super) fn normalized(s: u32) -> (u16, u8) {
         let [s0, s1, s2, s3] = s.to_le_bytes();
-        let (root, x, shift): (u16, u16, u8);
-        // SAFETY: reads the 24-entry table from flash; register-only arithmetic
-        // otherwise; every register it writes is declared, r1 is cleared.
+        let (x, shift): (u16, u8);
+        // SAFETY: register-only arithmetic; every register it writes is
+        // declared.
         unsafe {
             asm!(
                 "clr r15\nclr r20",
@@ -181,26 +212,44 @@ mod avr {
                 "3:\ncpi r25, 0x40\nbrsh 4f\nlsl r22\nrol r23\nrol r24\nrol r25\nlsl r22\nrol r23\nrol r24\nrol r25\ninc r20\nrjmp 3b\n4:",
                 // x: the top half, rounded by bit 15, at most 2¹⁶ − 1
                 "lsl r23\nadc r24, r15\nadc r25, r15\nbrcc 5f\nldi r24, 0xff\nldi r25, 0xff\n5:",
-                "movw r26, r24",
+                inout("r25r24") u16::from_le_bytes([s2, s3]) => x,
+                inout("r23r22") u16::from_le_bytes([s0, s1]) => _,
+                out("r20") shift,
+                out("r15") _, out("r21") _,
+                options(pure, nomem, nostack),
+            );
+        }
+        (x, shift)
+    }
+
+    /// See `half_inverse_root`, with the table at `table` in flash, for
+    /// `x` in [2¹⁴, 2¹⁶) (or zero, whose root is never used).
+    #[inline(never)]
+    pub(super) fn half_inverse_root(x: u16, table: *const u16) -> u16 {
+        let root: u16;
+        // SAFETY: reads the 24-entry table from flash; register-only
+        // arithmetic otherwise; every register it writes is declared, r1
+        // is cleared.
+        unsafe {
+            asm!(
+                "clr r15",
                 // the table entry (x / 2¹¹ − 8), from flash
-                "mov r21, r25\nlsr r21\nlsr r21\nlsr r21\nsubi r21, 8\nlsl r21\nadd r30, r21\nadc r31, r15",
+                "mov r21, r27\nlsr r21\nlsr r21\nlsr r21\nsubi r21, 8\nlsl r21\nadd r30, r21\nadc r31, r15",
                 "lpm r16, Z+\nlpm r17, Z",
                 "ldi r22, 2\n10:",
                 newton_step!(),
                 "dec r22\nbreq 11f\nrjmp 10b\n11:",
                 "clr r1",
-                inout("r25") s3 => _, inout("r24") s2 => _, inout("r23") s1 => _,
-                inout("r22") s0 => _,
+                in("r27r26") x,
                 inout("r31r30") table => _,
                 out("r17r16") root,
-                out("r27r26") x,
-                out("r20") shift,
                 out("r2") _, out("r3") _, out("r4") _, out("r5") _, out("r6") _, out("r7") _,
-                out("r8") _, out("r9") _, out("r15") _, out("r18") _, out("r19") _, out("r21") _,
+                out("r8") _, out("r9") _, out("r15") _, out("r18") _, out("r19") _, out("r20") _,
+                out("r21") _, out("r22") _,
                 options(nostack, readonly),
             );
         }
-        (root, x, shift)
+        root
     }
 }
 
@@ -225,6 +274,33 @@ mod tests {
             s = s * 9 / 8 + 1;
         }
         assert!(worst < INVERSE_SQRT_MAX_ERROR, "{worst}");
+    }
+
+    #[test]
+    fn roots_of_ratios_are_within_the_format() {
+        let mut worst = 0.0f64;
+        let mut d = 1u64;
+        while d <= u64::from(u32::MAX) {
+            for n in [
+                0,
+                1,
+                d / 3,
+                d / 2,
+                d * 7 / 8,
+                d - 1,
+                d,
+                d + 1,
+                d * 2,
+                d * 1000,
+            ] {
+                let (n, d) = (n.min(u64::from(u32::MAX)) as u32, d as u32);
+                let exact = (f64::from(n) / f64::from(d)).sqrt().min(1.0) * 32768.0;
+                let got = f64::from(root_of_ratio(n, d));
+                worst = worst.max((got - exact).abs() - exact * INVERSE_SQRT_MAX_ERROR);
+            }
+            d = d * 5 / 4 + 1;
+        }
+        assert!(worst <= 1.0, "{worst} units beyond the bound");
     }
 
     #[test]
