@@ -30,11 +30,11 @@ const CYCLES_AT_1_KHZ: u32 = 16_000;
 /// The calibrating samples' worst, cycles.
 const CALIBRATING: Limit = Limit::new(1_500, 2_400);
 /// The output's worst (orientation and Euler angles), cycles.
-const OUTPUT: Limit = Limit::new(3_000, 4_120);
+const OUTPUT: Limit = Limit::new(3_000, 4_140);
 /// The pipeline's code, bytes.
-const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 20_430);
+const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 20_290);
 /// The whole benchmark binary, bytes.
-const BENCH_FLASH: Limit = Limit::new(16 * 1024, 23_990);
+const BENCH_FLASH: Limit = Limit::new(16 * 1024, 23_850);
 /// The pipeline's state, bytes.
 const STATE: Limit = Limit::new(160, 297);
 
@@ -144,13 +144,13 @@ fn main() -> ExitCode {
             name: "complementary 2nd",
             estimator: EstimatorKind::Complementary2,
             flags: average,
-            cycles: Limit::new(5_000, 10_670),
+            cycles: Limit::new(5_000, 10_660),
         },
         Run {
             name: "Kalman",
             estimator: EstimatorKind::Kalman,
             flags: average,
-            cycles: Limit::new(6_000, 12_830),
+            cycles: Limit::new(6_000, 12_790),
         },
         Run {
             name: "Kalman, all filters",

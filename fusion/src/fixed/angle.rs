@@ -196,11 +196,9 @@ mod avr {
                 "lsl r5\nrol r6\nrol r7\nlsl r5\nrol r6\nrol r7\nmovw r18, r6",
                 "brcc 7f\nldi r18, 0xff\nldi r19, 0xff\n7:",
                 // Q(u) by Horner, from the highest coefficient
-                "ld r21, -Z\nld r20, -Z",
+                "ld r21, -Z\nld r20, -Z\nldi r16, 4\nmov r10, r16\n30:",
                 horner_step!(),
-                horner_step!(),
-                horner_step!(),
-                horner_step!(),
+                "dec r10\nbrne 30b",
                 // fraction of 45° = t + (Q·t + 2¹⁴) / 2¹⁵ in r17:r16
                 "movw r18, r8",
                 "mul r20, r18\nmovw r4, r0\nmul r21, r19\nmovw r6, r0",
@@ -230,7 +228,7 @@ mod avr {
                 inout("r18") x0 => _, inout("r19") x1 => _, inout("r20") x2 => _, inout("r21") x3 => _,
                 inout("r31r30") end => _,
                 out("r2") _, out("r3") _, out("r4") _, out("r5") _, out("r6") _, out("r7") _,
-                out("r8") _, out("r9") _, out("r16") _, out("r17") _,
+                out("r8") _, out("r9") _, out("r10") _, out("r16") _, out("r17") _,
                 options(nostack, readonly),
             );
         }
