@@ -106,7 +106,7 @@ impl Finishing {
             self.by_count = Divisor::new(window.count);
             return false;
         }
-        if part + 1 >= Self::STEPS {
+        if part >= Self::STEPS - 1 {
             let ideal = ideal_rest_reading(c.accel_mean, lsb_per_g);
             for ((offset, mean), ideal) in c.accel_offset.iter_mut().zip(&c.accel_mean).zip(&ideal)
             {
