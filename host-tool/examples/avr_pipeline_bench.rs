@@ -32,9 +32,9 @@ const CALIBRATING: Limit = Limit::new(1_500, 2_400);
 /// The output's worst (orientation and Euler angles), cycles.
 const OUTPUT: Limit = Limit::new(3_000, 4_140);
 /// The pipeline's code, bytes.
-const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 20_280);
+const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 20_250);
 /// The whole benchmark binary, bytes.
-const BENCH_FLASH: Limit = Limit::new(16 * 1024, 23_840);
+const BENCH_FLASH: Limit = Limit::new(16 * 1024, 23_810);
 /// The pipeline's state, bytes.
 const STATE: Limit = Limit::new(160, 297);
 
@@ -120,37 +120,37 @@ fn main() -> ExitCode {
             name: "gyro integration",
             estimator: EstimatorKind::GyroIntegration,
             flags: 0,
-            cycles: Limit::new(4_000, 6_150),
+            cycles: Limit::new(4_000, 6_060),
         },
         Run {
             name: "average subtraction",
             estimator: EstimatorKind::GyroIntegration,
             flags: average,
-            cycles: Limit::new(4_000, 6_150),
+            cycles: Limit::new(4_000, 6_060),
         },
         Run {
             name: "accelerometer",
             estimator: EstimatorKind::Accelerometer,
             flags: average,
-            cycles: Limit::new(4_000, 6_150),
+            cycles: Limit::new(4_000, 6_060),
         },
         Run {
             name: "complementary 1st",
             estimator: EstimatorKind::Complementary1,
             flags: average,
-            cycles: Limit::new(5_000, 8_870),
+            cycles: Limit::new(5_000, 8_790),
         },
         Run {
             name: "complementary 2nd",
             estimator: EstimatorKind::Complementary2,
             flags: average,
-            cycles: Limit::new(5_000, 10_660),
+            cycles: Limit::new(5_000, 10_590),
         },
         Run {
             name: "Kalman",
             estimator: EstimatorKind::Kalman,
             flags: average,
-            cycles: Limit::new(6_000, 12_810),
+            cycles: Limit::new(6_000, 12_750),
         },
         Run {
             name: "Kalman, all filters",

@@ -8,8 +8,7 @@
 
 use super::FixedFrame;
 use crate::fixed::asm::{
-    add4, copy4, mac_any, msc_any, mul_add, mul_any, mul_hi_subroutines, mul_set, mul_wide, shl4,
-    sub4,
+    add4, copy4, mul_add, mul_hi_subroutines, mul_set, mul_sub, mul_wide, shl4, sub4,
 };
 use core::arch::asm;
 
@@ -360,16 +359,16 @@ pub(super) extern "C" fn learn(
     }
 }
 
-/// r18‥r21 added to the quaternion component at Z (Z advanced past it),
-/// then cleared for the next one.
+/// r22‥r25 added to the quaternion component at Z (Z advanced past it),
+/// then cleared for the next one; r27 is scratch.
 macro_rules! add_to_component {
     () => {
         concat!(
-            "ld r23, Z\nadd r23, r18\nst Z+, r23\n",
-            "ld r23, Z\nadc r23, r19\nst Z+, r23\n",
-            "ld r23, Z\nadc r23, r20\nst Z+, r23\n",
-            "ld r23, Z\nadc r23, r21\nst Z+, r23\n",
-            "clr r18\nclr r19\nclr r20\nclr r21\n",
+            "ld r27, Z\nadd r27, r22\nst Z+, r27\n",
+            "ld r27, Z\nadc r27, r23\nst Z+, r27\n",
+            "ld r27, Z\nadc r27, r24\nst Z+, r27\n",
+            "ld r27, Z\nadc r27, r25\nst Z+, r27\n",
+            "clr r22\nclr r23\nclr r24\nclr r25\n",
         )
     };
 }
@@ -388,37 +387,37 @@ pub(super) extern "C" fn turn(q: &mut [i32; 4], q14: &[i16; 4], p: &[i16; 4]) {
             "ld r2, X+\nld r3, X+\nld r4, X+\nld r5, X+\nld r6, X+\nld r7, X+\nld r8, X+\nld r9, X+",
             "movw r26, r20",
             "ld r10, X+\nld r11, X+\nld r12, X+\nld r13, X+\nld r14, X+\nld r15, X+\nld r16, X+\nld r17, X+",
-            "clr r22\nclr r18\nclr r19\nclr r20\nclr r21",
+            "clr r26\nclr r22\nclr r23\nclr r24\nclr r25",
             // w′ = w·s − x·hx − y·hy − z·hz
-            "movw r24, r2\nmovw r26, r10\nrcall 80f",
-            "movw r24, r4\nmovw r26, r12\nrcall 81f",
-            "movw r24, r6\nmovw r26, r14\nrcall 81f",
-            "movw r24, r8\nmovw r26, r16\nrcall 81f",
+            "movw r18, r2\nmovw r20, r10\nrcall 80f",
+            "movw r18, r4\nmovw r20, r12\nrcall 81f",
+            "movw r18, r6\nmovw r20, r14\nrcall 81f",
+            "movw r18, r8\nmovw r20, r16\nrcall 81f",
             add_to_component!(),
             // x′ = x·s + w·hx + y·hz − z·hy
-            "movw r24, r4\nmovw r26, r10\nrcall 80f",
-            "movw r24, r2\nmovw r26, r12\nrcall 80f",
-            "movw r24, r6\nmovw r26, r16\nrcall 80f",
-            "movw r24, r8\nmovw r26, r14\nrcall 81f",
+            "movw r18, r4\nmovw r20, r10\nrcall 80f",
+            "movw r18, r2\nmovw r20, r12\nrcall 80f",
+            "movw r18, r6\nmovw r20, r16\nrcall 80f",
+            "movw r18, r8\nmovw r20, r14\nrcall 81f",
             add_to_component!(),
             // y′ = y·s + w·hy − x·hz + z·hx
-            "movw r24, r6\nmovw r26, r10\nrcall 80f",
-            "movw r24, r2\nmovw r26, r14\nrcall 80f",
-            "movw r24, r4\nmovw r26, r16\nrcall 81f",
-            "movw r24, r8\nmovw r26, r12\nrcall 80f",
+            "movw r18, r6\nmovw r20, r10\nrcall 80f",
+            "movw r18, r2\nmovw r20, r14\nrcall 80f",
+            "movw r18, r4\nmovw r20, r16\nrcall 81f",
+            "movw r18, r8\nmovw r20, r12\nrcall 80f",
             add_to_component!(),
             // z′ = z·s + w·hz + x·hy − y·hx
-            "movw r24, r8\nmovw r26, r10\nrcall 80f",
-            "movw r24, r2\nmovw r26, r16\nrcall 80f",
-            "movw r24, r4\nmovw r26, r14\nrcall 80f",
-            "movw r24, r6\nmovw r26, r12\nrcall 81f",
+            "movw r18, r8\nmovw r20, r10\nrcall 80f",
+            "movw r18, r2\nmovw r20, r16\nrcall 80f",
+            "movw r18, r4\nmovw r20, r14\nrcall 80f",
+            "movw r18, r6\nmovw r20, r12\nrcall 81f",
             add_to_component!(),
             "rjmp 99f",
-            // the subroutines: r21‥r18 ± r25:r24 · r27:r26 (r22 zero)
+            // the subroutines: r25‥r22 ± r19:r18 · r21:r20 (r26 zero)
             "80:",
-            mac_any!(r18 r19 r20 r21 += r24 r25 * r26 r27, r22),
+            mul_add!(r22 r23 r24 r25 += r18 r19 * r20 r21, r26),
             "ret\n81:",
-            msc_any!(r18 r19 r20 r21 -= r24 r25 * r26 r27, r22),
+            mul_sub!(r22 r23 r24 r25 -= r18 r19 * r20 r21, r26),
             "ret\n99:",
             "clr r1",
             inout("r25r24") q => _,
