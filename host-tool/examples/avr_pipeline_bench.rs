@@ -28,13 +28,13 @@ use std::process::{Command, ExitCode};
 /// CPU cycles per sample at 1 kHz on a 16 MHz Uno.
 const CYCLES_AT_1_KHZ: u32 = 16_000;
 /// The calibrating samples' worst, cycles.
-const CALIBRATING: Limit = Limit::new(1_500, 2_200);
+const CALIBRATING: Limit = Limit::new(1_500, 2_140);
 /// The output's worst (orientation and Euler angles), cycles.
 const OUTPUT: Limit = Limit::new(3_000, 4_140);
 /// The pipeline's code, bytes.
-const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 20_220);
+const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 20_280);
 /// The whole benchmark binary, bytes.
-const BENCH_FLASH: Limit = Limit::new(16 * 1024, 23_780);
+const BENCH_FLASH: Limit = Limit::new(16 * 1024, 23_840);
 /// The pipeline's state, bytes.
 const STATE: Limit = Limit::new(160, 297);
 
@@ -156,7 +156,7 @@ fn main() -> ExitCode {
             name: "Kalman, all filters",
             estimator: EstimatorKind::Kalman,
             flags: all,
-            cycles: Limit::new(7_000, 13_890),
+            cycles: Limit::new(7_000, 13_730),
         },
     ];
     println!(

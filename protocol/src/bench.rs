@@ -16,10 +16,12 @@
 
 use crate::frame::flags;
 use fusion::attitude::Attitude;
+use fusion::average::Average2;
 use fusion::fixed::angle::atan2;
 use fusion::fixed::gain::Factor;
 use fusion::fixed::product::{mul, mul_hi, mul_hi_signed, mul_su, round_carrying, shr_round, umul};
 use fusion::fixed::root::{inverse_sqrt, root_of_ratio, sqrt};
+use fusion::median::Median3;
 use fusion::pipeline::Constants;
 use fusion::{EstimatorKind, Fixed, Pipeline, PipelineConfig};
 use mpu6050::RawSample;
@@ -341,8 +343,9 @@ fn attitude_word(x: u32, y: u32, a: i32, b: i32, carry: &mut <Fixed as Attitude>
     world[0] ^ world[1].rotate_left(11) ^ world[2].rotate_left(22) ^ turned ^ learned
 }
 
-/// The translation kernels and the gyroscope's step on one input: a gain
-/// of any whole bytes, readings, states and offsets of any size.
+/// The translation kernels, the gyroscope's step and the smoothing on one
+/// input: a gain of any whole bytes, readings, states and offsets of any
+/// size.
 fn translation_word(x: u32, y: u32, a: i32, b: i32) -> i32 {
     use fusion::fixed::gain::Gain;
     use fusion::translation::Motion;
@@ -379,7 +382,37 @@ fn translation_word(x: u32, y: u32, a: i32, b: i32) -> i32 {
     // an offset of any size.
     let mut turned = [a >> 1, b >> 1, (x as i32) >> 1];
     Fixed::turn_back(&mut turned, &[(y as i32) >> 2, b >> 2]);
-    let words = [value, linear, velocity, displacement, step, turned];
+    // Four readings of any size through the median and the average (the
+    // third and the fourth take the median of three, the fourth of the row
+    // the third replaced).
+    let mut median = Median3::default();
+    let mut average = Average2::default();
+    let mut smoothed = [0i32; 3];
+    let readings = [
+        [a, b, x as i32, y as i32, a >> 16, b >> 16],
+        [(x >> 16) as i32, (y >> 16) as i32, b, a, y as i32, x as i32],
+        [b, (x >> 8) as i32, a >> 8, (y >> 8) as i32, a, -0x8000],
+        [(y >> 4) as i32, a, b >> 4, x as i32, 0x7fff, a >> 20],
+    ];
+    for reading in readings {
+        let mut filtered = reading.map(|channel| channel as i16);
+        let mut gyro_q8 = [0; 3];
+        median.filter(&mut filtered);
+        average.smooth(&mut filtered, &mut gyro_q8);
+        for (i, word) in smoothed.iter_mut().enumerate() {
+            let pair = i32::from(filtered[i]) << 16 | i32::from(filtered[i + 3] as u16);
+            *word = word.rotate_left(3) ^ pair ^ gyro_q8[i];
+        }
+    }
+    let words = [
+        value,
+        linear,
+        velocity,
+        displacement,
+        step,
+        turned,
+        smoothed,
+    ];
     words
         .iter()
         .flatten()
