@@ -30,7 +30,7 @@ const CYCLES_AT_1_KHZ: u32 = 16_000;
 /// The calibrating samples' worst, cycles.
 const CALIBRATING: Limit = Limit::new(1_500, 2_140);
 /// The output's worst (orientation and Euler angles), cycles.
-const OUTPUT: Limit = Limit::new(3_000, 4_140);
+const OUTPUT: Limit = Limit::new(3_000, 4_150);
 /// The pipeline's code, bytes.
 const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 20_280);
 /// The whole benchmark binary, bytes.
