@@ -32,9 +32,9 @@ const CALIBRATING: Limit = Limit::new(1_500, 2_140);
 /// The output's worst (orientation and Euler angles), cycles.
 const OUTPUT: Limit = Limit::new(3_000, 4_150);
 /// The pipeline's code, bytes.
-const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 20_280);
+const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 20_340);
 /// The whole benchmark binary, bytes.
-const BENCH_FLASH: Limit = Limit::new(16 * 1024, 23_840);
+const BENCH_FLASH: Limit = Limit::new(16 * 1024, 23_900);
 /// The pipeline's state, bytes.
 const STATE: Limit = Limit::new(160, 297);
 
@@ -150,13 +150,13 @@ fn main() -> ExitCode {
             name: "Kalman",
             estimator: EstimatorKind::Kalman,
             flags: average,
-            cycles: Limit::new(6_000, 12_750),
+            cycles: Limit::new(6_000, 12_780),
         },
         Run {
             name: "Kalman, all filters",
             estimator: EstimatorKind::Kalman,
             flags: all,
-            cycles: Limit::new(7_000, 13_730),
+            cycles: Limit::new(7_000, 13_770),
         },
     ];
     println!(

@@ -476,7 +476,9 @@ impl Attitude for Fixed {
     ) {
         // Rᵀc in 2⁻²⁸ (a Q14 entry times a Q30 rotation over 2¹⁶), times
         // mantissa / 2^shift (LSB per radian), in 2⁻¹⁶ LSB.
-        let shift = (4 - factor.shift).max(-31);
+        // (A factor's shift spans −32‥63; real ones give about 3. Both the
+        // kernel and `shift_by` take shifts below 32 either way.)
+        let shift = (4 - factor.shift).clamp(-31, 31);
         #[cfg(target_arch = "avr")]
         avr::learn(bias, frame, rotation, factor.mantissa, shift, subtract);
         #[cfg(not(target_arch = "avr"))]
@@ -484,7 +486,14 @@ impl Attitude for Fixed {
             let body = mul_hi_signed(rotation[0], frame.r[0][i])
                 + mul_hi_signed(rotation[1], frame.r[1][i]);
             let scaled = shift_by(mul_hi(body, factor.mantissa), shift);
-            add_saturating_i31(rate, if subtract { -scaled } else { scaled });
+            add_saturating_i31(
+                rate,
+                if subtract {
+                    scaled.wrapping_neg()
+                } else {
+                    scaled
+                },
+            );
         }
     }
 

@@ -42,6 +42,10 @@ pub struct InverseSqrt {
 pub fn normalized(s: u32) -> (u16, u8) {
     #[cfg(target_arch = "avr")]
     {
+        // (The kernel's loop needs a bit set.)
+        if s == 0 {
+            return (0, 0);
+        }
         avr::normalized(s)
     }
     #[cfg(not(target_arch = "avr"))]
@@ -150,7 +154,8 @@ pub fn root_of_ratio(numerator: u32, denominator: u32) -> u16 {
     value.min(1 << 15) as u16
 }
 
-/// The AVR assembly of [`root_of`], the same bits as the Rust beside it.
+/// The AVR assembly of [`normalized`] and of the Newton steps of
+/// [`root_of`], the same bits as the Rust beside them.
 #[cfg(target_arch = "avr")]
 #[allow(unsafe_code)]
 mod avr {
@@ -223,7 +228,7 @@ mod avr {
     }
 
     /// See `half_inverse_root`, with the table at `table` in flash, for
-    /// `x` in [2¹⁴, 2¹⁶) (or zero, whose root is never used).
+    /// `x` in [2¹⁴, 2¹⁶).
     #[inline(never)]
     pub(super) fn half_inverse_root(x: u16, table: *const u16) -> u16 {
         let root: u16;
@@ -244,7 +249,7 @@ mod avr {
                 inout("r31r30") table => _,
                 out("r17r16") root,
                 out("r2") _, out("r3") _, out("r4") _, out("r5") _, out("r6") _, out("r7") _,
-                out("r8") _, out("r9") _, out("r15") _, out("r18") _, out("r19") _, out("r20") _,
+                out("r8") _, out("r9") _, out("r15") _, out("r18") _, out("r19") _,
                 out("r21") _, out("r22") _,
                 options(nostack, readonly),
             );
@@ -301,6 +306,42 @@ mod tests {
             d = d * 5 / 4 + 1;
         }
         assert!(worst <= 1.0, "{worst} units beyond the bound");
+        // A quotient so large that its exponent leaves nothing to shift is
+        // one exactly; any other of one or more, one to within a unit.
+        for (n, d) in [(1u32 << 30, 1u32), (u32::MAX, 3), (u32::MAX, 1)] {
+            assert_eq!(root_of_ratio(n, d), 1 << 15, "{n} / {d}");
+        }
+        for (n, d) in [
+            (4u32, 4u32),
+            (5, 4),
+            (1000, 999),
+            (u32::MAX, u32::MAX),
+            (1 << 20, 3),
+        ] {
+            assert!(root_of_ratio(n, d) >= (1 << 15) - 1, "{n} / {d}");
+        }
+    }
+
+    #[test]
+    fn roots_of_random_ratios_are_within_the_format() {
+        let mut state = 0x9e37_79b9u32;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            state
+        };
+        for _ in 0..200_000 {
+            let (a, b) = (next() >> (next() & 31), next() >> (next() & 31));
+            let (n, d) = (a.min(b), a.max(b).max(1));
+            let exact = (f64::from(n) / f64::from(d)).sqrt() * 32768.0;
+            let got = f64::from(root_of_ratio(n, d));
+            let bound = 0.5 + exact * INVERSE_SQRT_MAX_ERROR;
+            assert!(
+                (got - exact).abs() <= bound,
+                "{n} / {d}: {got}, exactly {exact}"
+            );
+        }
     }
 
     #[test]
