@@ -233,9 +233,13 @@ pub fn decode_sample(body: &[u8; SAMPLE_LEN - 1]) -> (u32, [u8; RawSample::BURST
 
 /// A digest of the fixed-point primitives over `count` inputs (pairs of
 /// edge values, then pseudo-random words of every magnitude): the products,
-/// the rounding shift by a run-time count, the carried rounding, square roots and inverse square roots, `atan2` and
-/// millidegrees, constant factors, and the tilt quaternion with its Euler
-/// angles, each folded into one word. On the AVR these run hand-written
+/// the rounding shift by a run-time count, the carried rounding, square
+/// roots, inverse square roots and roots of ratios, `atan2` and
+/// millidegrees, constant factors, the tilt quaternion with its Euler
+/// angles, the attitude kernels (frame, turn, correction, bias learning),
+/// translation's (low-pass, separation, integration, turning back), the
+/// gyroscope's step and the smoothing, each folded into one word. On the
+/// AVR these run hand-written
 /// code; the chip's digest (firmware-avr's `arith-check`) must equal the
 /// host's, which runs the portable code. Some calls take literal zeros, so
 /// that a compiler that hands a constant zero to the assembly in r1 (the
@@ -316,8 +320,8 @@ pub fn arithmetic_digest(count: u16) -> [u32; 10] {
     digest
 }
 
-/// The attitude kernels on one input: a quaternion of norm up to about
-/// 1.4, the frame of it and a reading of any size, turned into the world,
+/// The attitude kernels on one input: a quaternion of norm at most one
+/// (components within ±½), the frame of it and a reading of any size, turned into the world,
 /// the quaternion turned by a step and a correction, and a bias learning
 /// from a rotation.
 fn attitude_word(x: u32, y: u32, a: i32, b: i32, carry: &mut <Fixed as Attitude>::Carry) -> i32 {

@@ -78,11 +78,11 @@ macro_rules! diagonal_entry {
 }
 
 /// One component of the quaternion's 16-bit copy: q (Z+, 4 bytes) plus
-/// the carry (X, 2 bytes) plus 2¹⁵; its top half into `$low:$high` (from
-/// r5:r4, where the kernel's subroutine `72` leaves it), the low half less
-/// 2¹⁵ back to the carry. r24 holds 0x80, r14 zero.
+/// the carry (X, 2 bytes) plus 2¹⁵; its top half into the aligned pair at
+/// `$low` (from r5:r4, where the kernel's subroutine `72` leaves it), the
+/// low half less 2¹⁵ back to the carry. r24 holds 0x80, r14 zero.
 macro_rules! copy_component {
-    ($low:ident $high:ident) => {
+    ($low:ident) => {
         concat!("rcall 72f\nmovw ", stringify!($low), ", r4\n")
     };
 }
@@ -120,10 +120,10 @@ pub(super) extern "C" fn frame(
         asm!(
             "movw r30, r24\nmovw r26, r22\nmovw r10, r20\nmovw r12, r18",
             "clr r14\nldi r24, 0x80",
-            copy_component!(r16 r17),
-            copy_component!(r18 r19),
-            copy_component!(r20 r21),
-            copy_component!(r22 r23),
+            copy_component!(r16),
+            copy_component!(r18),
+            copy_component!(r20),
+            copy_component!(r22),
             "movw r30, r10",
             "std Z+0, r16\nstd Z+1, r17\nstd Z+2, r18\nstd Z+3, r19",
             "std Z+4, r20\nstd Z+5, r21\nstd Z+6, r22\nstd Z+7, r23",

@@ -474,8 +474,9 @@ macro_rules! shl4 {
 
 /// Two subroutines for a kernel's asm block (it jumps past them): `mul_hi`
 /// at label 61 and `mul_hi_signed` at 60, of r27‥r24 and r17:r16, into
-/// r23‥r20: bytes 1‥5 of the product in r19‥r23 (r18 zero), a negative
-/// signed factor's 2¹⁶·a taken off, 2¹⁵ added. They use the T flag.
+/// r23‥r20: bytes 1‥5 of the product in r19‥r23, a negative signed
+/// factor's 2¹⁶·a taken off, 2¹⁵ added. The caller keeps r18 zero; they
+/// use the T flag.
 macro_rules! mul_hi_subroutines {
     () => {
         concat!(
