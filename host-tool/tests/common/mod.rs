@@ -3,7 +3,7 @@
 
 use host_tool::fixture::{self, Fixture};
 use std::path::PathBuf;
-use std::sync::OnceLock;
+use std::sync::Mutex;
 
 /// The repository's `fixtures/` folder.
 pub fn fixtures_dir() -> PathBuf {
@@ -44,21 +44,21 @@ pub fn load_broad(trial: &str) -> Fixture {
     fixture::parse(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
-/// This test run's own scratch folder in the temporary directory, created
-/// empty on first use. Its name carries the process id and the start time:
-/// a process id alone repeats between runs (CI containers number their
-/// processes alike), and a file a previous run left would then be refused
-/// as one the recorder must not overwrite.
+/// This test binary's scratch folder of `kind` in the temporary
+/// directory, emptied the first time this process asks for it: its name
+/// carries the process id, which repeats between runs (CI containers number
+/// their processes alike), and a file an earlier run left there would be
+/// refused as one the recorder must not overwrite.
 pub fn scratch_dir(kind: &str) -> PathBuf {
-    static RUN: OnceLock<String> = OnceLock::new();
-    let run = RUN.get_or_init(|| {
-        let started = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .unwrap_or_default()
-            .as_nanos();
-        format!("{}-{started}", std::process::id())
-    });
-    let dir = std::env::temp_dir().join(format!("host-tool-{kind}-{run}"));
+    static EMPTIED: Mutex<Vec<String>> = Mutex::new(Vec::new());
+    let dir = std::env::temp_dir().join(format!("host-tool-{kind}-{}", std::process::id()));
+    let mut emptied = EMPTIED
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner());
+    if !emptied.iter().any(|k| k == kind) {
+        let _ = std::fs::remove_dir_all(&dir);
+        emptied.push(kind.to_string());
+    }
     std::fs::create_dir_all(&dir).unwrap();
     dir
 }
