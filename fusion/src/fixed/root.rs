@@ -1,8 +1,8 @@
 //! Square roots and inverse square roots in 16 bits, without a division:
 //! a table gives 1/√x to 3 %, two Newton steps take it to the format's
 //! resolution (about 3·10⁻⁵). The accelerometer's direction, the
-//! innovation limit, the tilt quaternion and the Euler angles all need
-//! about that much and no more.
+//! innovation limit, the tilt quaternion, the Euler angles and the Kalman
+//! gate's weight (a root of a ratio) all need about that much and no more.
 
 #[cfg(not(target_arch = "avr"))]
 use super::product::mul_su;
@@ -135,7 +135,8 @@ pub fn sqrt(s: u32) -> u16 {
 /// √(numerator / denominator) in 2⁻¹⁵, saturated at one, for a
 /// `denominator` > 0: the numerator's normalised mantissa times one inverse
 /// root, of the product of both mantissas (where a root of each would take
-/// two).
+/// two). Within half a unit plus [`INVERSE_SQRT_MAX_ERROR`] of the value
+/// below one, and within a unit of one above it.
 #[inline(never)]
 pub fn root_of_ratio(numerator: u32, denominator: u32) -> u16 {
     if numerator == 0 {
