@@ -239,11 +239,10 @@ pub fn decode_sample(body: &[u8; SAMPLE_LEN - 1]) -> (u32, [u8; RawSample::BURST
 /// angles, the attitude kernels (frame, turn, correction, bias learning),
 /// translation's (low-pass, separation, integration, turning back), the
 /// gyroscope's step and the smoothing, each folded into one word. On the
-/// AVR these run hand-written
-/// code; the chip's digest (firmware-avr's `arith-check`) must equal the
-/// host's, which runs the portable code. Some calls take literal zeros, so
-/// that a compiler that hands a constant zero to the assembly in r1 (the
-/// register `mul` overwrites) is caught.
+/// AVR these run hand-written code; the chip's digest (firmware-avr's
+/// `arith-check`) must equal the host's, which runs the portable code. Some
+/// calls take literal zeros, so that a compiler that hands a constant zero
+/// to the assembly in r1 (the register `mul` overwrites) is caught.
 pub fn arithmetic_digest(count: u16) -> [u32; 10] {
     // The ends of the ranges and the powers of two where a carry or a
     // correction changes, every pair of them.
@@ -321,9 +320,9 @@ pub fn arithmetic_digest(count: u16) -> [u32; 10] {
 }
 
 /// The attitude kernels on one input: a quaternion of norm at most one
-/// (components within ±½), the frame of it and a reading of any size, turned into the world,
-/// the quaternion turned by a step and a correction, and a bias learning
-/// from a rotation.
+/// (components within ±½), the frame of it and a reading of any size,
+/// turned into the world, the quaternion turned by a step and a
+/// correction, and a bias learning from a rotation.
 fn attitude_word(x: u32, y: u32, a: i32, b: i32, carry: &mut <Fixed as Attitude>::Carry) -> i32 {
     let q = [a >> 2, b >> 2, (x as i32) >> 2, (y as i32) >> 2];
     let frame = Fixed::frame(&q, carry);
