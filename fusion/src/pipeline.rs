@@ -106,7 +106,7 @@ impl<N: Fusion> Constants<N> {
 
 impl Constants<Fixed> {
     /// Length of [`to_bytes`](Self::to_bytes)'s encoding.
-    pub const BYTES: usize = 75;
+    pub const BYTES: usize = 94;
 
     /// The constants as bytes: every field in turn, little-endian.
     pub fn to_bytes(&self) -> [u8; Self::BYTES] {
@@ -183,12 +183,17 @@ struct Fusing<N: Fusion> {
 impl<N: Fusion> Fusing<N> {
     /// Fusing from `orientation` (`settled`, or from one reading) with
     /// `kind`, nothing learned, at rest at the origin.
-    fn start(orientation: N::Quaternion, kind: EstimatorKind, settled: bool) -> Self {
+    fn start(
+        orientation: N::Quaternion,
+        gains: &Gains<N>,
+        kind: EstimatorKind,
+        settled: bool,
+    ) -> Self {
         Self {
             orientation,
             carry: N::Carry::default(),
             learned_bias: N::Rate::default(),
-            estimator: Estimator::new(kind, settled),
+            estimator: Estimator::new(gains, kind, settled),
             translation: Translation::default(),
             direction: DirectionDetector::default(),
         }
@@ -406,7 +411,7 @@ impl<N: Fusion> Pipeline<N> {
         self.estimator = kind;
         if let Stage::Running(fusing) = &mut self.stage {
             fusing.orientation = orientation;
-            fusing.estimator = Estimator::new(kind, true);
+            fusing.estimator = Estimator::new(&self.constants.gains, kind, true);
             fusing.learned_bias = N::Rate::default();
         }
     }
@@ -528,7 +533,12 @@ impl<N: Fusion> Pipeline<N> {
     #[inline(never)]
     fn start(&mut self, from_rest: bool) {
         let orientation = N::tilt_quaternion(&self.accel).unwrap_or(N::IDENTITY);
-        self.stage = Stage::Running(Fusing::start(orientation, self.estimator, from_rest));
+        self.stage = Stage::Running(Fusing::start(
+            orientation,
+            &self.constants.gains,
+            self.estimator,
+            from_rest,
+        ));
     }
 
     /// The calibration of a finished window: taken, or the window started

@@ -93,6 +93,9 @@ fn kalman_on_chip_equals_the_host() {
         flags::SUBTRACT_AVERAGE,
         SAMPLES,
     );
+    // From one reading: the covariance's prediction and update run every
+    // sample until it reaches its fixed point (some 1,900 samples).
+    assert_identical("rotations", EstimatorKind::Kalman, 0, 2_500);
 }
 
 #[test]

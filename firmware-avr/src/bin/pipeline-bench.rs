@@ -19,8 +19,7 @@ use firmware_avr::drivers::cycle_counter::{self, CycleCounter};
 use firmware_avr::drivers::halt::halt;
 use firmware_avr::drivers::stack;
 use firmware_avr::drivers::usart::{Baud, Serial};
-use fusion::pipeline::Constants;
-use fusion::{Fixed, Pipeline, PipelineConfig};
+use fusion::Pipeline;
 use mpu6050::RawSample;
 use protocol::bench::{self, ChipResult};
 
@@ -36,8 +35,7 @@ fn main() -> ! {
     unsafe { avr_device::interrupt::enable() };
     // One configuration per boot: the pipeline lives in this frame, and a
     // second one built beside it would not fit the 2 KB of RAM.
-    let (config, constants) = await_configuration(&mut serial);
-    let mut pipeline: Pipeline = Pipeline::with_constants(&config, constants);
+    let mut pipeline = await_configuration(&mut serial);
     serial.write_blocking(&[bench::READY]);
     loop {
         let mut kind = [0u8];
@@ -59,18 +57,20 @@ fn send_status(serial: &mut Serial) {
     serial.write_blocking(&[bench::STATUS, s0, s1, p0, p1, q0, q1]);
 }
 
-/// Skips bytes up to a configure record and returns its configuration and
-/// constants. Out of line, like the other steps, to keep `main`'s frame
-/// small.
+/// Skips bytes up to a configure record and returns the pipeline it
+/// configures. Out of line, like the other steps, to keep `main`'s frame
+/// small: it holds the pipeline alone, not the record and the constants
+/// beside it.
 #[inline(never)]
-fn await_configuration(serial: &mut Serial) -> (PipelineConfig, Constants<Fixed>) {
+fn await_configuration(serial: &mut Serial) -> Pipeline {
     loop {
         let mut kind = [0u8];
         let _ = serial.read_exact(&mut kind);
         if kind[0] == bench::CONFIGURE {
             let mut body = [0u8; bench::CONFIGURE_LEN - 1];
             let _ = serial.read_exact(&mut body);
-            return bench::decode_configure(&body);
+            let (config, constants) = bench::decode_configure(&body);
+            return Pipeline::with_constants(&config, constants);
         }
     }
 }

@@ -26,6 +26,15 @@
 //! the angle's are of one size and both fit 32 bits (F's −1 becomes a
 //! shift by m).
 //!
+//! P depends on no measurement, only on the noise and on how many samples
+//! had one, so it settles to a steady state. A start from a settled
+//! orientation (after a calibration, or from another estimator) begins
+//! there, computed with the other constants, and in fixed point that state
+//! is an exact fixed point of the prediction and update: neither runs
+//! again, their gains are kept, until a sample without a measurement
+//! moves P. A start from one reading reaches it too (in 1,900 samples, ten
+//! seconds, with the default noise at 200 Hz).
+//!
 //! Noise that means something physical ([`KalmanSettings`]): Q_angle is the
 //! square of the angle's random walk (°/√s), Q_bias that of its
 //! bias's random walk (°/s/√s), R the variance of one accelerometer tilt
@@ -64,24 +73,28 @@ pub trait Covariance: Attitude {
     type Covariance: Copy + Debug + PartialEq;
     /// The noise model, per sample.
     type Noise: Copy + Debug + PartialEq;
+    /// What a measurement is weighed with: the gains K and the gate's
+    /// threshold.
+    type KalmanGain: Copy + Debug + PartialEq;
 
     /// The noise of `settings` for `config`'s rate and gyroscope.
     fn noise(settings: &KalmanSettings, config: &PipelineConfig) -> Self::Noise;
-    /// The covariance at the start, the bias known: the angle as uncertain
-    /// as one reading (P₀₀ = R) when it comes from one, known when it is
-    /// `settled` (the mean over a calibration window, or an estimate so
-    /// far); P reaches its steady state within a time constant either way.
-    fn initial(settled: bool) -> Self::Covariance;
-    /// The prediction (2.6–2.7).
+    /// The covariance at the start: the angle as uncertain as one reading
+    /// (P₀₀ = R) and the bias known when the angle comes from one reading;
+    /// P's steady state when it is `settled` (the mean over a calibration
+    /// window, or an estimate so far), where P would be after some seconds
+    /// from a known angle and bias, so that the gains are from the first
+    /// sample what they stay.
+    fn initial(noise: &Self::Noise, settled: bool) -> Self::Covariance;
+    /// The prediction (2.6–2.7) alone, for a sample without a measurement.
     fn predict(p: &mut Self::Covariance, noise: &Self::Noise);
-    /// The update (2.9–2.12) by the tilt error `y`, gated: the angle's
+    /// The prediction and the covariance's update (2.9, 2.12), neither of
+    /// which depends on the measurement: the gains for this sample's.
+    fn kalman_gain(p: &mut Self::Covariance, noise: &Self::Noise) -> Self::KalmanGain;
+    /// The update (2.10–2.11) by the tilt error `y`, gated: the angle's
     /// correction, and the bias's in world axes (as a rotation to be
     /// scaled by [`bias_factor`](Self::bias_factor)).
-    fn update(
-        p: &mut Self::Covariance,
-        noise: &Self::Noise,
-        y: Self::Tilt,
-    ) -> (Self::Correction, Self::Correction);
+    fn correct(gain: &Self::KalmanGain, y: Self::Tilt) -> (Self::Correction, Self::Correction);
     /// What turns the bias correction into LSB.
     fn bias_factor(noise: &Self::Noise) -> &Self::Factor;
 }
@@ -95,9 +108,9 @@ pub struct Kalman<N: Covariance> {
 impl<N: Covariance> Kalman<N> {
     /// A filter starting from an orientation that is `settled` or taken
     /// from one reading (see [`Covariance::initial`]).
-    pub fn new(settled: bool) -> Self {
+    pub fn new(noise: &N::Noise, settled: bool) -> Self {
         Self {
-            covariance: N::initial(settled),
+            covariance: N::initial(noise, settled),
         }
     }
 
@@ -110,9 +123,12 @@ impl<N: Covariance> Kalman<N> {
         innovation: Option<&Innovation<N>>,
         bias: &mut N::Rate,
     ) -> Option<N::Correction> {
-        N::predict(&mut self.covariance, noise);
-        let innovation = innovation?;
-        let (angle, bias_error) = N::update(&mut self.covariance, noise, innovation.raw);
+        let Some(innovation) = innovation else {
+            N::predict(&mut self.covariance, noise);
+            return None;
+        };
+        let gain = N::kalman_gain(&mut self.covariance, noise);
+        let (angle, bias_error) = N::correct(&gain, innovation.raw);
         // β is the rate the gyroscope reads too much, in world axes: the
         // learned bias grows by Rᵀβ.
         N::learn(bias, frame, &bias_error, N::bias_factor(noise), false);
@@ -123,12 +139,33 @@ impl<N: Covariance> Kalman<N> {
 /// P/R in fixed point: P₀₀ in 2⁻³⁰, P₀₁ and P₁₁ in 2⁻³⁰ of the bias in
 /// radians per 2^m samples, and 1/S (S/R = 1 + P₀₀/R) in 2⁻¹⁵, tracked by a
 /// Newton step a sample.
+///
+/// P depends on no measurement, and in fixed point it reaches an exact
+/// fixed point of the prediction and update (within some 10⁴ samples from
+/// a known angle and bias with the default noise; a settled start begins
+/// there): from then on the sample's gains are what the last one computed,
+/// kept here, and neither step runs again until a sample without a
+/// measurement (a prediction alone) moves P.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct FixedCovariance {
     p00: i32,
     p01: i32,
     p11: i32,
     inverse: u16,
+    /// The gate's threshold of the latest update (see [`FixedGain`]).
+    threshold: u32,
+    /// Whether P is at its fixed point.
+    steady: bool,
+}
+
+/// The gains of one update in fixed point: K₀ in 2⁻²⁹, K₁ in 2⁻²⁹ of the
+/// bias in radians per 2^m samples, and the gate's threshold g²·S·R on
+/// |y|², in 2⁻²⁸.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FixedGain {
+    k0: i32,
+    k1: i32,
+    threshold: u32,
 }
 
 /// The noise per sample in fixed point.
@@ -144,6 +181,8 @@ pub struct FixedNoise {
     gate: Factor,
     /// LSB per radian per 2^m samples.
     bias_factor: Factor,
+    /// P's steady state (see [`Covariance::initial`]).
+    settled: FixedCovariance,
 }
 
 impl FixedNoise {
@@ -153,6 +192,13 @@ impl FixedNoise {
         w.u8(self.bias_shift);
         self.gate.write_to(w);
         self.bias_factor.write_to(w);
+        let p = &self.settled;
+        w.i32(p.p00);
+        w.i32(p.p01);
+        w.i32(p.p11);
+        w.u16(p.inverse);
+        w.u32(p.threshold);
+        w.u8(u8::from(p.steady));
     }
 
     pub(crate) const fn read_from(r: &mut ByteReader) -> Self {
@@ -162,8 +208,31 @@ impl FixedNoise {
             bias_shift: r.u8(),
             gate: Factor::read_from(r),
             bias_factor: Factor::read_from(r),
+            settled: FixedCovariance {
+                p00: r.i32(),
+                p01: r.i32(),
+                p11: r.i32(),
+                inverse: r.u16(),
+                threshold: r.u32(),
+                steady: r.u8() != 0,
+            },
         }
     }
+}
+
+/// Where P settles from a known angle and bias (P = 0, `known`): its fixed
+/// point, or where 2¹⁶ samples took it (which a fixed point would have
+/// reached long before).
+fn steady_state<N: Covariance>(noise: &N::Noise, known: N::Covariance) -> N::Covariance {
+    let mut p = known;
+    for _ in 0..1 << 16 {
+        let before = p;
+        N::kalman_gain(&mut p, noise);
+        if p == before {
+            break;
+        }
+    }
+    p
 }
 
 /// π/180 ≈ 355/(113·180); squared per 10⁹ n°², R in rad² is r·(π/180)²·10⁻⁹.
@@ -222,6 +291,7 @@ fn mul_q29(a: i32, b: i32) -> i32 {
 impl Covariance for Fixed {
     type Covariance = FixedCovariance;
     type Noise = FixedNoise;
+    type KalmanGain = FixedGain;
 
     fn noise(settings: &KalmanSettings, config: &PipelineConfig) -> FixedNoise {
         let rate = u32::from(config.rate_hz).max(1);
@@ -252,7 +322,15 @@ impl Covariance for Fixed {
         // LSB per (rad per 2^m samples): rate · LSB per 10 °/s · 18/π / 2^m.
         let per_rad_s = Factor::ratio(u32::from(config.scale.gyro_lsb_per_ten_dps) * 18 * 113, 355)
             .times(Factor::ratio(rate, 1));
-        FixedNoise {
+        let known = FixedCovariance {
+            p00: 0,
+            p01: 0,
+            p11: 0,
+            inverse: 1 << 15,
+            threshold: 0,
+            steady: false,
+        };
+        let mut noise = FixedNoise {
             q_angle: q30(q_angle),
             q_bias: q30(scaled_bias),
             bias_shift,
@@ -261,20 +339,30 @@ impl Covariance for Fixed {
                 shift: per_rad_s.shift + bias_shift as i8,
                 ..per_rad_s
             },
-        }
+            settled: known,
+        };
+        noise.settled = steady_state::<Fixed>(&noise, known);
+        noise
     }
 
-    fn initial(settled: bool) -> FixedCovariance {
-        FixedCovariance {
-            p00: if settled { 0 } else { (1 << 30) - 1 },
-            p01: 0,
-            p11: 0,
-            inverse: if settled { 1 << 15 } else { 1 << 14 },
+    fn initial(noise: &FixedNoise, settled: bool) -> FixedCovariance {
+        if settled {
+            noise.settled
+        } else {
+            FixedCovariance {
+                p00: (1 << 30) - 1,
+                p01: 0,
+                p11: 0,
+                inverse: 1 << 14,
+                threshold: 0,
+                steady: false,
+            }
         }
     }
 
     #[inline(never)]
     fn predict(p: &mut FixedCovariance, noise: &FixedNoise) {
+        p.steady = false;
         let m = noise.bias_shift;
         // F P Fᵀ with F = [[1, −2⁻ᵐ], [0, 1]]: P₀₀ + 2⁻²ᵐP₁₁ − 2·2⁻ᵐP₀₁ + Q.
         let twice_p01 = shift_by(p.p01, 1 - m as i8);
@@ -294,27 +382,47 @@ impl Covariance for Fixed {
     }
 
     #[inline(never)]
-    fn update(p: &mut FixedCovariance, noise: &FixedNoise, y: [i16; 2]) -> ([i32; 2], [i32; 2]) {
+    fn kalman_gain(p: &mut FixedCovariance, noise: &FixedNoise) -> FixedGain {
+        if !p.steady {
+            let (p00, p01, p11, inverse) = (p.p00, p.p01, p.p11, p.inverse);
+            Self::predict(p, noise);
+            let s = s_q14(p.p00);
+            // g²·R·S in 2⁻²⁸.
+            p.threshold = if noise.gate.mantissa == 0 {
+                u32::MAX
+            } else if noise.gate.shift >= 2 {
+                // (A gate too narrow to resolve takes everything for motion.)
+                shr_u32(umul(noise.gate.mantissa, s), (noise.gate.shift - 2) as u8)
+            } else {
+                // g²R of 4 rad² or more: nothing is an outlier.
+                u32::MAX
+            };
+            let k0 = mul_hi(p.p00, p.inverse); // 2⁻²⁹
+            let k1 = mul_hi(p.p01, p.inverse);
+            // P ← (I − KH)P: P₀₀·R/S, P₀₁·R/S, P₁₁ − K₁P₀₁.
+            p.p11 = p.p11.saturating_sub(mul_q29(k1, p.p01)).max(0);
+            p.p00 = k0 << 1;
+            p.p01 = k1 << 1;
+            // (The threshold is of P and the noise: it stays with them.)
+            p.steady = ((p.p00 ^ p00) | (p.p01 ^ p01) | (p.p11 ^ p11)) == 0 && p.inverse == inverse;
+        }
+        // K is P₀₀ and P₀₁ after the update, halved (in 2⁻²⁹, not 2⁻³⁰).
+        FixedGain {
+            k0: p.p00 >> 1,
+            k1: p.p01 >> 1,
+            threshold: p.threshold,
+        }
+    }
+
+    #[inline(never)]
+    fn correct(gain: &FixedGain, y: [i16; 2]) -> ([i32; 2], [i32; 2]) {
         let y_squared = mul(y[0], y[0]) as u32 + mul(y[1], y[1]) as u32; // 2⁻²⁸
-        let s = s_q14(p.p00);
-        // g²·R·S in 2⁻²⁸.
-        let threshold = if noise.gate.mantissa == 0 {
-            u32::MAX
-        } else if noise.gate.shift >= 2 {
-            // (A gate too narrow to resolve takes everything for motion.)
-            shr_u32(umul(noise.gate.mantissa, s), (noise.gate.shift - 2) as u8)
-        } else {
-            // g²R of 4 rad² or more: nothing is an outlier.
-            u32::MAX
-        };
-        // β = gσ/|y| in 2⁻¹⁵ beyond the gate, one within it.
-        let beta = if y_squared <= threshold {
+                                                                         // β = gσ/|y| in 2⁻¹⁵ beyond the gate, one within it.
+        let beta = if y_squared <= gain.threshold {
             1u16 << 15
         } else {
-            root_of_ratio(threshold, y_squared).max(1)
+            root_of_ratio(gain.threshold, y_squared).max(1)
         };
-        let k0 = mul_hi(p.p00, p.inverse); // 2⁻²⁹
-        let k1 = mul_hi(p.p01, p.inverse);
         // β·y: a gated innovation pulls with gσ at most.
         let clipped = [scaled(y[0], beta), scaled(y[1], beta)];
         // The bias learns β³ of an outlier.
@@ -323,12 +431,8 @@ impl Covariance for Fixed {
             scaled(clipped[0], beta_squared),
             scaled(clipped[1], beta_squared),
         ];
-        let angle = [apply(k0, clipped[0]), apply(k0, clipped[1])];
-        let bias = [apply(k1, weak[0]), apply(k1, weak[1])];
-        // P ← (I − KH)P: P₀₀·R/S, P₀₁·R/S, P₁₁ − K₁P₀₁.
-        p.p11 = p.p11.saturating_sub(mul_q29(k1, p.p01)).max(0);
-        p.p00 = k0 << 1;
-        p.p01 = k1 << 1;
+        let angle = [apply(gain.k0, clipped[0]), apply(gain.k0, clipped[1])];
+        let bias = [apply(gain.k1, weak[0]), apply(gain.k1, weak[1])];
         (angle, bias)
     }
 
@@ -345,6 +449,15 @@ pub struct FloatCovariance {
     p11: f32,
 }
 
+/// The gains of one update in `f32`: K₀, K₁ and the gate's threshold on
+/// |y|² (infinite without a gate).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FloatGain {
+    k0: f32,
+    k1: f32,
+    threshold: f32,
+}
+
 /// The noise per sample in `f32`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FloatNoise {
@@ -354,28 +467,42 @@ pub struct FloatNoise {
     gate: f32,
     /// LSB per radian per sample.
     bias_factor: f32,
+    /// P's steady state (see [`Covariance::initial`]).
+    settled: FloatCovariance,
 }
 
 impl Covariance for Float {
     type Covariance = FloatCovariance;
     type Noise = FloatNoise;
+    type KalmanGain = FloatGain;
 
     fn noise(settings: &KalmanSettings, config: &PipelineConfig) -> FloatNoise {
         let rate = f32::from(config.rate_hz.max(1));
         let r = settings.r_measure_ndeg2.max(1) as f32;
         let g = f32::from(settings.gate_tenths_sigma) / 10.0;
         let radians = core::f32::consts::PI / 180.0;
-        FloatNoise {
+        let known = FloatCovariance {
+            p00: 0.0,
+            p01: 0.0,
+            p11: 0.0,
+        };
+        let mut noise = FloatNoise {
             q_angle: settings.q_angle_ndeg2_per_s as f32 / r / rate,
             q_bias: settings.q_bias_ndps2_per_s as f32 / r / (rate * rate * rate),
             gate: g * g * r * 1e-9 * radians * radians,
             bias_factor: rate * f32::from(config.scale.gyro_lsb_per_ten_dps) / 10.0 / radians,
-        }
+            settled: known,
+        };
+        noise.settled = steady_state::<Float>(&noise, known);
+        noise
     }
 
-    fn initial(settled: bool) -> FloatCovariance {
+    fn initial(noise: &FloatNoise, settled: bool) -> FloatCovariance {
+        if settled {
+            return noise.settled;
+        }
         FloatCovariance {
-            p00: if settled { 0.0 } else { 1.0 },
+            p00: 1.0,
             p01: 0.0,
             p11: 0.0,
         }
@@ -387,26 +514,31 @@ impl Covariance for Float {
         p.p11 = (p.p11 + noise.q_bias).max(0.0);
     }
 
-    fn update(p: &mut FloatCovariance, noise: &FloatNoise, y: [f32; 2]) -> ([f32; 2], [f32; 2]) {
-        let y_squared = y[0] * y[0] + y[1] * y[1];
+    fn kalman_gain(p: &mut FloatCovariance, noise: &FloatNoise) -> FloatGain {
+        Self::predict(p, noise);
         let threshold = if noise.gate == 0.0 {
             f32::INFINITY
         } else {
             noise.gate * (1.0 + p.p00)
         };
-        let beta = if y_squared <= threshold {
-            1.0
-        } else {
-            libm::sqrtf(threshold / y_squared)
-        };
         let inverse = 1.0 / (1.0 + p.p00);
         let (k0, k1) = (p.p00 * inverse, p.p01 * inverse);
-        let clipped = y.map(|e| e * beta);
-        let weak = clipped.map(|e| e * beta * beta);
         p.p11 = (p.p11 - k1 * p.p01).max(0.0);
         p.p00 = k0;
         p.p01 = k1;
-        (clipped.map(|e| k0 * e), weak.map(|e| k1 * e))
+        FloatGain { k0, k1, threshold }
+    }
+
+    fn correct(gain: &FloatGain, y: [f32; 2]) -> ([f32; 2], [f32; 2]) {
+        let y_squared = y[0] * y[0] + y[1] * y[1];
+        let beta = if y_squared <= gain.threshold {
+            1.0
+        } else {
+            libm::sqrtf(gain.threshold / y_squared)
+        };
+        let clipped = y.map(|e| e * beta);
+        let weak = clipped.map(|e| e * beta * beta);
+        (clipped.map(|e| gain.k0 * e), weak.map(|e| gain.k1 * e))
     }
 
     fn bias_factor(noise: &FloatNoise) -> &f32 {
@@ -420,31 +552,112 @@ mod tests {
     use crate::config::EstimatorKind;
 
     fn settle<N: Covariance>(noise: &N::Noise, samples: usize) -> N::Covariance {
-        let mut p = N::initial(false);
+        let mut p = N::initial(noise, false);
         for _ in 0..samples {
-            N::predict(&mut p, noise);
-            N::update(&mut p, noise, N::Tilt::default());
+            N::kalman_gain(&mut p, noise);
         }
         p
     }
 
-    #[test]
-    fn fixed_and_float_covariances_settle_alike() {
+    fn noise_of<N: Covariance>(settings: &KalmanSettings) -> N::Noise {
         let config = PipelineConfig {
             estimator: EstimatorKind::Kalman,
             ..PipelineConfig::default()
         };
-        let settings = KalmanSettings::THESIS;
-        let fixed_noise = Fixed::noise(&settings, &config);
-        let float_noise = Float::noise(&settings, &config);
-        let fixed = settle::<Fixed>(&fixed_noise, 4000);
-        let float = settle::<Float>(&float_noise, 4000);
-        let p00 = fixed.p00 as f32 / (1u32 << 30) as f32;
-        assert!((p00 / float.p00 - 1.0).abs() < 0.01, "{p00} {}", float.p00);
-        let scale = (1u64 << (30 + fixed_noise.bias_shift)) as f32;
-        let p01 = fixed.p01 as f32 / scale;
-        assert!((p01 / float.p01 - 1.0).abs() < 0.02, "{p01} {}", float.p01);
-        let inverse = f32::from(fixed.inverse) / 32768.0;
-        assert!((inverse * (1.0 + p00) - 1.0).abs() < 1e-3);
+        N::noise(settings, &config)
+    }
+
+    /// P₀₀ and P₀₁ of a fixed-point covariance in the float's units.
+    fn in_float_units(p: &FixedCovariance, noise: &FixedNoise) -> (f32, f32) {
+        let p00 = p.p00 as f32 / (1u32 << 30) as f32;
+        let p01 = p.p01 as f32 / (1u64 << (30 + noise.bias_shift)) as f32;
+        (p00, p01)
+    }
+
+    #[test]
+    fn fixed_and_float_covariances_settle_alike() {
+        for settings in [KalmanSettings::THESIS, KalmanSettings::MPU6050] {
+            let fixed_noise = noise_of::<Fixed>(&settings);
+            let float_noise = noise_of::<Float>(&settings);
+            // From one reading, and the steady state a settled start takes.
+            for (fixed, float) in [
+                (
+                    settle::<Fixed>(&fixed_noise, 4000),
+                    settle::<Float>(&float_noise, 4000),
+                ),
+                (fixed_noise.settled, float_noise.settled),
+            ] {
+                let (p00, p01) = in_float_units(&fixed, &fixed_noise);
+                assert!((p00 / float.p00 - 1.0).abs() < 0.01, "{p00} {}", float.p00);
+                assert!((p01 / float.p01 - 1.0).abs() < 0.02, "{p01} {}", float.p01);
+                let inverse = f32::from(fixed.inverse) / 32768.0;
+                assert!((inverse * (1.0 + p00) - 1.0).abs() < 1e-3);
+            }
+        }
+    }
+
+    #[test]
+    fn the_settled_start_is_the_fixed_point_and_its_gains_are_a_full_steps() {
+        for settings in [KalmanSettings::THESIS, KalmanSettings::MPU6050] {
+            let noise = noise_of::<Fixed>(&settings);
+            let settled = Fixed::initial(&noise, true);
+            assert!(settled.steady, "{settings:?} reaches no fixed point");
+            assert!(settled.p00 > 0 && settled.p11 > 0);
+            // The step the memo skips, run in full, changes nothing and
+            // gives the memo's gains.
+            let mut full = FixedCovariance {
+                steady: false,
+                ..settled
+            };
+            let full_gain = Fixed::kalman_gain(&mut full, &noise);
+            assert_eq!(full, settled);
+            let mut memo = settled;
+            assert_eq!(Fixed::kalman_gain(&mut memo, &noise), full_gain);
+            assert_eq!(memo, settled);
+        }
+    }
+
+    #[test]
+    fn from_one_reading_p_reaches_a_fixed_point_next_to_the_settled_start() {
+        for settings in [KalmanSettings::THESIS, KalmanSettings::MPU6050] {
+            let noise = noise_of::<Fixed>(&settings);
+            let mut p = Fixed::initial(&noise, false);
+            let mut samples = 0;
+            while !p.steady {
+                Fixed::kalman_gain(&mut p, &noise);
+                samples += 1;
+                assert!(samples < 1 << 12, "{settings:?}: no fixed point yet");
+            }
+            assert_near(&p, &noise.settled);
+        }
+    }
+
+    /// Two fixed points of the rounding, next to each other.
+    fn assert_near(p: &FixedCovariance, settled: &FixedCovariance) {
+        let near = |a: i32, b: i32| (a - b).abs() <= b.abs() / 10_000;
+        assert!(
+            near(p.p00, settled.p00) && near(p.p01, settled.p01),
+            "{p:?}"
+        );
+        assert!(
+            near(p.p11, settled.p11) && p.inverse == settled.inverse,
+            "{p:?}"
+        );
+    }
+
+    #[test]
+    fn a_prediction_alone_moves_p_off_its_fixed_point_and_it_settles_again() {
+        let noise = noise_of::<Fixed>(&KalmanSettings::MPU6050);
+        let mut p = Fixed::initial(&noise, true);
+        Fixed::predict(&mut p, &noise);
+        assert!(!p.steady);
+        assert!(p.p00 > noise.settled.p00, "the angle grew less certain");
+        let mut samples = 0;
+        while !p.steady {
+            Fixed::kalman_gain(&mut p, &noise);
+            samples += 1;
+            assert!(samples < 1 << 16, "P does not settle again");
+        }
+        assert_near(&p, &noise.settled);
     }
 }

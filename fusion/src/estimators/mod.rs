@@ -82,13 +82,13 @@ impl<N: Covariance> Estimator<N> {
     /// A fresh estimator of `kind`, starting from an orientation that is
     /// `settled` or taken from one reading (it matters to the Kalman
     /// filter's covariance).
-    pub fn new(kind: EstimatorKind, settled: bool) -> Self {
+    pub fn new(gains: &Gains<N>, kind: EstimatorKind, settled: bool) -> Self {
         match kind {
             EstimatorKind::GyroIntegration => Self::GyroIntegration,
             EstimatorKind::Accelerometer => Self::Accelerometer,
             EstimatorKind::Complementary1 => Self::Complementary1,
             EstimatorKind::Complementary2 => Self::Complementary2(SecondOrder::default()),
-            EstimatorKind::Kalman => Self::Kalman(Kalman::new(settled)),
+            EstimatorKind::Kalman => Self::Kalman(Kalman::new(&gains.kalman, settled)),
         }
     }
 

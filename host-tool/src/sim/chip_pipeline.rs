@@ -16,6 +16,11 @@ const ANSWER_TIMEOUT_US: u64 = 500_000;
 const BOOT_MS: u64 = 5;
 /// Simulated time run between looks at the serial port, µs.
 const POLL_US: u64 = 20;
+/// What simavr's receive FIFO holds, bytes.
+const SIMAVR_FIFO_BYTES: usize = 64;
+/// The bytes of a longer record written to the chip at once: its receive
+/// ring's size.
+const PIECE_BYTES: usize = 16;
 
 /// The benchmark ELF that `firmware-avr` builds
 /// (`cargo build --release --bin pipeline-bench`).
@@ -108,7 +113,17 @@ impl ChipPipeline {
 
     /// Sends `request` and waits for `reply_len` bytes.
     fn exchange(&mut self, request: &[u8], reply_len: usize) -> Result<Vec<u8>, String> {
-        self.avr.uart0().write(request);
+        // A record longer than simavr's receive FIFO (64 bytes) loses bytes
+        // when written at once (seen with the configure record at 99), so
+        // it goes in pieces the chip's receive ring holds, each given the
+        // time it takes on the wire (10 bits a byte at 1 Mbaud) and as much
+        // again to be read.
+        for piece in request.chunks(PIECE_BYTES) {
+            self.avr.uart0().write(piece);
+            if request.len() > SIMAVR_FIFO_BYTES {
+                self.avr.run_for_us(2 * 10 * piece.len() as u64);
+            }
+        }
         let mut waited_us = 0;
         while self.received.len() < reply_len {
             if waited_us >= ANSWER_TIMEOUT_US {
