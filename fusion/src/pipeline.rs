@@ -209,7 +209,7 @@ impl<N: Fusion> Fusing<N> {
         constants: &Constants<N>,
         gyro_q8: &[i32; 3],
         accel: &[i16; 3],
-        dt_us: u16,
+        (dt_us, step_scale): (u16, &N::StepScale),
         zero_velocity_rule: bool,
     ) {
         let frame = N::frame(&self.orientation, &mut self.carry);
@@ -225,7 +225,7 @@ impl<N: Fusion> Fusing<N> {
             innovation.as_ref(),
             &mut self.learned_bias,
         );
-        let mut step = N::gyro_step(gyro_q8, &self.learned_bias, dt_us, &constants.step_factor);
+        let mut step = N::gyro_step(gyro_q8, &self.learned_bias, step_scale);
         N::rotate(
             &mut self.orientation,
             &frame,
@@ -248,6 +248,32 @@ impl<N: Fusion> Fusing<N> {
             None
         };
         self.direction.update(&constants.direction, supposed, dt_us);
+    }
+}
+
+/// The gyroscope's scale for the latest step length, derived again only
+/// when the length changes (readings come at a steady rate).
+#[derive(Clone, Copy, Debug)]
+struct StepScaleMemo<N: Fusion> {
+    dt_us: u16,
+    scale: N::StepScale,
+}
+
+impl<N: Fusion> StepScaleMemo<N> {
+    /// The scale of steps of `dt_us` µs for the gyroscope's `factor`.
+    fn of(dt_us: u16, factor: &N::StepFactor) -> Self {
+        Self {
+            dt_us,
+            scale: N::step_scale(dt_us, factor),
+        }
+    }
+
+    /// The scale of a step of `dt_us` µs, derived if it is not the last's.
+    fn scale(&mut self, dt_us: u16, factor: &N::StepFactor) -> &N::StepScale {
+        if dt_us != self.dt_us {
+            *self = Self::of(dt_us, factor);
+        }
+        &self.scale
     }
 }
 
@@ -285,6 +311,7 @@ enum Stage<N: Fusion> {
 pub struct Pipeline<N: Fusion = Fixed> {
     stage: Stage<N>,
     constants: Constants<N>,
+    step_scale: StepScaleMemo<N>,
     estimator: EstimatorKind,
     switches: Switches,
     calibration: Option<Calibration>,
@@ -326,6 +353,7 @@ impl<N: Fusion> Pipeline<N> {
             } else {
                 Stage::Starting { from_rest: false }
             },
+            step_scale: StepScaleMemo::of(0, &constants.step_factor),
             constants,
             estimator: config.estimator,
             switches: Switches::of(config),
@@ -349,6 +377,7 @@ impl<N: Fusion> Pipeline<N> {
     /// [`reconfigure`](Self::reconfigure) with `config`'s constants derived
     /// elsewhere (as for [`with_constants`](Self::with_constants)).
     pub fn reconfigure_with_constants(&mut self, config: &PipelineConfig, constants: Constants<N>) {
+        self.step_scale = StepScaleMemo::of(0, &constants.step_factor);
         self.constants = constants;
         self.set_estimator(config.estimator);
         self.set_subtract_average(config.subtract_average);
@@ -516,11 +545,12 @@ impl<N: Fusion> Pipeline<N> {
                 if self.switches.noise_gate {
                     gate(&mut gyro_q8, self.constants.gate_squared);
                 }
+                let step_scale = self.step_scale.scale(dt_us, &self.constants.step_factor);
                 fusing.update(
                     &self.constants,
                     &gyro_q8,
                     &previous,
-                    dt_us,
+                    (dt_us, step_scale),
                     self.switches.noise_gate,
                 );
             }
@@ -752,6 +782,32 @@ mod tests {
             Constants::read_from(&mut reader);
             assert_eq!(reader.position(), Constants::<Fixed>::BYTES);
         }
+    }
+
+    #[test]
+    fn a_new_gyroscope_range_turns_the_next_step_by_its_scale() {
+        // Gyro integration at 100 Hz, 1 310 LSB about z: 10 °/s at the
+        // default ±250 °/s, 20 °/s once the range is ±500 °/s (65.5 LSB
+        // per °/s), though the step's length stays the same.
+        let mut c = config(EstimatorKind::GyroIntegration, false);
+        let mut p: Pipeline = Pipeline::new(c);
+        let yaw_after = |p: &mut Pipeline, samples: u32, t: &mut u32| {
+            let before = p.euler().yaw;
+            for _ in 0..samples {
+                *t += 10_000;
+                p.update(level(*t, [0, 0, 1_310]));
+            }
+            p.euler().yaw - before
+        };
+        let mut t = 0;
+        yaw_after(&mut p, 2, &mut t);
+        let slow = yaw_after(&mut p, 50, &mut t);
+        c.scale.gyro_lsb_per_ten_dps /= 2;
+        p.reconfigure(&c);
+        let fast = yaw_after(&mut p, 50, &mut t);
+        // Five degrees in half a second, then ten (in millidegrees).
+        assert!((slow - 5_000).abs() < 20, "{slow}");
+        assert!((fast - 10_000).abs() < 20, "{fast}");
     }
 
     #[test]

@@ -32,11 +32,11 @@ const CALIBRATING: Limit = Limit::new(1_500, 2_140);
 /// The output's worst (orientation and Euler angles), cycles.
 const OUTPUT: Limit = Limit::new(3_000, 4_150);
 /// The pipeline's code, bytes.
-const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 21_110);
+const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 21_220);
 /// The whole benchmark binary, bytes.
-const BENCH_FLASH: Limit = Limit::new(16 * 1024, 24_940);
+const BENCH_FLASH: Limit = Limit::new(16 * 1024, 25_050);
 /// The pipeline's state, bytes.
-const STATE: Limit = Limit::new(160, 320);
+const STATE: Limit = Limit::new(160, 326);
 
 /// What a figure must not exceed: the budget, and the ceiling, the
 /// figure the code reached when the ceiling was last lowered (a change may
@@ -120,43 +120,43 @@ fn main() -> ExitCode {
             name: "gyro integration",
             estimator: EstimatorKind::GyroIntegration,
             flags: 0,
-            cycles: Limit::new(4_000, 6_070),
+            cycles: Limit::new(4_000, 5_950),
         },
         Run {
             name: "average subtraction",
             estimator: EstimatorKind::GyroIntegration,
             flags: average,
-            cycles: Limit::new(4_000, 6_070),
+            cycles: Limit::new(4_000, 5_950),
         },
         Run {
             name: "accelerometer",
             estimator: EstimatorKind::Accelerometer,
             flags: average,
-            cycles: Limit::new(4_000, 6_070),
+            cycles: Limit::new(4_000, 5_950),
         },
         Run {
             name: "complementary 1st",
             estimator: EstimatorKind::Complementary1,
             flags: average,
-            cycles: Limit::new(5_000, 8_800),
+            cycles: Limit::new(5_000, 8_690),
         },
         Run {
             name: "complementary 2nd",
             estimator: EstimatorKind::Complementary2,
             flags: average,
-            cycles: Limit::new(5_000, 10_600),
+            cycles: Limit::new(5_000, 10_490),
         },
         Run {
             name: "Kalman",
             estimator: EstimatorKind::Kalman,
             flags: average,
-            cycles: Limit::new(6_000, 11_520),
+            cycles: Limit::new(6_000, 11_400),
         },
         Run {
             name: "Kalman, all filters",
             estimator: EstimatorKind::Kalman,
             flags: all,
-            cycles: Limit::new(7_000, 12_500),
+            cycles: Limit::new(7_000, 12_380),
         },
     ];
     println!(

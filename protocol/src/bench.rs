@@ -378,8 +378,7 @@ fn translation_word(x: u32, y: u32, a: i32, b: i32) -> i32 {
     let step = Fixed::gyro_step(
         &[a >> 8, b >> 8, (x as i32) >> 6],
         &[b >> 6, a >> 6, 0],
-        (y >> 16) as u16,
-        &factor,
+        &Fixed::step_scale((y >> 16) as u16, &factor),
     );
     // A world reading of any size (saturating to whole LSB) turned back by
     // an offset of any size.

@@ -11,8 +11,10 @@ use core::hint::black_box;
 use firmware_avr::drivers::halt::halt;
 use fusion::{EstimatorKind, Pipeline, PipelineConfig, Reading};
 
-/// Samples before the profiled one.
-const WARM_UP: u16 = 40;
+/// Samples before the profiled one: enough for the Kalman filter's
+/// covariance, which starts from one reading here, to reach its fixed
+/// point (some 1,900 samples), as it has in the benchmark's settled start.
+const WARM_UP: u16 = 2_400;
 
 /// Marks the start of a profiled update (a breakpoint for the debugger).
 /// The two markers differ, or the linker would fold them into one.

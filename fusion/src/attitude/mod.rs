@@ -72,6 +72,9 @@ pub trait Attitude: Numeric {
     type Carry: Copy + Debug + Default + PartialEq;
     /// Radians per LSB and µs: the gyroscope's scale.
     type StepFactor: Copy + Debug + PartialEq;
+    /// Radians per LSB over one step of a given length, as
+    /// [`gyro_step`](Self::gyro_step) multiplies by it.
+    type StepScale: Copy + Debug + PartialEq;
     /// The gyroscope's rotation over one sample, as a half-angle vector in
     /// body axes.
     type Step: Copy + Debug;
@@ -93,15 +96,12 @@ pub trait Attitude: Numeric {
     /// would tilt the world frame by up to 6·10⁻⁵ rad for as long as the
     /// orientation holds.
     fn frame(q: &Self::Quaternion, carry: &mut Self::Carry) -> Self::Frame;
+    /// The scale of a step of `dt_us` µs for the gyroscope's `factor`.
+    fn step_scale(dt_us: u16, factor: &Self::StepFactor) -> Self::StepScale;
     /// The gyroscope's half-angle step: the reading `gyro_q8` (2⁻⁸ LSB)
-    /// less the learned `bias`, over `dt_us` µs. Fixed: `[i32; 3]` in
-    /// 2⁻³⁰ rad.
-    fn gyro_step(
-        gyro_q8: &[i32; 3],
-        bias: &Self::Rate,
-        dt_us: u16,
-        factor: &Self::StepFactor,
-    ) -> Self::Step;
+    /// less the learned `bias`, over the step `scale` is of. Fixed:
+    /// `[i32; 3]` in 2⁻³⁰ rad.
+    fn gyro_step(gyro_q8: &[i32; 3], bias: &Self::Rate, scale: &Self::StepScale) -> Self::Step;
     /// The accelerometer reading `accel` (LSB) in world axes, R·a: the
     /// reading taken with the orientation of `frame` (the pipeline keeps
     /// each reading for the sample after it, when the gyroscope has brought
@@ -200,6 +200,18 @@ pub struct FixedCarry {
     diagonal: [i16; 3],
 }
 
+/// A fixed-point step's scale: Δt times the gyroscope's factor as
+/// k·2^e, k of 16 bits, with the rate's shifts that `e` and the factor's
+/// shift make (see `Fixed::step_scale`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FixedStepScale {
+    k: u16,
+    /// The shift up of the rate before its product, 0 to 7 bits.
+    pre: u8,
+    /// The shift after it: down (positive) or up.
+    post: i8,
+}
+
 /// A fixed-point innovation limit: sin L in 2⁻¹⁴ and sin² L in 2⁻²⁸.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct FixedLimit {
@@ -276,6 +288,7 @@ impl Attitude for Fixed {
     type World = [i32; 3];
     type Carry = FixedCarry;
     type StepFactor = Factor;
+    type StepScale = FixedStepScale;
     type Step = [i32; 3];
     type Limit = FixedLimit;
     type Angle = i32;
@@ -357,8 +370,7 @@ impl Attitude for Fixed {
         }
     }
 
-    #[inline(never)]
-    fn gyro_step(gyro_q8: &[i32; 3], bias: &[i32; 3], dt_us: u16, factor: &Factor) -> [i32; 3] {
+    fn step_scale(dt_us: u16, factor: &Factor) -> FixedStepScale {
         // r·Δt·scale: Δt·mantissa as k·2^e with k of 16 bits, so the step
         // is r·k / 2¹⁶ · 2^up with up = 7 + e − shift. The rate (24 bits) is
         // shifted up by `up` where that is 0 to 7 bits, so that one product
@@ -370,12 +382,21 @@ impl Attitude for Fixed {
         let (k, e) = top_16_bits(umul(dt_us, factor.mantissa));
         let up = 7 + e as i8 - factor.shift;
         let pre = up.clamp(0, 7);
-        let post = pre - up;
+        FixedStepScale {
+            k,
+            pre: pre as u8,
+            post: pre - up,
+        }
+    }
+
+    #[inline(never)]
+    fn gyro_step(gyro_q8: &[i32; 3], bias: &[i32; 3], scale: &FixedStepScale) -> [i32; 3] {
+        let FixedStepScale { k, pre, post } = *scale;
         #[cfg(target_arch = "avr")]
         #[allow(unsafe_code)]
         {
             let mut step = core::mem::MaybeUninit::<[i32; 3]>::uninit();
-            avr::gyro_step(gyro_q8, bias, k, pre as u8, post, step.as_mut_ptr());
+            avr::gyro_step(gyro_q8, bias, k, pre, post, step.as_mut_ptr());
             // SAFETY: the kernel writes all of it.
             unsafe { step.assume_init() }
         }
@@ -645,6 +666,7 @@ impl Attitude for Float {
     type World = [f32; 3];
     type Carry = ();
     type StepFactor = f32;
+    type StepScale = f32;
     type Step = [f32; 3];
     type Limit = f32;
     type Angle = f32;
@@ -667,11 +689,13 @@ impl Attitude for Float {
         }
     }
 
-    fn gyro_step(gyro_q8: &[i32; 3], bias: &[f32; 3], dt_us: u16, factor: &f32) -> [f32; 3] {
+    fn step_scale(dt_us: u16, factor: &f32) -> f32 {
+        f32::from(dt_us) * factor
+    }
+
+    fn gyro_step(gyro_q8: &[i32; 3], bias: &[f32; 3], scale: &f32) -> [f32; 3] {
         let limit = STEP_LIMIT as f32 / (1u32 << 30) as f32;
-        [0, 1, 2].map(|i| {
-            ((gyro_q8[i] as f32 / 256.0 - bias[i]) * f32::from(dt_us) * factor).clamp(-limit, limit)
-        })
+        [0, 1, 2].map(|i| ((gyro_q8[i] as f32 / 256.0 - bias[i]) * scale).clamp(-limit, limit))
     }
 
     fn to_world(frame: &FloatFrame, accel: &[i16; 3]) -> [f32; 3] {
@@ -928,13 +952,14 @@ mod tests {
     ) -> ([i32; 4], Quaternion) {
         let (mut fixed, mut float) = (Fixed::IDENTITY, Float::IDENTITY);
         let mut carry = FixedCarry::default();
-        let (fixed_factor, float_factor) = (Fixed::step_factor(scale), Float::step_factor(scale));
+        let fixed_scale = Fixed::step_scale(dt_us, &Fixed::step_factor(scale));
+        let float_scale = Float::step_scale(dt_us, &Float::step_factor(scale));
         for _ in 0..samples {
             let frame = Fixed::frame(&fixed, &mut carry);
-            let step = Fixed::gyro_step(&rate_q8, &[0; 3], dt_us, &fixed_factor);
+            let step = Fixed::gyro_step(&rate_q8, &[0; 3], &fixed_scale);
             Fixed::rotate(&mut fixed, &frame, &mut { step }, None, &mut carry);
             let frame = Float::frame(&float, &mut ());
-            let step = Float::gyro_step(&rate_q8, &[0.0; 3], dt_us, &float_factor);
+            let step = Float::gyro_step(&rate_q8, &[0.0; 3], &float_scale);
             Float::rotate(&mut float, &frame, &mut { step }, None, &mut ());
         }
         (fixed, float)
