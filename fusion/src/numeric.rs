@@ -68,6 +68,13 @@ pub trait Numeric: Copy + Debug + Default + PartialEq + 'static {
     fn factor(numerator: u32, denominator: u32) -> Self::Factor;
     /// `a · b`.
     fn factor_times(a: Self::Factor, b: Self::Factor) -> Self::Factor;
+    /// The gain that turns a tilt error into a change of the learned bias
+    /// of `factor` LSB per radian, as [`correction_of`](Self::correction_of)
+    /// applies a gain and [`learn`](crate::attitude::Attitude::learn)
+    /// takes the change. Fixed: `factor`/2¹², the product read in 2⁻¹⁸ LSB
+    /// where a correction's is in 2⁻³⁰ rad (at most one: 4,096 LSB per
+    /// radian, 31 °/s a sample at ±250 °/s).
+    fn rate_gain(factor: Self::Factor) -> Self::Gain;
     /// The correction `tilt · gain`.
     fn correction_of(tilt: &Self::Tilt, gain: Self::Gain) -> Self::Correction;
     /// `value += change`.
@@ -107,6 +114,12 @@ impl Numeric for Fixed {
     }
     fn factor_times(a: Factor, b: Factor) -> Factor {
         a.times(b)
+    }
+    fn rate_gain(factor: Factor) -> Gain {
+        Gain::of_factor(Factor {
+            shift: factor.shift + 12,
+            ..factor
+        })
     }
     fn correction_of(tilt: &[i16; 2], gain: Gain) -> [i32; 2] {
         [gain.of_tilt(tilt[0]), gain.of_tilt(tilt[1])]
@@ -156,6 +169,9 @@ impl Numeric for Float {
     }
     fn factor_times(a: f32, b: f32) -> f32 {
         a * b
+    }
+    fn rate_gain(factor: f32) -> f32 {
+        factor
     }
     fn correction_of(tilt: &[f32; 2], gain: f32) -> [f32; 2] {
         [tilt[0] * gain, tilt[1] * gain]

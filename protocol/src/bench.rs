@@ -334,14 +334,10 @@ fn attitude_word(x: u32, y: u32, a: i32, b: i32, carry: &mut <Fixed as Attitude>
     let correction = [b >> 1, (y as i32) >> 1];
     Fixed::rotate(&mut turned, &frame, &mut step, Some(&correction), carry);
     let turned = turned.iter().fold(0, |h: i32, &c| h.rotate_left(7) ^ c);
-    // A bias learning a rotation of any size, shifted 31 bits down to 8 up.
+    // A bias learning a change of any size.
     let mut bias = [a >> 2, b >> 2, (x as i32) >> 2];
-    let factor = Factor {
-        mantissa: (y >> 8) as u16,
-        shift: (x % 40) as i8 - 4,
-    };
-    let rotation = [(y as i32) >> 1, a >> 1];
-    Fixed::learn(&mut bias, &frame, &rotation, &factor, y & 1 != 0);
+    let change = [y as i32, a];
+    Fixed::learn(&mut bias, &frame, &change, y & 1 != 0);
     let learned = bias.iter().fold(0, |h: i32, &c| h.rotate_left(9) ^ c);
     world[0] ^ world[1].rotate_left(11) ^ world[2].rotate_left(22) ^ turned ^ learned
 }

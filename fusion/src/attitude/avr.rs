@@ -280,25 +280,21 @@ pub(super) extern "C" fn fold_correction(
     }
 }
 
-/// See `Fixed::learn`: for each axis i, the rotation ([i32; 2], 2⁻³⁰)
-/// taken to the body by the frame's rows, R₀ᵢ·c₀ + R₁ᵢ·c₁ (two
-/// `mul_hi_signed`), times `mantissa` (`mul_hi`), shifted by `shift`
-/// (`shift_by`: up when positive, down and rounded when negative; |shift|
-/// below 32), negated when `subtract`, and added to the bias (`[i32; 3]`,
-/// each within 31 bits) as `add_saturating_i31` adds.
+/// See `Fixed::learn`: for each axis i, the change ([i32; 2]) taken to
+/// the body by the frame's rows, R₀ᵢ·c₀ + R₁ᵢ·c₁ (two `mul_hi_signed`),
+/// negated when `subtract`, and added to the bias (`[i32; 3]`, each within
+/// 31 bits) as `add_saturating_i31` adds.
 #[inline(never)]
 pub(super) extern "C" fn learn(
     bias: &mut [i32; 3],
     frame: &FixedFrame,
-    rotation: &[i32; 2],
-    mantissa: u16,
-    shift: i8,
+    change: &[i32; 2],
     subtract: bool,
 ) {
-    // SAFETY: reads the frame's first two rows and the rotation, reads and
+    // SAFETY: reads the frame's first two rows and the change, reads and
     // writes `bias`; every register it writes is declared, r1 is cleared
-    // at the end; the subroutine calls and the saved sum use six bytes of
-    // stack.
+    // at the end; the subroutine calls and the saved product use six
+    // bytes of stack.
     unsafe {
         asm!(
             "clr r18\nldi r19, 3\nmov r12, r19\nmovw r30, r4\nadiw r30, 8\nmovw r4, r30",
@@ -310,21 +306,7 @@ pub(super) extern "C" fn learn(
             "movw r30, r2\nldd r24, Z+4\nldd r25, Z+5\nldd r26, Z+6\nldd r27, Z+7",
             "movw r30, r4\nldd r16, Z+6\nldd r17, Z+7\nrcall 60f",
             "pop r27\npop r26\npop r25\npop r24",
-            add4!(r24 r25 r26 r27 += r20 r21 r22 r23),
-            // times the mantissa
-            "movw r16, r8\nrcall 61f",
-            // shifted: up by shift ≥ 0; else down by n = −shift, rounded:
-            // n − 1 steps (whole bytes first), then one whose bit out rounds
-            "mov r19, r10\ntst r19\nbreq 6f\nbrmi 2f",
-            "1:\nlsl r20\nrol r21\nrol r22\nrol r23\ndec r19\nbrne 1b\nrjmp 6f",
-            "2:\nneg r19\ndec r19",
-            "cpi r19, 16\nbrlo 3f\nmovw r20, r22\nlsl r23\nsbc r23, r23\nmov r22, r23\nsubi r19, 16",
-            "3:\ncpi r19, 8\nbrlo 4f\nmov r20, r21\nmov r21, r22\nmov r22, r23\nlsl r23\nsbc r23, r23\nsubi r19, 8",
-            "4:\ntst r19\nbreq 5f",
-            "7:\nasr r23\nror r22\nror r21\nror r20\ndec r19\nbrne 7b",
-            "5:\nasr r23\nror r22\nror r21\nror r20",
-            "adc r20, r18\nadc r21, r18\nadc r22, r18\nadc r23, r18",
-            "6:",
+            add4!(r20 r21 r22 r23 += r24 r25 r26 r27),
             // negated when subtracting
             "tst r11\nbreq 8f",
             "com r23\ncom r22\ncom r21\nneg r20\nsbci r21, 0xff\nsbci r22, 0xff\nsbci r23, 0xff",
@@ -348,9 +330,7 @@ pub(super) extern "C" fn learn(
             "99:\nclr r1",
             inout("r7r6") bias => _,
             inout("r5r4") frame => _,
-            in("r3r2") rotation,
-            in("r9r8") mantissa,
-            in("r10") shift,
+            in("r3r2") change,
             in("r11") u8::from(subtract),
             out("r12") _, out("r16") _, out("r17") _, out("r18") _, out("r19") _,
             out("r20") _, out("r21") _, out("r22") _, out("r23") _, out("r24") _, out("r25") _,

@@ -30,11 +30,11 @@
 use crate::fixed::angle::{atan2, half_angle};
 use crate::fixed::bytes::{ByteReader, ByteWriter};
 use crate::fixed::gain::Factor;
+#[cfg(not(target_arch = "avr"))]
+use crate::fixed::product::mul_hi_signed;
 use crate::fixed::product::{
     mul, mul_hi, round_carrying, round_shift, saturate_i16, shr_round, umul,
 };
-#[cfg(not(target_arch = "avr"))]
-use crate::fixed::product::{mul_hi_signed, shift_by};
 use crate::fixed::root::{inverse_sqrt, sqrt};
 #[cfg(not(target_arch = "avr"))]
 use crate::numeric::add_saturating_i31;
@@ -116,16 +116,13 @@ pub trait Attitude: Numeric {
     ) -> Option<Innovation<Self>>;
     /// Whether `correction` is within `limit`.
     fn within_limit(correction: &Self::Correction, limit: &Self::Limit) -> bool;
-    /// `bias += Rᵀ·rotation · factor` (or `−=` when `subtract`): what a
-    /// tilt error teaches the learned gyroscope bias, a world rotation
-    /// turned into body axes and scaled by `factor` (LSB per radian).
-    fn learn(
-        bias: &mut Self::Rate,
-        frame: &Self::Frame,
-        rotation: &Self::Correction,
-        factor: &Self::Factor,
-        subtract: bool,
-    );
+    /// `bias += Rᵀ·change` (or `−=` when `subtract`): what a tilt error
+    /// teaches the learned gyroscope bias, a change about the world's
+    /// horizontal axes turned into body axes. The change is in LSB, the
+    /// estimator's gain having scaled the tilt error to it; in fixed point
+    /// in 2⁻¹⁸ LSB, so that its products with the Q14 matrix entries are
+    /// in the bias's 2⁻¹⁶ LSB.
+    fn learn(bias: &mut Self::Rate, frame: &Self::Frame, change: &Self::Correction, subtract: bool);
     /// `q` turned by the gyroscope's `step` and by the world `correction`
     /// (see the module docs); `carry` holds what rounding left over.
     /// (`step` is used up.)
@@ -488,33 +485,17 @@ impl Attitude for Fixed {
     }
 
     #[inline(never)]
-    fn learn(
-        bias: &mut [i32; 3],
-        frame: &FixedFrame,
-        rotation: &[i32; 2],
-        factor: &Factor,
-        subtract: bool,
-    ) {
-        // Rᵀc in 2⁻²⁸ (a Q14 entry times a Q30 rotation over 2¹⁶), times
-        // mantissa / 2^shift (LSB per radian), in 2⁻¹⁶ LSB.
-        // (A factor's shift spans −32‥63; real ones give about 3. Both the
-        // kernel and `shift_by` take shifts below 32 either way.)
-        let shift = (4 - factor.shift).clamp(-31, 31);
+    fn learn(bias: &mut [i32; 3], frame: &FixedFrame, change: &[i32; 2], subtract: bool) {
         #[cfg(target_arch = "avr")]
-        avr::learn(bias, frame, rotation, factor.mantissa, shift, subtract);
+        avr::learn(bias, frame, change, subtract);
         #[cfg(not(target_arch = "avr"))]
         for (i, rate) in bias.iter_mut().enumerate() {
-            let body = mul_hi_signed(rotation[0], frame.r[0][i])
-                + mul_hi_signed(rotation[1], frame.r[1][i]);
-            let scaled = shift_by(mul_hi(body, factor.mantissa), shift);
-            add_saturating_i31(
-                rate,
-                if subtract {
-                    scaled.wrapping_neg()
-                } else {
-                    scaled
-                },
-            );
+            // (A rotation matrix's entries are within 2¹⁴, so each product
+            // is at most a quarter of the change; the sum wraps, as the
+            // kernel's does, for any other.)
+            let body = mul_hi_signed(change[0], frame.r[0][i])
+                .wrapping_add(mul_hi_signed(change[1], frame.r[1][i]));
+            add_saturating_i31(rate, if subtract { body.wrapping_neg() } else { body });
         }
     }
 
@@ -741,16 +722,10 @@ impl Attitude for Float {
         correction[0] * correction[0] + correction[1] * correction[1] <= limit * limit
     }
 
-    fn learn(
-        bias: &mut [f32; 3],
-        frame: &FloatFrame,
-        rotation: &[f32; 2],
-        factor: &f32,
-        subtract: bool,
-    ) {
+    fn learn(bias: &mut [f32; 3], frame: &FloatFrame, change: &[f32; 2], subtract: bool) {
         let sign = if subtract { -1.0 } else { 1.0 };
         for (i, b) in bias.iter_mut().enumerate() {
-            *b += sign * (frame.r[0][i] * rotation[0] + frame.r[1][i] * rotation[1]) * factor;
+            *b += sign * (frame.r[0][i] * change[0] + frame.r[1][i] * change[1]);
         }
     }
 

@@ -9,7 +9,7 @@
 use crate::attitude::{Attitude, Innovation};
 use crate::config::EstimatorSettings;
 use crate::fixed::bytes::{ByteReader, ByteWriter};
-use crate::fixed::gain::{Factor, Gain};
+use crate::fixed::gain::Gain;
 use crate::numeric::{Fixed, Numeric};
 use crate::reading::SensorScale;
 
@@ -43,10 +43,9 @@ impl<N: Numeric> FirstOrder<N> {
 pub struct SecondOrderGains<N: Numeric> {
     /// 2kΔt: the proportional share of the tilt error.
     proportional: N::Gain,
-    /// k²Δt: the integral's share of it, in rad/s.
+    /// k²Δt: the integral's share of it, in rad/s, as a gyroscope bias
+    /// (LSB per radian of tilt, see [`Numeric::rate_gain`]).
     integral: N::Gain,
-    /// LSB per rad/s: the integral as a gyroscope bias.
-    per_rad_s: N::Factor,
     /// Δt/τ of the averaged disagreement.
     averaging: N::Gain,
 }
@@ -67,7 +66,6 @@ impl SecondOrderGains<Fixed> {
     pub(crate) fn write_to(&self, w: &mut ByteWriter) {
         self.proportional.write_to(w);
         self.integral.write_to(w);
-        self.per_rad_s.write_to(w);
         self.averaging.write_to(w);
     }
 
@@ -75,7 +73,6 @@ impl SecondOrderGains<Fixed> {
         Self {
             proportional: Gain::read_from(r),
             integral: Gain::read_from(r),
-            per_rad_s: Factor::read_from(r),
             averaging: Gain::read_from(r),
         }
     }
@@ -88,11 +85,11 @@ impl<N: Numeric> SecondOrderGains<N> {
         let rate = u32::from(rate_hz).max(1);
         // LSB per rad/s: LSB per 10 °/s · 18/π, with π ≈ 355/113.
         let per_rad_s = N::factor(u32::from(scale.gyro_lsb_per_ten_dps) * 18 * 113, 355);
+        // k² Δt = k_milli² / 10⁶ / rate (10⁶ · rate would overflow).
+        let integral = N::factor(k_milli * k_milli / 1000, 1000 * rate);
         Self {
             proportional: N::gain(2 * k_milli, 1000 * rate),
-            // k² Δt = k_milli² / 10⁶ / rate (10⁶ · rate would overflow).
-            integral: N::gain(k_milli * k_milli / 1000, 1000 * rate),
-            per_rad_s,
+            integral: N::rate_gain(N::factor_times(integral, per_rad_s)),
             averaging: N::gain(1000, DISAGREEMENT_TIME_CONSTANT_MS * rate),
         }
     }
@@ -137,7 +134,7 @@ impl<N: Attitude> SecondOrder<N> {
         N::correction_toward(&mut self.disagreement, &innovation.raw, gains.averaging);
         if limit.is_none_or(|limit| N::within_limit(&self.disagreement, limit)) {
             let step = N::correction_of(&innovation.learnable, gains.integral);
-            N::learn(bias, frame, &step, &gains.per_rad_s, true);
+            N::learn(bias, frame, &step, true);
         }
         N::correction_of(&innovation.error, gains.proportional)
     }

@@ -92,11 +92,9 @@ pub trait Covariance: Attitude {
     /// which depends on the measurement: the gains for this sample's.
     fn kalman_gain(p: &mut Self::Covariance, noise: &Self::Noise) -> Self::KalmanGain;
     /// The update (2.10–2.11) by the tilt error `y`, gated: the angle's
-    /// correction, and the bias's in world axes (as a rotation to be
-    /// scaled by [`bias_factor`](Self::bias_factor)).
+    /// correction, and the bias's in world axes, as a change of the
+    /// learned bias in LSB ([`Attitude::learn`]).
     fn correct(gain: &Self::KalmanGain, y: Self::Tilt) -> (Self::Correction, Self::Correction);
-    /// What turns the bias correction into LSB.
-    fn bias_factor(noise: &Self::Noise) -> &Self::Factor;
 }
 
 /// The Kalman filter's state.
@@ -131,7 +129,7 @@ impl<N: Covariance> Kalman<N> {
         let (angle, bias_error) = N::correct(&gain, innovation.raw);
         // β is the rate the gyroscope reads too much, in world axes: the
         // learned bias grows by Rᵀβ.
-        N::learn(bias, frame, &bias_error, N::bias_factor(noise), false);
+        N::learn(bias, frame, &bias_error, false);
         Some(angle)
     }
 }
@@ -141,9 +139,9 @@ impl<N: Covariance> Kalman<N> {
 /// Newton step a sample.
 ///
 /// P depends on no measurement, and in fixed point it reaches an exact
-/// fixed point of the prediction and update (within some 10⁴ samples from
-/// a known angle and bias with the default noise; a settled start begins
-/// there): from then on the sample's gains are what the last one computed,
+/// fixed point of the prediction and update (within some 2,000 samples
+/// from a known angle and bias with the default noise; a settled start
+/// begins there): from then on the sample's gains are what the last one computed,
 /// kept here, and neither step runs again until a sample without a
 /// measurement (a prediction alone) moves P.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -152,19 +150,23 @@ pub struct FixedCovariance {
     p01: i32,
     p11: i32,
     inverse: u16,
-    /// The gate's threshold of the latest update (see [`FixedGain`]).
+    /// K₁ as a bias and the gate's threshold of the latest update (see
+    /// [`FixedGain`]).
+    bias_gain: i32,
     threshold: u32,
     /// Whether P is at its fixed point.
     steady: bool,
 }
 
-/// The gains of one update in fixed point: K₀ in 2⁻²⁹, K₁ in 2⁻²⁹ of the
-/// bias in radians per 2^m samples, and the gate's threshold g²·S·R on
-/// |y|², in 2⁻²⁸.
+/// The gains of one update in fixed point: K₀ in 2⁻²⁹; K₁ times the bias
+/// factor, LSB of bias per radian of tilt error, in 2⁻¹⁷ (so that its
+/// product with a Q14 tilt error is in the 2⁻¹⁸ LSB that
+/// [`Attitude::learn`] takes); and the gate's threshold g²·S·R on |y|², in
+/// 2⁻²⁸.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct FixedGain {
     k0: i32,
-    k1: i32,
+    bias_gain: i32,
     threshold: u32,
 }
 
@@ -197,6 +199,7 @@ impl FixedNoise {
         w.i32(p.p01);
         w.i32(p.p11);
         w.u16(p.inverse);
+        w.i32(p.bias_gain);
         w.u32(p.threshold);
         w.u8(u8::from(p.steady));
     }
@@ -213,6 +216,7 @@ impl FixedNoise {
                 p01: r.i32(),
                 p11: r.i32(),
                 inverse: r.u16(),
+                bias_gain: r.i32(),
                 threshold: r.u32(),
                 steady: r.u8() != 0,
             },
@@ -259,6 +263,23 @@ fn scaled(e: i16, factor: u16) -> i16 {
 #[inline(never)]
 fn apply(gain: i32, e: i16) -> i32 {
     saturating_shl::<3>(mul_hi_signed(gain, e))
+}
+
+/// K₁ (2⁻²⁹, of the bias in radians per 2^m samples) times `factor` (LSB
+/// per radian per 2^m samples): LSB of bias per radian of tilt, in 2⁻¹⁷,
+/// saturated.
+fn bias_gain(k1: i32, factor: &Factor) -> i32 {
+    // k1·mantissa/2¹⁶ is in 2^(13 + shift); real factors' shifts are about
+    // 3 (one doubling), any below 32 is taken.
+    let mut gain = mul_hi(k1, factor.mantissa);
+    let up = 4 - factor.shift;
+    if up < 0 {
+        return shift_by(gain, up.max(-31));
+    }
+    for _ in 0..up.min(31) {
+        gain = gain.saturating_add(gain);
+    }
+    gain
 }
 
 /// A factor as an `i32` in 2⁻³⁰, saturated at 2.
@@ -327,6 +348,7 @@ impl Covariance for Fixed {
             p01: 0,
             p11: 0,
             inverse: 1 << 15,
+            bias_gain: 0,
             threshold: 0,
             steady: false,
         };
@@ -354,6 +376,7 @@ impl Covariance for Fixed {
                 p01: 0,
                 p11: 0,
                 inverse: 1 << 14,
+                bias_gain: 0,
                 threshold: 0,
                 steady: false,
             }
@@ -403,13 +426,15 @@ impl Covariance for Fixed {
             p.p11 = p.p11.saturating_sub(mul_q29(k1, p.p01)).max(0);
             p.p00 = k0 << 1;
             p.p01 = k1 << 1;
-            // (The threshold is of P and the noise: it stays with them.)
+            p.bias_gain = bias_gain(k1, &noise.bias_factor);
+            // (The threshold and the bias's gain are of P and the noise:
+            // they stay with them.)
             p.steady = ((p.p00 ^ p00) | (p.p01 ^ p01) | (p.p11 ^ p11)) == 0 && p.inverse == inverse;
         }
         // K is P₀₀ and P₀₁ after the update, halved (in 2⁻²⁹, not 2⁻³⁰).
         FixedGain {
             k0: p.p00 >> 1,
-            k1: p.p01 >> 1,
+            bias_gain: p.bias_gain,
             threshold: p.threshold,
         }
     }
@@ -432,12 +457,11 @@ impl Covariance for Fixed {
             scaled(clipped[1], beta_squared),
         ];
         let angle = [apply(gain.k0, clipped[0]), apply(gain.k0, clipped[1])];
-        let bias = [apply(gain.k1, weak[0]), apply(gain.k1, weak[1])];
+        let bias = [
+            apply(gain.bias_gain, weak[0]),
+            apply(gain.bias_gain, weak[1]),
+        ];
         (angle, bias)
-    }
-
-    fn bias_factor(noise: &FixedNoise) -> &Factor {
-        &noise.bias_factor
     }
 }
 
@@ -449,12 +473,13 @@ pub struct FloatCovariance {
     p11: f32,
 }
 
-/// The gains of one update in `f32`: K₀, K₁ and the gate's threshold on
+/// The gains of one update in `f32`: K₀, K₁ as a bias and the gate's threshold on
 /// |y|² (infinite without a gate).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FloatGain {
     k0: f32,
-    k1: f32,
+    /// K₁ times the bias factor: LSB of bias per radian of tilt.
+    bias_gain: f32,
     threshold: f32,
 }
 
@@ -526,7 +551,11 @@ impl Covariance for Float {
         p.p11 = (p.p11 - k1 * p.p01).max(0.0);
         p.p00 = k0;
         p.p01 = k1;
-        FloatGain { k0, k1, threshold }
+        FloatGain {
+            k0,
+            bias_gain: k1 * noise.bias_factor,
+            threshold,
+        }
     }
 
     fn correct(gain: &FloatGain, y: [f32; 2]) -> ([f32; 2], [f32; 2]) {
@@ -538,11 +567,10 @@ impl Covariance for Float {
         };
         let clipped = y.map(|e| e * beta);
         let weak = clipped.map(|e| e * beta * beta);
-        (clipped.map(|e| gain.k0 * e), weak.map(|e| gain.k1 * e))
-    }
-
-    fn bias_factor(noise: &FloatNoise) -> &f32 {
-        &noise.bias_factor
+        (
+            clipped.map(|e| gain.k0 * e),
+            weak.map(|e| gain.bias_gain * e),
+        )
     }
 }
 
@@ -593,6 +621,14 @@ mod tests {
                 let inverse = f32::from(fixed.inverse) / 32768.0;
                 assert!((inverse * (1.0 + p00) - 1.0).abs() < 1e-3);
             }
+            // The gains from the steady state, the bias's in LSB per rad.
+            let fixed = Fixed::kalman_gain(&mut { fixed_noise.settled }, &fixed_noise);
+            let float = Float::kalman_gain(&mut { float_noise.settled }, &float_noise);
+            let k0 = fixed.k0 as f32 / (1u32 << 29) as f32;
+            assert!((k0 / float.k0 - 1.0).abs() < 0.01, "{k0} {}", float.k0);
+            let bias_gain = fixed.bias_gain as f32 / (1u32 << 17) as f32;
+            let relative = bias_gain / float.bias_gain - 1.0;
+            assert!(relative.abs() < 0.02, "{bias_gain} {}", float.bias_gain);
         }
     }
 

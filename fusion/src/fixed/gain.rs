@@ -138,7 +138,11 @@ impl Gain {
     /// `numerator / denominator`, at most one (a larger ratio is taken as
     /// one, all but 2⁻¹⁶).
     pub fn ratio(numerator: u32, denominator: u32) -> Self {
-        let factor = Factor::ratio(numerator, denominator);
+        Self::of_factor(Factor::ratio(numerator, denominator))
+    }
+
+    /// `factor`, at most one (as [`ratio`](Self::ratio) takes it).
+    pub fn of_factor(factor: Factor) -> Self {
         if factor.mantissa == 0 || factor.shift >= 16 + 8 * 3 + 16 {
             return Self::default();
         }
