@@ -441,21 +441,23 @@ impl Covariance for Fixed {
 
     #[inline(never)]
     fn correct(gain: &FixedGain, y: [i16; 2]) -> ([i32; 2], [i32; 2]) {
-        let y_squared = mul(y[0], y[0]) as u32 + mul(y[1], y[1]) as u32; // 2⁻²⁸
-                                                                         // β = gσ/|y| in 2⁻¹⁵ beyond the gate, one within it.
-        let beta = if y_squared <= gain.threshold {
-            1u16 << 15
+        // |y|² in 2⁻²⁸.
+        let y_squared = mul(y[0], y[0]) as u32 + mul(y[1], y[1]) as u32;
+        // Within the gate y counts whole (β = 1: scaling by it changes no
+        // bit). Beyond it β = gσ/|y|, in 2⁻¹⁵: β·y pulls with gσ at most,
+        // and the bias learns β³ of it.
+        let (clipped, weak) = if y_squared <= gain.threshold {
+            (y, y)
         } else {
-            root_of_ratio(gain.threshold, y_squared).max(1)
+            let beta = root_of_ratio(gain.threshold, y_squared).max(1);
+            let clipped = [scaled(y[0], beta), scaled(y[1], beta)];
+            let beta_squared = (umul(beta, beta) >> 15) as u16;
+            let weak = [
+                scaled(clipped[0], beta_squared),
+                scaled(clipped[1], beta_squared),
+            ];
+            (clipped, weak)
         };
-        // β·y: a gated innovation pulls with gσ at most.
-        let clipped = [scaled(y[0], beta), scaled(y[1], beta)];
-        // The bias learns β³ of an outlier.
-        let beta_squared = (umul(beta, beta) >> 15) as u16;
-        let weak = [
-            scaled(clipped[0], beta_squared),
-            scaled(clipped[1], beta_squared),
-        ];
         let angle = [apply(gain.k0, clipped[0]), apply(gain.k0, clipped[1])];
         let bias = [
             apply(gain.bias_gain, weak[0]),
