@@ -194,14 +194,7 @@ impl FixedNoise {
         w.u8(self.bias_shift);
         self.gate.write_to(w);
         self.bias_factor.write_to(w);
-        let p = &self.settled;
-        w.i32(p.p00);
-        w.i32(p.p01);
-        w.i32(p.p11);
-        w.u16(p.inverse);
-        w.i32(p.bias_gain);
-        w.u32(p.threshold);
-        w.u8(u8::from(p.steady));
+        self.settled.write_to(w);
     }
 
     pub(crate) const fn read_from(r: &mut ByteReader) -> Self {
@@ -211,15 +204,31 @@ impl FixedNoise {
             bias_shift: r.u8(),
             gate: Factor::read_from(r),
             bias_factor: Factor::read_from(r),
-            settled: FixedCovariance {
-                p00: r.i32(),
-                p01: r.i32(),
-                p11: r.i32(),
-                inverse: r.u16(),
-                bias_gain: r.i32(),
-                threshold: r.u32(),
-                steady: r.u8() != 0,
-            },
+            settled: FixedCovariance::read_from(r),
+        }
+    }
+}
+
+impl FixedCovariance {
+    fn write_to(&self, w: &mut ByteWriter) {
+        w.i32(self.p00);
+        w.i32(self.p01);
+        w.i32(self.p11);
+        w.u16(self.inverse);
+        w.i32(self.bias_gain);
+        w.u32(self.threshold);
+        w.u8(u8::from(self.steady));
+    }
+
+    const fn read_from(r: &mut ByteReader) -> Self {
+        Self {
+            p00: r.i32(),
+            p01: r.i32(),
+            p11: r.i32(),
+            inverse: r.u16(),
+            bias_gain: r.i32(),
+            threshold: r.u32(),
+            steady: r.u8() != 0,
         }
     }
 }
@@ -660,14 +669,21 @@ mod tests {
         for settings in [KalmanSettings::THESIS, KalmanSettings::MPU6050] {
             let noise = noise_of::<Fixed>(&settings);
             let mut p = Fixed::initial(&noise, false);
-            let mut samples = 0;
-            while !p.steady {
-                Fixed::kalman_gain(&mut p, &noise);
-                samples += 1;
-                assert!(samples < 1 << 12, "{settings:?}: no fixed point yet");
-            }
+            assert!(samples_to_settle(&mut p, &noise) < 1 << 12, "{settings:?}");
             assert_near(&p, &noise.settled);
         }
+    }
+
+    /// How many samples `p` takes to reach a fixed point (it must within
+    /// 2¹⁶).
+    fn samples_to_settle(p: &mut FixedCovariance, noise: &FixedNoise) -> u32 {
+        let mut samples = 0;
+        while !p.steady {
+            Fixed::kalman_gain(p, noise);
+            samples += 1;
+            assert!(samples < 1 << 16, "P does not settle");
+        }
+        samples
     }
 
     /// Two fixed points of the rounding, next to each other.
@@ -690,12 +706,7 @@ mod tests {
         Fixed::predict(&mut p, &noise);
         assert!(!p.steady);
         assert!(p.p00 > noise.settled.p00, "the angle grew less certain");
-        let mut samples = 0;
-        while !p.steady {
-            Fixed::kalman_gain(&mut p, &noise);
-            samples += 1;
-            assert!(samples < 1 << 16, "P does not settle again");
-        }
+        samples_to_settle(&mut p, &noise);
         assert_near(&p, &noise.settled);
     }
 }
