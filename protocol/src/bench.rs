@@ -322,7 +322,7 @@ pub fn arithmetic_digest(count: u16) -> [u32; 10] {
 /// The attitude kernels on one input: a quaternion of norm at most one
 /// (components within ±½), the frame of it and a reading of any size,
 /// turned into the world, the quaternion turned by a step and a
-/// correction, and a bias learning from a rotation.
+/// correction, a bias learning from a change, and the tilt errors.
 fn attitude_word(x: u32, y: u32, a: i32, b: i32, carry: &mut <Fixed as Attitude>::Carry) -> i32 {
     let q = [a >> 2, b >> 2, (x as i32) >> 2, (y as i32) >> 2];
     let frame = Fixed::frame(&q, carry);
@@ -339,7 +339,21 @@ fn attitude_word(x: u32, y: u32, a: i32, b: i32, carry: &mut <Fixed as Attitude>
     let change = [y as i32, a];
     Fixed::learn(&mut bias, &frame, &change, y & 1 != 0);
     let learned = bias.iter().fold(0, |h: i32, &c| h.rotate_left(9) ^ c);
-    world[0] ^ world[1].rotate_left(11) ^ world[2].rotate_left(22) ^ turned ^ learned
+    // The tilt error of that world reading and of one of any size, within
+    // a limit of any angle, beyond it, and without one.
+    let limit = Fixed::limit((x >> 16) as u16);
+    let errors = [
+        Fixed::innovation(&world, &accel, Some(&limit)),
+        Fixed::innovation(&[a, b, x as i32], &accel, Some(&limit)),
+        Fixed::innovation(&[b >> 4, a >> 4, -(y as i32)], &accel, None),
+    ];
+    let innovated = errors.iter().flatten().fold(0, |h: i32, e| {
+        let tilts = [e.error, e.raw, e.learnable];
+        tilts.iter().fold(h, |h, t| {
+            h.rotate_left(5) ^ (i32::from(t[0]) << 16 | i32::from(t[1]) & 0xffff)
+        })
+    });
+    world[0] ^ world[1].rotate_left(11) ^ world[2].rotate_left(22) ^ turned ^ learned ^ innovated
 }
 
 /// The translation kernels, the gyroscope's step and the smoothing on one
