@@ -32,9 +32,9 @@ const CALIBRATING: Limit = Limit::new(1_500, 2_140);
 /// The output's worst (orientation and Euler angles), cycles.
 const OUTPUT: Limit = Limit::new(3_000, 4_150);
 /// The pipeline's code, bytes.
-const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 21_290);
+const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 21_280);
 /// The whole benchmark binary, bytes.
-const BENCH_FLASH: Limit = Limit::new(16 * 1024, 25_120);
+const BENCH_FLASH: Limit = Limit::new(16 * 1024, 25_110);
 /// The pipeline's state, bytes.
 const STATE: Limit = Limit::new(160, 331);
 
@@ -138,25 +138,25 @@ fn main() -> ExitCode {
             name: "complementary 1st",
             estimator: EstimatorKind::Complementary1,
             flags: average,
-            cycles: Limit::new(5_000, 8_680),
+            cycles: Limit::new(5_000, 8_670),
         },
         Run {
             name: "complementary 2nd",
             estimator: EstimatorKind::Complementary2,
             flags: average,
-            cycles: Limit::new(5_000, 10_230),
+            cycles: Limit::new(5_000, 10_190),
         },
         Run {
             name: "Kalman",
             estimator: EstimatorKind::Kalman,
             flags: average,
-            cycles: Limit::new(6_000, 11_130),
+            cycles: Limit::new(6_000, 11_080),
         },
         Run {
             name: "Kalman, all filters",
             estimator: EstimatorKind::Kalman,
             flags: all,
-            cycles: Limit::new(7_000, 12_120),
+            cycles: Limit::new(7_000, 12_070),
         },
     ];
     println!(

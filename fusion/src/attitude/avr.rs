@@ -8,7 +8,7 @@
 
 use super::FixedFrame;
 use crate::fixed::asm::{
-    add4, copy4, mul_add, mul_hi_subroutines, mul_set, mul_sub, mul_wide, shl4, sub4,
+    add4, copy4, mul_add, mul_hi_signed_subroutine, mul_set, mul_sub, mul_wide, shl4, sub4,
 };
 use core::arch::asm;
 
@@ -326,7 +326,7 @@ pub(super) extern "C" fn learn(
             "71:\ncpi r23, 0xc0\nbrge 72f",
             "ldi r20, 0\nldi r21, 0\nldi r22, 0\nldi r23, 0xc0",
             "72:\nret",
-            mul_hi_subroutines!(),
+            mul_hi_signed_subroutine!(),
             "99:\nclr r1",
             inout("r7r6") bias => _,
             inout("r5r4") frame => _,

@@ -472,17 +472,16 @@ macro_rules! shl4 {
     };
 }
 
-/// Two subroutines for a kernel's asm block (it jumps past them): `mul_hi`
-/// at label 61 and `mul_hi_signed` at 60, of r27‥r24 and r17:r16, into
-/// r23‥r20: bytes 1‥5 of the product in r19‥r23, a negative signed
-/// factor's 2¹⁶·a taken off, 2¹⁵ added. The caller keeps r18 zero; they
-/// use the T flag.
-macro_rules! mul_hi_subroutines {
+/// A subroutine for a kernel's asm block (it jumps past it): `mul_hi_signed`
+/// at label 60, of r27‥r24 and r17:r16, into r23‥r20: bytes 1‥5 of the
+/// product in r19‥r23, 2¹⁶·a taken off for a negative r17:r16, 2¹⁵ added.
+/// The caller keeps r18 zero.
+macro_rules! mul_hi_signed_subroutine {
     () => {
         concat!(
-            "60:\nset\nrjmp 62f\n61:\nclt\n62:\n",
+            "60:\n",
             mul_wide!(r19 r20 r21 r22 r23 = r24 r25 r26 r27 * r16 r17, r18),
-            "brtc 63f\nsbrs r17, 7\nrjmp 63f\n",
+            "sbrs r17, 7\nrjmp 63f\n",
             "sub r20, r24\nsbc r21, r25\nsbc r22, r26\nsbc r23, r27\n",
             "63:\nsubi r19, 0x80\nsbci r20, 0xff\nsbci r21, 0xff\nsbci r22, 0xff\nsbci r23, 0xff\nret\n",
         )
@@ -490,6 +489,6 @@ macro_rules! mul_hi_subroutines {
 }
 
 pub(crate) use {
-    add4, add4_saturating, copy4, mul_add, mul_hi_subroutines, mul_set, mul_sub, mul_wide, shl4,
-    sub4,
+    add4, add4_saturating, copy4, mul_add, mul_hi_signed_subroutine, mul_set, mul_sub, mul_wide,
+    shl4, sub4,
 };

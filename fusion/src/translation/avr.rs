@@ -3,7 +3,7 @@
 //! kernels, `crate::attitude`, for the conventions).
 #![allow(unsafe_code)]
 
-use crate::fixed::asm::{add4, add4_saturating, mul_hi_subroutines, mul_set, mul_wide, sub4};
+use crate::fixed::asm::{add4, add4_saturating, mul_hi_signed_subroutine, mul_set, mul_wide, sub4};
 use core::arch::asm;
 
 /// See `Fixed::turn_back`: `world −= Γ × world` for the offset Γ
@@ -11,7 +11,7 @@ use core::arch::asm;
 /// the block, each called where Rust called its twin: `50`, the world
 /// component at Z+ (2⁻¹⁴ LSB) rounded to whole LSB and saturated to an
 /// i16, into r25:r24 (r20, r22, r23 scratch); `60`, `mul_hi_signed` (see
-/// `mul_hi_subroutines`).
+/// `mul_hi_signed_subroutine`).
 #[inline(never)]
 pub(super) extern "C" fn turn_back(world: &mut [i32; 3], offset: &[i32; 2]) {
     // SAFETY: reads `offset`, reads and writes `world`; every register it
@@ -51,7 +51,7 @@ pub(super) extern "C" fn turn_back(world: &mut [i32; 3], offset: &[i32; 2]) {
             "mov r20, r25\nandi r20, 0xe0\nbreq 3f\ncpi r20, 0xe0\nbreq 3f",
             "ldi r24, 0xff\nldi r25, 0x7f\nsbrs r20, 7\nret\nldi r24, 0\nldi r25, 0x80\nret",
             "3:\nlsl r23\nrol r24\nrol r25\nlsl r23\nrol r24\nrol r25\nret",
-            mul_hi_subroutines!(),
+            mul_hi_signed_subroutine!(),
             "99:\nclr r1",
             inout("r25r24") world => _,
             inout("r23r22") offset => _,
