@@ -53,7 +53,9 @@ pub trait Numeric: Copy + Debug + Default + PartialEq + 'static {
     type Tilt: Copy + Debug + Default + PartialEq;
     /// A small rotation about the world's horizontal axes, radians: a
     /// correction applied to the orientation, an averaged disagreement.
-    /// Fixed: `[i32; 2]` in 2⁻³⁰, kept within ±1 rad.
+    /// Fixed: `[i32; 2]` in 2⁻³⁰, kept within ±1 rad. (It also carries a
+    /// change of the learned bias about those axes, in LSB: see
+    /// [`rate_gain`](Self::rate_gain).)
     type Correction: Copy + Debug + Default + PartialEq;
     /// An angular rate in body axes, gyroscope LSB: a learned bias.
     /// Fixed: `[i32; 3]` in 2⁻¹⁶ LSB, fine enough for the small steps a
@@ -71,9 +73,9 @@ pub trait Numeric: Copy + Debug + Default + PartialEq + 'static {
     /// The gain that turns a tilt error into a change of the learned bias
     /// of `factor` LSB per radian, as [`correction_of`](Self::correction_of)
     /// applies a gain and [`learn`](crate::attitude::Attitude::learn)
-    /// takes the change. Fixed: `factor`/2¹², the product read in 2⁻¹⁸ LSB
-    /// where a correction's is in 2⁻³⁰ rad (at most one: 4,096 LSB per
-    /// radian, 31 °/s a sample at ±250 °/s).
+    /// takes the change, at most 4,096 LSB per radian (31 °/s a sample at
+    /// ±250 °/s). Fixed: `factor`/2¹², a gain of at most one, the product
+    /// read in 2⁻¹⁸ LSB where a correction's is in 2⁻³⁰ rad.
     fn rate_gain(factor: Self::Factor) -> Self::Gain;
     /// The correction `tilt · gain`.
     fn correction_of(tilt: &Self::Tilt, gain: Self::Gain) -> Self::Correction;
@@ -171,7 +173,7 @@ impl Numeric for Float {
         a * b
     }
     fn rate_gain(factor: f32) -> f32 {
-        factor
+        factor.min(4096.0)
     }
     fn correction_of(tilt: &[f32; 2], gain: f32) -> [f32; 2] {
         [tilt[0] * gain, tilt[1] * gain]

@@ -43,8 +43,10 @@ impl<N: Numeric> FirstOrder<N> {
 pub struct SecondOrderGains<N: Numeric> {
     /// 2kΔt: the proportional share of the tilt error.
     proportional: N::Gain,
-    /// k²Δt: the integral's share of it, in rad/s, as a gyroscope bias
-    /// (LSB per radian of tilt, see [`Numeric::rate_gain`]).
+    /// k²Δt times LSB per rad/s: the integral's share of the tilt error as
+    /// a gyroscope bias, LSB per radian (see [`Numeric::rate_gain`], which
+    /// bounds it: k up to 10/s at 200 Hz and ±250 °/s, against the
+    /// default 1/s).
     integral: N::Gain,
     /// Δt/τ of the averaged disagreement.
     averaging: N::Gain,

@@ -29,11 +29,12 @@
 //! P depends on no measurement, only on the noise and on how many samples
 //! had one, so it settles to a steady state. A start from a settled
 //! orientation (after a calibration, or from another estimator) begins
-//! there, computed with the other constants, and in fixed point that state
-//! is an exact fixed point of the prediction and update: neither runs
-//! again, their gains are kept, until a sample without a measurement
-//! moves P. A start from one reading reaches it too (in 1,900 samples, ten
-//! seconds, with the default noise at 200 Hz).
+//! there, computed with the other constants. In fixed point that state is
+//! an exact fixed point of the prediction and update for the default noise
+//! (not for every noise: the rounding may keep P on a cycle of states, and
+//! both steps then run every sample): neither runs again, their gains are kept,
+//! until a sample without a measurement moves P. A start from one reading
+//! reaches it too (in 1,900 samples, ten seconds, at 200 Hz).
 //!
 //! Noise that means something physical ([`KalmanSettings`]): Q_angle is the
 //! square of the angle's random walk (°/√s), Q_bias that of its
@@ -141,7 +142,7 @@ impl<N: Covariance> Kalman<N> {
 /// P depends on no measurement, and in fixed point it reaches an exact
 /// fixed point of the prediction and update (within some 2,000 samples
 /// from a known angle and bias with the default noise; a settled start
-/// begins there): from then on the sample's gains are what the last one computed,
+/// begins there; see the module docs for other noise): from then on the sample's gains are what the last one computed,
 /// kept here, and neither step runs again until a sample without a
 /// measurement (a prediction alone) moves P.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -234,11 +235,13 @@ impl FixedCovariance {
 }
 
 /// Where P settles from a known angle and bias (P = 0, `known`): its fixed
-/// point, or where 2¹⁶ samples took it (which a fixed point would have
-/// reached long before).
+/// point, or where 2¹⁴ samples took it (the default noise reaches its fixed
+/// point within 10,300 samples at every rate up to 1 kHz; other noise may
+/// end on a cycle of states the rounding keeps it on). So the constants
+/// cost up to 2¹⁴ steps of the covariance to derive: a host's job.
 fn steady_state<N: Covariance>(noise: &N::Noise, known: N::Covariance) -> N::Covariance {
     let mut p = known;
-    for _ in 0..1 << 16 {
+    for _ in 0..1 << 14 {
         let before = p;
         N::kalman_gain(&mut p, noise);
         if p == before {
@@ -278,7 +281,7 @@ fn apply(gain: i32, e: i16) -> i32 {
 /// per radian per 2^m samples): LSB of bias per radian of tilt, in 2⁻¹⁷,
 /// saturated.
 fn bias_gain(k1: i32, factor: &Factor) -> i32 {
-    // k1·mantissa/2¹⁶ is in 2^(13 + shift); real factors' shifts are about
+    // k1·mantissa/2¹⁶ is in 2^−(13 + shift); real factors' shifts are about
     // 3 (one doubling), any below 32 is taken.
     let mut gain = mul_hi(k1, factor.mantissa);
     let up = 4 - factor.shift;
@@ -645,6 +648,7 @@ mod tests {
 
     #[test]
     fn the_settled_start_is_the_fixed_point_and_its_gains_are_a_full_steps() {
+        // (Both presets reach a fixed point at the default 200 Hz.)
         for settings in [KalmanSettings::THESIS, KalmanSettings::MPU6050] {
             let noise = noise_of::<Fixed>(&settings);
             let settled = Fixed::initial(&noise, true);
@@ -661,6 +665,34 @@ mod tests {
             let mut memo = settled;
             assert_eq!(Fixed::kalman_gain(&mut memo, &noise), full_gain);
             assert_eq!(memo, settled);
+        }
+    }
+
+    #[test]
+    fn where_the_rounding_keeps_p_on_a_cycle_both_steps_keep_running() {
+        // The thesis's noise at 100 Hz: P ends on a cycle of 65 states.
+        let config = PipelineConfig {
+            rate_hz: 100,
+            ..PipelineConfig::default()
+        };
+        let noise = Fixed::noise(&KalmanSettings::THESIS, &config);
+        let mut p = Fixed::initial(&noise, true);
+        for _ in 0..1000 {
+            let before = p;
+            Fixed::kalman_gain(&mut p, &noise);
+            assert!(!p.steady && p != before);
+        }
+    }
+
+    #[test]
+    fn the_default_noise_settles_at_every_rate() {
+        for rate_hz in [10, 50, 100, 200, 400, 1000] {
+            let config = PipelineConfig {
+                rate_hz,
+                ..PipelineConfig::default()
+            };
+            let noise = Fixed::noise(&KalmanSettings::MPU6050, &config);
+            assert!(Fixed::initial(&noise, true).steady, "{rate_hz} Hz");
         }
     }
 

@@ -18,8 +18,9 @@ const BOOT_MS: u64 = 5;
 const POLL_US: u64 = 20;
 /// What simavr's receive FIFO holds, bytes.
 const SIMAVR_FIFO_BYTES: usize = 64;
-/// The bytes of a longer record written to the chip at once: its receive
-/// ring's size.
+/// The bytes of a longer record written to the chip at once: what its
+/// receive ring holds (15 of its 16 slots) and one more, which the UART
+/// itself holds.
 const PIECE_BYTES: usize = 16;
 
 /// The benchmark ELF that `firmware-avr` builds
@@ -114,10 +115,10 @@ impl ChipPipeline {
     /// Sends `request` and waits for `reply_len` bytes.
     fn exchange(&mut self, request: &[u8], reply_len: usize) -> Result<Vec<u8>, String> {
         // A record longer than simavr's receive FIFO (64 bytes) loses bytes
-        // when written at once (seen with the configure record at 99), so
-        // it goes in pieces the chip's receive ring holds, each given the
-        // time it takes on the wire (10 bits a byte at 1 Mbaud) and as much
-        // again to be read.
+        // when written at once (seen with the configure record, 100 bytes),
+        // so it goes in pieces the chip's receive ring holds, each given
+        // the time it takes on the wire (10 bits a byte at 1 Mbaud) and as
+        // much again to be read.
         for piece in request.chunks(PIECE_BYTES) {
             self.avr.uart0().write(piece);
             if request.len() > SIMAVR_FIFO_BYTES {
