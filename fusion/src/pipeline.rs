@@ -489,10 +489,13 @@ impl<N: Fusion> Pipeline<N> {
     pub fn update(&mut self, reading: Reading) {
         let dt_us = self.advance_clock(reading.t_us);
         // The enabled smoothing (a filter switched on starts from no
-        // history), then the gyroscope in 2⁻⁸ LSB.
+        // history), then the gyroscope in 2⁻⁸ LSB. The calibration window
+        // takes the readings as they come, so the smoothing waits while it
+        // is recorded (and starts from no history once fusing starts).
+        let smoothing = !matches!(self.stage, Stage::Calibrating { .. });
         let ([gx, gy, gz], [ax, ay, az]) = (reading.gyro, reading.accel);
         let mut channels = [gx, gy, gz, ax, ay, az];
-        if self.switches.median {
+        if self.switches.median && smoothing {
             self.median.filter(&mut channels);
         }
         let mut gyro_q8 = [
@@ -500,7 +503,7 @@ impl<N: Fusion> Pipeline<N> {
             i32::from(channels[1]) << 8,
             i32::from(channels[2]) << 8,
         ];
-        if self.switches.average {
+        if self.switches.average && smoothing {
             self.average.smooth(&mut channels, &mut gyro_q8);
         }
         match &mut self.stage {
@@ -580,6 +583,9 @@ impl<N: Fusion> Pipeline<N> {
             return self.recalibrate();
         }
         self.calibration = Some(*calibration);
+        // The smoothing waited through the window: what it holds is older.
+        self.median = Median3::default();
+        self.average = Average2::default();
         self.accel = calibration.accel_mean;
         calibrate(
             &self.calibration,
@@ -836,6 +842,36 @@ mod tests {
         let e = p.euler();
         assert!(e.yaw.abs() < 1e-3, "{e:?}");
         assert!(!p.output().calibrating);
+    }
+
+    #[test]
+    fn the_smoothing_waits_through_the_calibration_and_starts_afresh() {
+        let mut c = config(EstimatorKind::Kalman, true);
+        (c.median, c.average) = (true, true);
+        let mut p: Pipeline = Pipeline::new(c);
+        let mut t = 0;
+        // Fusing, so that the filters hold history, then a new window.
+        p.set_calibration(Calibration::default());
+        for _ in 0..5 {
+            p.update(level(t, [40, 0, 0]));
+            t += 10_000;
+        }
+        assert_ne!(p.median, Median3::default());
+        let held = (p.median, p.average);
+        p.recalibrate();
+        while p.is_calibrating() {
+            p.update(level(t, [-40, 0, 0]));
+            t += 10_000;
+            if p.is_calibrating() {
+                assert_eq!((p.median, p.average), held, "no reading smoothed");
+            }
+        }
+        // The window's end dropped the old history; the next reading is
+        // the first the filters see.
+        assert_eq!(p.median, Median3::default());
+        assert_eq!(p.average, Average2::default());
+        p.update(level(t, [-40, 0, 0]));
+        assert_ne!(p.median, Median3::default());
     }
 
     #[test]

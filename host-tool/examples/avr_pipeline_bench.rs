@@ -28,13 +28,13 @@ use std::process::{Command, ExitCode};
 /// CPU cycles per sample at 1 kHz on a 16 MHz Uno.
 const CYCLES_AT_1_KHZ: u32 = 16_000;
 /// The calibrating samples' worst, cycles.
-const CALIBRATING: Limit = Limit::new(1_500, 2_140);
+const CALIBRATING: Limit = Limit::new(1_500, 1_500);
 /// The output's worst (orientation and Euler angles), cycles.
 const OUTPUT: Limit = Limit::new(3_000, 4_150);
 /// The pipeline's code, bytes.
-const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 21_280);
+const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 21_320);
 /// The whole benchmark binary, bytes.
-const BENCH_FLASH: Limit = Limit::new(16 * 1024, 25_110);
+const BENCH_FLASH: Limit = Limit::new(16 * 1024, 25_150);
 /// The pipeline's state, bytes.
 const STATE: Limit = Limit::new(160, 331);
 
@@ -120,43 +120,43 @@ fn main() -> ExitCode {
             name: "gyro integration",
             estimator: EstimatorKind::GyroIntegration,
             flags: 0,
-            cycles: Limit::new(4_000, 5_950),
+            cycles: Limit::new(4_000, 5_970),
         },
         Run {
             name: "average subtraction",
             estimator: EstimatorKind::GyroIntegration,
             flags: average,
-            cycles: Limit::new(4_000, 5_950),
+            cycles: Limit::new(4_000, 5_970),
         },
         Run {
             name: "accelerometer",
             estimator: EstimatorKind::Accelerometer,
             flags: average,
-            cycles: Limit::new(4_000, 5_950),
+            cycles: Limit::new(4_000, 5_970),
         },
         Run {
             name: "complementary 1st",
             estimator: EstimatorKind::Complementary1,
             flags: average,
-            cycles: Limit::new(5_000, 8_670),
+            cycles: Limit::new(5_000, 8_680),
         },
         Run {
             name: "complementary 2nd",
             estimator: EstimatorKind::Complementary2,
             flags: average,
-            cycles: Limit::new(5_000, 10_190),
+            cycles: Limit::new(5_000, 10_210),
         },
         Run {
             name: "Kalman",
             estimator: EstimatorKind::Kalman,
             flags: average,
-            cycles: Limit::new(6_000, 11_080),
+            cycles: Limit::new(6_000, 11_110),
         },
         Run {
             name: "Kalman, all filters",
             estimator: EstimatorKind::Kalman,
             flags: all,
-            cycles: Limit::new(7_000, 12_070),
+            cycles: Limit::new(7_000, 12_090),
         },
     ];
     println!(
