@@ -32,9 +32,9 @@
 //! there, computed with the other constants. In fixed point that state is
 //! an exact fixed point of the prediction and update for the default noise
 //! (not for every noise: the rounding may keep P on a cycle of states, and
-//! both steps then run every sample): neither runs again, their gains are kept,
-//! until a sample without a measurement moves P. A start from one reading
-//! reaches it too (in 1,900 samples, ten seconds, at 200 Hz).
+//! both steps then run every sample): neither runs again, their gains are
+//! kept, until a sample without a measurement moves P. A start from one
+//! reading reaches it too (in 1,900 samples, ten seconds, at 200 Hz).
 //!
 //! Noise that means something physical ([`KalmanSettings`]): Q_angle is the
 //! square of the angle's random walk (°/√s), Q_bias that of its
@@ -142,9 +142,10 @@ impl<N: Covariance> Kalman<N> {
 /// P depends on no measurement, and in fixed point it reaches an exact
 /// fixed point of the prediction and update (within some 2,000 samples
 /// from a known angle and bias with the default noise; a settled start
-/// begins there; see the module docs for other noise): from then on the sample's gains are what the last one computed,
-/// kept here, and neither step runs again until a sample without a
-/// measurement (a prediction alone) moves P.
+/// begins there; see the module docs for other noise): from then on the
+/// sample's gains are what the last one computed, kept here, and neither
+/// step runs again until a sample without a measurement (a prediction
+/// alone) moves P.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct FixedCovariance {
     p00: i32,
@@ -211,6 +212,20 @@ impl FixedNoise {
 }
 
 impl FixedCovariance {
+    /// P with the angle's variance `p00` (2⁻³⁰, its 1/S `inverse` in 2⁻¹⁵)
+    /// and the bias known, before any update.
+    const fn of_angle(p00: i32, inverse: u16) -> Self {
+        Self {
+            p00,
+            p01: 0,
+            p11: 0,
+            inverse,
+            bias_gain: 0,
+            threshold: 0,
+            steady: false,
+        }
+    }
+
     fn write_to(&self, w: &mut ByteWriter) {
         w.i32(self.p00);
         w.i32(self.p01);
@@ -355,15 +370,7 @@ impl Covariance for Fixed {
         // LSB per (rad per 2^m samples): rate · LSB per 10 °/s · 18/π / 2^m.
         let per_rad_s = Factor::ratio(u32::from(config.scale.gyro_lsb_per_ten_dps) * 18 * 113, 355)
             .times(Factor::ratio(rate, 1));
-        let known = FixedCovariance {
-            p00: 0,
-            p01: 0,
-            p11: 0,
-            inverse: 1 << 15,
-            bias_gain: 0,
-            threshold: 0,
-            steady: false,
-        };
+        let known = FixedCovariance::of_angle(0, 1 << 15);
         let mut noise = FixedNoise {
             q_angle: q30(q_angle),
             q_bias: q30(scaled_bias),
@@ -383,15 +390,7 @@ impl Covariance for Fixed {
         if settled {
             noise.settled
         } else {
-            FixedCovariance {
-                p00: (1 << 30) - 1,
-                p01: 0,
-                p11: 0,
-                inverse: 1 << 14,
-                bias_gain: 0,
-                threshold: 0,
-                steady: false,
-            }
+            FixedCovariance::of_angle((1 << 30) - 1, 1 << 14)
         }
     }
 
@@ -487,8 +486,8 @@ pub struct FloatCovariance {
     p11: f32,
 }
 
-/// The gains of one update in `f32`: K₀, K₁ as a bias and the gate's threshold on
-/// |y|² (infinite without a gate).
+/// The gains of one update in `f32`: K₀, K₁ as a bias and the gate's
+/// threshold on |y|² (infinite without a gate).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FloatGain {
     k0: f32,
