@@ -32,9 +32,9 @@ const CALIBRATING: Limit = Limit::new(1_500, 1_500);
 /// The output's worst (orientation and Euler angles), cycles.
 const OUTPUT: Limit = Limit::new(3_000, 4_150);
 /// The pipeline's code, bytes.
-const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 21_310);
+const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 21_050);
 /// The whole benchmark binary, bytes.
-const BENCH_FLASH: Limit = Limit::new(16 * 1024, 25_140);
+const BENCH_FLASH: Limit = Limit::new(16 * 1024, 24_880);
 /// The pipeline's state, bytes.
 const STATE: Limit = Limit::new(160, 331);
 

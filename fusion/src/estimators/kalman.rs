@@ -304,9 +304,22 @@ fn bias_gain(k1: i32, factor: &Factor) -> i32 {
         return shift_by(gain, up.max(-31));
     }
     for _ in 0..up.min(31) {
-        gain = gain.saturating_add(gain);
+        gain = sum_saturating(gain, gain);
     }
     gain
+}
+
+/// `a + b`, saturated (out of line: the covariance's steps run while it
+/// settles, and one copy of the saturation is smaller than one each).
+#[inline(never)]
+fn sum_saturating(a: i32, b: i32) -> i32 {
+    a.saturating_add(b)
+}
+
+/// `a − b`, saturated (see [`sum_saturating`]).
+#[inline(never)]
+fn difference_saturating(a: i32, b: i32) -> i32 {
+    a.saturating_sub(b)
 }
 
 /// A factor as an `i32` in 2⁻³⁰, saturated at 2.
@@ -400,14 +413,10 @@ impl Covariance for Fixed {
         let m = noise.bias_shift;
         // F P Fᵀ with F = [[1, −2⁻ᵐ], [0, 1]]: P₀₀ + 2⁻²ᵐP₁₁ − 2·2⁻ᵐP₀₁ + Q.
         let twice_p01 = shift_by(p.p01, 1 - m as i8);
-        p.p00 = p
-            .p00
-            .saturating_add(shr_round(p.p11, 2 * m))
-            .saturating_sub(twice_p01)
-            .saturating_add(noise.q_angle)
-            .max(0);
-        p.p01 = p.p01.saturating_sub(shr_round(p.p11, m));
-        p.p11 = p.p11.saturating_add(noise.q_bias).max(0);
+        let p00 = sum_saturating(p.p00, shr_round(p.p11, 2 * m));
+        p.p00 = sum_saturating(difference_saturating(p00, twice_p01), noise.q_angle).max(0);
+        p.p01 = difference_saturating(p.p01, shr_round(p.p11, m));
+        p.p11 = sum_saturating(p.p11, noise.q_bias).max(0);
         // One Newton step of 1/S: inverse ← inverse·(2 − S·inverse).
         let s = s_q14(p.p00);
         let error = (1i32 << 29) - umul(s, p.inverse) as i32; // 2⁻²⁹
@@ -434,7 +443,7 @@ impl Covariance for Fixed {
             let k0 = mul_hi(p.p00, p.inverse); // 2⁻²⁹
             let k1 = mul_hi(p.p01, p.inverse);
             // P ← (I − KH)P: P₀₀·R/S, P₀₁·R/S, P₁₁ − K₁P₀₁.
-            p.p11 = p.p11.saturating_sub(mul_q29(k1, p.p01)).max(0);
+            p.p11 = difference_saturating(p.p11, mul_q29(k1, p.p01)).max(0);
             p.p00 = k0 << 1;
             p.p01 = k1 << 1;
             p.bias_gain = bias_gain(k1, &noise.bias_factor);
