@@ -30,11 +30,11 @@ const CYCLES_AT_1_KHZ: u32 = 16_000;
 /// The calibrating samples' worst, cycles.
 const CALIBRATING: Limit = Limit::new(1_500, 1_500);
 /// The output's worst (orientation and Euler angles), cycles.
-const OUTPUT: Limit = Limit::new(3_000, 4_150);
+const OUTPUT: Limit = Limit::new(3_000, 4_080);
 /// The pipeline's code, bytes.
-const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 21_050);
+const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 21_090);
 /// The whole benchmark binary, bytes.
-const BENCH_FLASH: Limit = Limit::new(16 * 1024, 24_880);
+const BENCH_FLASH: Limit = Limit::new(16 * 1024, 24_920);
 /// The pipeline's state, bytes.
 const STATE: Limit = Limit::new(160, 331);
 
@@ -138,25 +138,25 @@ fn main() -> ExitCode {
             name: "complementary 1st",
             estimator: EstimatorKind::Complementary1,
             flags: average,
-            cycles: Limit::new(5_000, 8_680),
+            cycles: Limit::new(5_000, 8_620),
         },
         Run {
             name: "complementary 2nd",
             estimator: EstimatorKind::Complementary2,
             flags: average,
-            cycles: Limit::new(5_000, 10_210),
+            cycles: Limit::new(5_000, 10_150),
         },
         Run {
             name: "Kalman",
             estimator: EstimatorKind::Kalman,
             flags: average,
-            cycles: Limit::new(6_000, 11_110),
+            cycles: Limit::new(6_000, 11_000),
         },
         Run {
             name: "Kalman, all filters",
             estimator: EstimatorKind::Kalman,
             flags: all,
-            cycles: Limit::new(7_000, 12_090),
+            cycles: Limit::new(7_000, 11_910),
         },
     ];
     println!(

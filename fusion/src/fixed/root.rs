@@ -1,17 +1,20 @@
 //! Square roots and inverse square roots in 16 bits, without a division:
-//! a table gives 1/√x to 3 %, two Newton steps take it to the format's
-//! resolution (about 3·10⁻⁵). The accelerometer's direction, the
-//! innovation limit, the tilt quaternion, the Euler angles and the Kalman
-//! gate's weight (a root of a ratio) all need about that much and no more.
+//! a table read between its entries gives 1/√x to 0.15 %, one Newton step
+//! takes it to the format's resolution (about 3·10⁻⁵). The accelerometer's
+//! direction, the innovation limit, the tilt quaternion, the Euler angles
+//! and the Kalman gate's weight (a root of a ratio) all need about that
+//! much and no more.
 
 #[cfg(not(target_arch = "avr"))]
 use super::product::mul_su;
 use super::product::{shr_u32, umul};
 
-/// `1/(2√x)` in units of 2⁻¹⁶ at the lower end of each of 24 intervals of
-/// width 2⁻⁵ that cover x ∈ [¼, 1), chosen to halve the largest relative
-/// error over its interval (3.0 %). On the AVR it stays in flash, where
-/// the kernel reads it with `lpm`, instead of being copied into RAM.
+/// `1/(2√x)` in units of 2⁻¹⁶ at x = ¼, ¼ + 2⁻⁵, …, 1 (the ends of 24
+/// intervals of width 2⁻⁵), rounded, the first at most 2¹⁶ − 1. Read
+/// between two entries, it is within 0.15 % (the chord lies above the
+/// convex 1/√x, by at most 1.5·10⁻³ in the first interval). On the AVR it
+/// stays in flash, where the kernel reads it with `lpm`, instead of being
+/// copied into RAM.
 // (Placing it is `unsafe_code` to the lint: a read from Rust would load RAM
 // at its flash address. Only the kernel's `lpm` reads it on the AVR.)
 #[cfg_attr(
@@ -19,9 +22,9 @@ use super::product::{shr_u32, umul};
     allow(unsafe_code),
     link_section = ".progmem.data"
 )]
-static HALF_INVERSE_ROOT: [u16; 24] = [
-    63607, 60161, 57221, 54674, 52439, 50458, 48686, 47089, 45639, 44315, 43100, 41980, 40943,
-    39979, 39081, 38240, 37451, 36709, 36010, 35349, 34723, 34129, 33565, 33028,
+static HALF_INVERSE_ROOT: [u16; 25] = [
+    65535, 61788, 58617, 55889, 53510, 51411, 49541, 47861, 46341, 44957, 43691, 42525, 41449,
+    40450, 39520, 38651, 37837, 37073, 36353, 35673, 35030, 34421, 33843, 33292, 32768,
 ];
 
 /// The largest relative error of [`inverse_sqrt`] and [`sqrt`] (tested
@@ -77,19 +80,21 @@ fn normalized_portable(s: u32) -> (u16, u8) {
     (top.min(u32::from(u16::MAX)) as u16, shift)
 }
 
-/// `1/(2√x)` in units of 2⁻¹⁶ for `x` (units of 2⁻¹⁶) in [2¹⁴, 2¹⁶):
-/// the table, then two Newton steps r ← r + r·(½ − 2xr²).
+/// `1/(2√x)` in units of 2⁻¹⁶ for `x` (units of 2⁻¹⁶) in [2¹⁴, 2¹⁶): the
+/// table read between the entries about x (x's next 8 bits below the
+/// entry's weighing the step to the next, truncated), then one Newton step
+/// r ← r + r·(½ − 2xr²), which squares the table's error.
 #[cfg(not(target_arch = "avr"))]
 fn half_inverse_root(x: u16) -> u16 {
-    let mut r = HALF_INVERSE_ROOT[usize::from(x >> 11) - 8];
-    for _ in 0..2 {
-        let r_squared = (umul(r, r) >> 16) as u16;
-        // ½ − 2xr² in units of 2⁻³¹: 2xr² is x·r² in units of 2⁻³².
-        let error = (1i32 << 30).wrapping_sub(umul(x, r_squared) as i32);
-        let correction = mul_su((error >> 16) as i16, r) >> 15;
-        r = (i32::from(r) + correction).clamp(0, i32::from(u16::MAX)) as u16;
-    }
-    r
+    let entry = usize::from(x >> 11) - 8;
+    let (low, high) = (HALF_INVERSE_ROOT[entry], HALF_INVERSE_ROOT[entry + 1]);
+    let between = (x >> 3) & 0xff;
+    let r = low - (umul(low - high, between) >> 8) as u16;
+    let r_squared = (umul(r, r) >> 16) as u16;
+    // ½ − 2xr² in units of 2⁻³¹: 2xr² is x·r² in units of 2⁻³².
+    let error = (1i32 << 30).wrapping_sub(umul(x, r_squared) as i32);
+    let correction = mul_su((error >> 16) as i16, r) >> 15;
+    (i32::from(r) + correction).clamp(0, i32::from(u16::MAX)) as u16
 }
 
 /// `s` normalised (see [`normalized`]) and `1/(2√x)` of it: (the root,
@@ -155,7 +160,7 @@ pub fn root_of_ratio(numerator: u32, denominator: u32) -> u16 {
     value.min(1 << 15) as u16
 }
 
-/// The AVR assembly of [`normalized`] and of the Newton steps of
+/// The AVR assembly of [`normalized`] and of the table read and Newton step of
 /// [`root_of`], the same bits as the Rust beside them.
 #[cfg(target_arch = "avr")]
 #[allow(unsafe_code)]
@@ -233,25 +238,29 @@ mod avr {
     #[inline(never)]
     pub(super) fn half_inverse_root(x: u16, table: *const u16) -> u16 {
         let root: u16;
-        // SAFETY: reads the 24-entry table from flash; register-only
-        // arithmetic otherwise; every register it writes is declared, r1
-        // is cleared.
+        // SAFETY: reads two entries of the 25-entry table from flash;
+        // register-only arithmetic otherwise; every register it writes is
+        // declared, r1 is cleared.
         unsafe {
             asm!(
                 "clr r15",
-                // the table entry (x / 2¹¹ − 8), from flash
+                // the entries at x / 2¹¹ − 8 and after it, from flash
                 "mov r21, r27\nlsr r21\nlsr r21\nlsr r21\nsubi r21, 8\nlsl r21\nadd r30, r21\nadc r31, r15",
-                "lpm r16, Z+\nlpm r17, Z",
-                "ldi r22, 2\n10:",
+                "lpm r16, Z+\nlpm r17, Z+\nlpm r18, Z+\nlpm r19, Z",
+                // between = x / 2³ mod 2⁸ in r22, the step low − high in r21:r20
+                "mov r22, r26\nlsr r22\nlsr r22\nlsr r22\nmov r23, r27\nswap r23\nlsl r23\nandi r23, 0xe0\nor r22, r23",
+                "movw r20, r16\nsub r20, r18\nsbc r21, r19",
+                // r = low − (step · between) / 2⁸
+                "mul r20, r22\nmov r2, r1\nmul r21, r22\nadd r2, r0\nmov r3, r1\nadc r3, r15",
+                "sub r16, r2\nsbc r17, r3",
                 newton_step!(),
-                "dec r22\nbreq 11f\nrjmp 10b\n11:",
                 "clr r1",
                 in("r27r26") x,
                 inout("r31r30") table => _,
                 out("r17r16") root,
                 out("r2") _, out("r3") _, out("r4") _, out("r5") _, out("r6") _, out("r7") _,
                 out("r8") _, out("r9") _, out("r15") _, out("r18") _, out("r19") _,
-                out("r21") _, out("r22") _,
+                out("r20") _, out("r21") _, out("r22") _, out("r23") _,
                 options(nostack, readonly),
             );
         }
