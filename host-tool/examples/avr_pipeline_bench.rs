@@ -32,9 +32,9 @@ const CALIBRATING: Limit = Limit::new(1_500, 1_500);
 /// The output's worst (orientation and Euler angles), cycles.
 const OUTPUT: Limit = Limit::new(3_000, 4_080);
 /// The pipeline's code, bytes.
-const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 21_090);
+const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 20_870);
 /// The whole benchmark binary, bytes.
-const BENCH_FLASH: Limit = Limit::new(16 * 1024, 24_920);
+const BENCH_FLASH: Limit = Limit::new(16 * 1024, 24_700);
 /// The pipeline's state, bytes.
 const STATE: Limit = Limit::new(160, 331);
 
@@ -120,43 +120,43 @@ fn main() -> ExitCode {
             name: "gyro integration",
             estimator: EstimatorKind::GyroIntegration,
             flags: 0,
-            cycles: Limit::new(4_000, 5_970),
+            cycles: Limit::new(4_000, 5_940),
         },
         Run {
             name: "average subtraction",
             estimator: EstimatorKind::GyroIntegration,
             flags: average,
-            cycles: Limit::new(4_000, 5_970),
+            cycles: Limit::new(4_000, 5_940),
         },
         Run {
             name: "accelerometer",
             estimator: EstimatorKind::Accelerometer,
             flags: average,
-            cycles: Limit::new(4_000, 5_970),
+            cycles: Limit::new(4_000, 5_940),
         },
         Run {
             name: "complementary 1st",
             estimator: EstimatorKind::Complementary1,
             flags: average,
-            cycles: Limit::new(5_000, 8_620),
+            cycles: Limit::new(5_000, 8_550),
         },
         Run {
             name: "complementary 2nd",
             estimator: EstimatorKind::Complementary2,
             flags: average,
-            cycles: Limit::new(5_000, 10_150),
+            cycles: Limit::new(5_000, 10_070),
         },
         Run {
             name: "Kalman",
             estimator: EstimatorKind::Kalman,
             flags: average,
-            cycles: Limit::new(6_000, 11_000),
+            cycles: Limit::new(6_000, 10_920),
         },
         Run {
             name: "Kalman, all filters",
             estimator: EstimatorKind::Kalman,
             flags: all,
-            cycles: Limit::new(7_000, 11_910),
+            cycles: Limit::new(7_000, 11_900),
         },
     ];
     println!(

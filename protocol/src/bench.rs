@@ -322,16 +322,18 @@ pub fn arithmetic_digest(count: u16) -> [u32; 10] {
 /// The attitude kernels on one input: a quaternion of norm at most one
 /// (components within ±½), the frame of it and a reading of any size,
 /// turned into the world, the quaternion turned by a step and a
-/// correction, a bias learning from a change, and the tilt errors.
+/// correction (with the carries the rounding left), a bias learning from
+/// a change, and the tilt errors.
 fn attitude_word(x: u32, y: u32, a: i32, b: i32, carry: &mut <Fixed as Attitude>::Carry) -> i32 {
     let q = [a >> 2, b >> 2, (x as i32) >> 2, (y as i32) >> 2];
     let frame = Fixed::frame(&q, carry);
     let accel = [(x >> 16) as i16, y as i16, (a >> 8) as i16];
     let world = Fixed::to_world(&frame, &accel);
-    // A step near its limit and a correction of any size, folded in.
+    // A step near its limit and a correction of any size (to either
+    // side of the rounding's saturation), folded in.
     let mut turned = q;
     let mut step = [a >> 3, b >> 3, (x as i32) >> 3];
-    let correction = [b >> 1, (y as i32) >> 1];
+    let correction = [b, y as i32];
     Fixed::rotate(&mut turned, &frame, &mut step, Some(&correction), carry);
     let turned = turned.iter().fold(0, |h: i32, &c| h.rotate_left(7) ^ c);
     // A bias learning a change of any size.
@@ -353,7 +355,14 @@ fn attitude_word(x: u32, y: u32, a: i32, b: i32, carry: &mut <Fixed as Attitude>
             h.rotate_left(5) ^ (i32::from(t[0]) << 16 | i32::from(t[1]) & 0xffff)
         })
     });
-    world[0] ^ world[1].rotate_left(11) ^ world[2].rotate_left(22) ^ turned ^ learned ^ innovated
+    let carried = carry.digest().rotate_left(13);
+    world[0]
+        ^ world[1].rotate_left(11)
+        ^ world[2].rotate_left(22)
+        ^ turned
+        ^ learned
+        ^ innovated
+        ^ carried
 }
 
 /// The translation kernels, the gyroscope's step and the smoothing on one

@@ -240,20 +240,26 @@ pub(super) extern "C" fn to_world(frame: &FixedFrame, accel: &[i16; 3], world: *
     }
 }
 
-/// See `Fixed::rotate`: the world correction (`cx`, `cy`, in 2⁻¹⁵ rad)
-/// taken to the body by the frame's first two rows and added to the step
-/// ([i32; 3]), each component limited to ±2²⁸ (`limit_step`).
+/// See `Fixed::rotate`: the world correction (2⁻³⁰ rad) rounded to 2⁻¹⁵
+/// with its carry (`round_carrying::<15>`, by the kernel's subroutine
+/// `40`), taken to the body by the frame's first two rows and added to the
+/// step ([i32; 3]), each component limited to ±2²⁸ (`limit_step`).
 #[inline(never)]
 pub(super) extern "C" fn fold_correction(
     step: &mut [i32; 3],
     frame: &FixedFrame,
-    cx: i16,
-    cy: i16,
+    correction: &[i32; 2],
+    carry: &mut [i16; 2],
 ) {
-    // SAFETY: reads the frame's first two rows, reads and writes `step`;
-    // every register it writes is declared, r1 is cleared at the end.
+    // SAFETY: reads the frame's first two rows and the correction, reads
+    // and writes `step` and the carries; every register it writes is
+    // declared, r1 is cleared at the end; the subroutine calls use two
+    // bytes of stack.
     unsafe {
         asm!(
+            // cx in r21:r20, cy in r19:r18
+            "movw r26, r20\nmovw r30, r18",
+            "rcall 40f\nmovw r14, r16\nrcall 40f\nmovw r18, r16\nmovw r20, r14",
             "movw r26, r24\nmovw r30, r22\nadiw r30, 8\nclr r10\nldi r24, 3\n20:",
             // r15‥r12 = R[0][i]·cx + R[1][i]·cy (the rows at Z+0 and Z+6)
             "ld r16, Z\nldd r17, Z+1\nldd r22, Z+6\nldd r23, Z+7\nadiw r30, 2",
@@ -268,14 +274,28 @@ pub(super) extern "C" fn fold_correction(
             "clr r12\nclr r13\nclr r14\nldi r16, 0xf0\nmov r15, r16",
             "2:\nst X+, r12\nst X+, r13\nst X+, r14\nst X+, r15",
             "dec r24\nbreq 21f\nrjmp 20b\n21:",
-            "clr r1",
+            "rjmp 99f",
+            // 40: the component at X+ plus its carry at Z (Z advanced), t,
+            // rounded: (t + 2¹⁴) / 2¹⁵ into r17:r16 when the top two bits of
+            // t + 2¹⁴ agree (the carry then its low 15 bits less 2¹⁴), else
+            // saturated (the carry ±(2¹⁴ − 1)); r12 and r18‥r21 scratch.
+            "40:\nld r18, X+\nld r19, X+\nld r20, X+\nld r21, X+",
+            "ld r16, Z\nldd r17, Z+1\nclr r12\nsbrc r17, 7\ncom r12",
+            add4!(r18 r19 r20 r21 += r16 r17 r12 r12),
+            "subi r19, 0xc0\nsbci r20, 0xff\nsbci r21, 0xff",
+            "mov r16, r21\nlsl r16\neor r16, r21\nbrmi 41f",
+            "mov r16, r19\nandi r16, 0x7f\nsubi r16, 0x40\nst Z+, r18\nst Z+, r16",
+            "lsl r19\nrol r20\nrol r21\nmovw r16, r20\nret",
+            "41:\nsbrc r21, 7\nrjmp 42f",
+            "ldi r16, 0xff\nldi r17, 0x7f\nldi r18, 0xff\nldi r19, 0x3f\nst Z+, r18\nst Z+, r19\nret",
+            "42:\nldi r16, 0\nldi r17, 0x80\nldi r18, 0x01\nldi r19, 0xc0\nst Z+, r18\nst Z+, r19\nret",
+            "99:\nclr r1",
             inout("r25r24") step => _,
             inout("r23r22") frame => _,
-            in("r21r20") cx,
-            in("r19r18") cy,
+            inout("r21r20") correction => _,
+            inout("r19r18") carry => _,
             out("r10") _, out("r12") _, out("r13") _, out("r14") _, out("r15") _,
             out("r16") _, out("r17") _, out("r26") _, out("r27") _, out("r30") _, out("r31") _,
-            options(nostack),
         );
     }
 }

@@ -30,11 +30,9 @@
 use crate::fixed::angle::{atan2, half_angle};
 use crate::fixed::bytes::{ByteReader, ByteWriter};
 use crate::fixed::gain::Factor;
+use crate::fixed::product::{mul, mul_hi, round_shift, saturate_i16, shr_round, umul};
 #[cfg(not(target_arch = "avr"))]
-use crate::fixed::product::mul_hi_signed;
-use crate::fixed::product::{
-    mul, mul_hi, round_carrying, round_shift, saturate_i16, shr_round, umul,
-};
+use crate::fixed::product::{mul_hi_signed, round_carrying};
 use crate::fixed::root::{inverse_sqrt, sqrt};
 #[cfg(not(target_arch = "avr"))]
 use crate::numeric::add_saturating_i31;
@@ -195,6 +193,16 @@ pub struct FixedCarry {
     correction: [i16; 2],
     quaternion: [i16; 4],
     diagonal: [i16; 3],
+}
+
+impl FixedCarry {
+    /// Every carry folded into one word, for the chip-versus-host check of
+    /// the kernels that keep them (`protocol::bench`).
+    pub fn digest(&self) -> i32 {
+        let carries = self.step.iter().chain(&self.correction);
+        let carries = carries.chain(&self.quaternion).chain(&self.diagonal);
+        carries.fold(0, |h: i32, &c| h.rotate_left(5) ^ i32::from(c))
+    }
 }
 
 /// A fixed-point step's scale: Δt times the gyroscope's factor as
@@ -508,14 +516,17 @@ impl Attitude for Fixed {
         carry: &mut FixedCarry,
     ) {
         if let Some(correction) = correction {
-            // In 2⁻¹⁵ rad, a Q14 matrix entry times it is half the angle in 2⁻³⁰.
-            let cx = round_carrying::<15>(correction[0], &mut carry.correction[0]);
-            let cy = round_carrying::<15>(correction[1], &mut carry.correction[1]);
             #[cfg(target_arch = "avr")]
-            avr::fold_correction(step, frame, cx, cy);
+            avr::fold_correction(step, frame, correction, &mut carry.correction);
             #[cfg(not(target_arch = "avr"))]
-            for (i, s) in step.iter_mut().enumerate() {
-                *s = limit_step(*s + mul(frame.r[0][i], cx) + mul(frame.r[1][i], cy));
+            {
+                // In 2⁻¹⁵ rad, a Q14 matrix entry times it is half the angle
+                // in 2⁻³⁰.
+                let cx = round_carrying::<15>(correction[0], &mut carry.correction[0]);
+                let cy = round_carrying::<15>(correction[1], &mut carry.correction[1]);
+                for (i, s) in step.iter_mut().enumerate() {
+                    *s = limit_step(*s + mul(frame.r[0][i], cx) + mul(frame.r[1][i], cy));
+                }
             }
         }
         // p = (½(1 − |q|² − |h|²), h) in 2⁻¹⁶ rad: q ⊗ p of the 16-bit copy
