@@ -2,7 +2,7 @@
 
 use crate::fixture::Fixture;
 use fusion::wrap_degrees;
-use fusion::PipelineOutput;
+use fusion::{PipelineOutput, Quaternion};
 
 /// Drift over the thesis's stationary window: |value(start + 61 s) −
 /// value(start + 1 s)| per axis.
@@ -67,16 +67,31 @@ pub fn drift_between(
 /// Inclination RMSE, degrees (BROAD's metric): over the rows that are valid,
 /// have ground truth and are past calibration. `None` if there are none.
 pub fn inclination_rmse(fixture: &Fixture, outputs: &[PipelineOutput]) -> Option<f64> {
+    inclination_rmse_of(
+        fixture,
+        outputs
+            .iter()
+            .map(|out| (!out.calibrating).then_some(out.orientation)),
+    )
+}
+
+/// Inclination RMSE, degrees, of any estimator's orientations (body →
+/// world), one per row, `None` for a row the estimator does not offer for
+/// scoring (our pipeline's calibration window): over the rows that are
+/// valid, have ground truth and have an orientation. `None` if there are
+/// none. [`inclination_rmse`] scores the pipeline through it, so that a
+/// filter from outside `fusion` is scored by the same lines.
+pub fn inclination_rmse_of(
+    fixture: &Fixture,
+    orientations: impl IntoIterator<Item = Option<Quaternion>>,
+) -> Option<f64> {
     let (sum, count) = fixture
         .rows
         .iter()
-        .zip(outputs)
-        .filter(|(row, out)| row.valid && !out.calibrating)
-        .filter_map(|(row, out)| {
-            Some(
-                out.orientation
-                    .inclination_error_deg(row.truth_quaternion()?),
-            )
+        .zip(orientations)
+        .filter(|(row, _)| row.valid)
+        .filter_map(|(row, estimate)| {
+            Some(estimate?.inclination_error_deg(row.truth_quaternion()?))
         })
         .fold((0.0f64, 0usize), |(s, n), e| {
             (s + (e as f64).powi(2), n + 1)
