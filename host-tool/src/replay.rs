@@ -4,7 +4,9 @@
 use crate::fixture::Fixture;
 use crate::progress::Progress;
 use fusion::pipeline::Fusion;
-use fusion::{EstimatorKind, Fixed, Float, Pipeline, PipelineConfig, PipelineOutput};
+use fusion::{
+    EstimatorKind, Fixed, Float, Pipeline, PipelineConfig, PipelineOutput, Reading, SensorScale,
+};
 use std::fmt::Write as _;
 use std::str::FromStr;
 
@@ -218,15 +220,23 @@ fn run_in_showing<N: Fusion>(
     progress: &Progress,
 ) -> Vec<PipelineOutput> {
     let mut pipeline: Pipeline<N> = Pipeline::new(config);
-    fixture
-        .rows
-        .iter()
-        .map(|row| {
-            pipeline.update(row.to_raw(config.scale).reading(row.t_us()));
+    readings(fixture, config.scale)
+        .map(|reading| {
+            pipeline.update(reading);
             progress.advance(1);
             pipeline.output()
         })
         .collect()
+}
+
+/// Each row as the pipeline takes it: read as the sensor would at `scale`
+/// ([`FixtureRow::to_raw`](crate::fixture::FixtureRow::to_raw)), at the
+/// row's time.
+pub fn readings(fixture: &Fixture, scale: SensorScale) -> impl Iterator<Item = Reading> + '_ {
+    fixture
+        .rows
+        .iter()
+        .map(move |row| row.to_raw(scale).reading(row.t_us()))
 }
 
 /// The header of a replay CSV.
