@@ -6,35 +6,8 @@
 
 mod common;
 
-use fusion::PipelineConfig;
-use host_tool::metrics::inclination_rmse;
-use host_tool::replay::{self, Mode, Numeric, ReplayOptions};
-
-/// From `fixtures/broad/README.md`: trial, VQF, Madgwick, Fusion,
-/// per-axis Kalman, per-axis complementary (k = 0.98), degrees.
-const PUBLIC: [(&str, [f64; 5]); 6] = [
-    (
-        "01_undisturbed_slow_rotation_A",
-        [0.60, 0.72, 0.68, 7.18, 5.58],
-    ),
-    (
-        "06_undisturbed_fast_rotation_A",
-        [0.80, 1.03, 1.17, 7.47, 7.97],
-    ),
-    (
-        "10_undisturbed_slow_translation_A",
-        [0.30, 1.26, 1.61, 10.58, 9.60],
-    ),
-    (
-        "15_undisturbed_fast_translation_A",
-        [0.47, 3.27, 15.16, 36.34, 37.94],
-    ),
-    ("24_disturbed_tapping_A", [0.61, 1.31, 1.09, 10.56, 8.61]),
-    (
-        "28_disturbed_stationary_magnet_A",
-        [1.21, 2.29, 4.77, 53.30, 44.86],
-    ),
-];
+use host_tool::compare::{self, BROAD};
+use host_tool::replay::{Mode, Numeric};
 
 const MODES: [Mode; 4] = [
     Mode::AverageSubtraction,
@@ -46,12 +19,6 @@ const MODES: [Mode; 4] = [
 /// cf1's mean over the six before the fixed-point path was redesigned for
 /// the 8-bit core, degrees; the redesign keeps it within 0.05°.
 const CF1_MEAN_BEFORE: f64 = 1.33;
-
-/// The trials begin with over 30 s at rest, but not level: the default
-/// calibration (the gyroscope only) suits them.
-fn config(mode: Mode, recording: &host_tool::fixture::Fixture) -> PipelineConfig {
-    ReplayOptions::new(mode).config(recording)
-}
 
 #[test]
 fn kalman_and_cf1_beat_the_per_axis_filters_on_every_trial() {
@@ -83,18 +50,19 @@ fn score(numeric: Numeric) -> Vec<String> {
     );
     let mut failures = Vec::new();
     let mut sums = [0.0; 4];
-    for (trial, public) in PUBLIC {
+    for public in BROAD {
+        let trial = public.trial;
         let recording = common::load_broad(trial);
+        // The trials begin with over 30 s at rest, but not level: the
+        // default calibration (the gyroscope only) suits them.
         let rmse: Vec<f64> = MODES
             .iter()
             .map(|&mode| {
-                let outputs =
-                    replay::run_with_config(&recording, config(mode, &recording), numeric);
-                inclination_rmse(&recording, &outputs).expect("trials have scored rows")
+                compare::our_rmse(&recording, mode, numeric).expect("trials have scored rows")
             })
             .collect();
         for (sum, r) in sums.iter_mut().zip(&rmse) {
-            *sum += r / PUBLIC.len() as f64;
+            *sum += r / BROAD.len() as f64;
         }
         println!(
             "{trial:<36} {:>7.2} {:>7.2} {:>7.2} {:>7.2} | {:>5.2} {:>8.2} {:>6.2} {:>9.2} {:>7.2}",
@@ -102,13 +70,13 @@ fn score(numeric: Numeric) -> Vec<String> {
             rmse[1],
             rmse[2],
             rmse[3],
-            public[0],
-            public[1],
-            public[2],
-            public[3],
-            public[4]
+            public.vqf_deg,
+            public.madgwick_deg,
+            public.fusion_deg,
+            public.axis_kalman_deg,
+            public.axis_complementary_deg
         );
-        let per_axis_best = public[3].min(public[4]);
+        let per_axis_best = public.axis_kalman_deg.min(public.axis_complementary_deg);
         for (name, value) in [("cf1", rmse[1]), ("kalman", rmse[3])] {
             if value >= per_axis_best {
                 failures.push(format!(
