@@ -2,12 +2,16 @@
 //! inclination RMSE beside the public filters' figures from the dataset's
 //! README, and kalman and cf1 must beat the per-axis Kalman and complementary
 //! filters there on every trial; over the six, the Kalman is no worse than
-//! cf1, and cf1 keeps its figure from before the 8-bit redesign.
+//! cf1, and cf1 keeps its figure from before the 8-bit redesign. VQF and
+//! Madgwick from their Rust crates, run through the same harness, give the
+//! README's figures: the comparison is like for like.
 
 mod common;
+mod reference;
 
-use host_tool::compare::{self, BROAD};
+use host_tool::compare::{self, Estimator, BROAD};
 use host_tool::replay::{Mode, Numeric};
+use reference::{MadgwickCrate, VqfCrate};
 
 const MODES: [Mode; 4] = [
     Mode::AverageSubtraction,
@@ -104,4 +108,55 @@ fn score(numeric: Numeric) -> Vec<String> {
         ));
     }
     failures
+}
+
+/// How far a public filter run here may be from its figure in the BROAD
+/// README on any trial, degrees: the README's figures are rounded to
+/// 0.01°, and the Python packages compute in double precision where the
+/// crates run in `f32` on the samples our pipeline reads (whole LSB).
+const REPRODUCED_WITHIN_DEG: f64 = 0.05;
+
+/// The comparison is like for like: the public filters from the Rust
+/// crates, fed our pipeline's samples and scored by our harness
+/// (`compare::their_rmse`, the scoring function behind
+/// `metrics::inclination_rmse`), give the README's figures, which the
+/// authors' Python packages produced from the original data.
+///
+/// The `vqf` crate as published (0.4.1) does not: its gyroscope step
+/// rotates about the raw rate, not the rate less the bias estimate, and
+/// misses by up to 0.9° (trial 24). Its figures are printed; the one held
+/// to the README is the crate with that step redone as the paper writes
+/// it (`VqfCrate::BIAS_IN_STEP`).
+#[test]
+fn the_public_filters_through_our_harness_give_the_readme_figures() {
+    println!(
+        "{:<36} {:>9} {:>13} {:>6} | {:>8} {:>6}",
+        "trial", "vqf crate", "+bias in step", "README", "Madgwick", "README"
+    );
+    let mut failures = Vec::new();
+    for public in BROAD {
+        let recording = common::load_broad(public.trial);
+        let rmse = |filter: &dyn Estimator| {
+            compare::their_rmse(&recording, filter).expect("trials have scored rows")
+        };
+        let published_crate = rmse(&VqfCrate::AS_PUBLISHED);
+        let vqf = rmse(&VqfCrate::BIAS_IN_STEP);
+        let madgwick = rmse(&MadgwickCrate::PYTHON_DEFAULT);
+        println!(
+            "{:<36} {:>9.3} {:>13.3} {:>6.2} | {:>8.3} {:>6.2}",
+            public.trial, published_crate, vqf, public.vqf_deg, madgwick, public.madgwick_deg
+        );
+        for (name, value, readme) in [
+            ("VQF", vqf, public.vqf_deg),
+            ("Madgwick", madgwick, public.madgwick_deg),
+        ] {
+            if (value - readme).abs() > REPRODUCED_WITHIN_DEG {
+                failures.push(format!(
+                    "{}: {name} {value:.3}° here, {readme:.2}° in the README",
+                    public.trial
+                ));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
 }
