@@ -81,6 +81,10 @@ echo "no inline asm gives movw a register pair the compiler picked"
 step "fixed-point pipeline on the ATmega328P: cycles, flash and RAM against their budgets, bit for bit with the host"
 cargo run --quiet -p host-tool --release --example avr_pipeline_bench
 
+step "BROAD: our estimators beside VQF and Madgwick (the comparison of issue 15), and the host benchmark builds"
+cargo run --quiet -p host-tool --release --example broad_compare
+cargo bench --quiet -p host-tool --no-run
+
 step "cargo test, in a copy of the checkout with nothing beside it"
 # A user's clone has no folder beside it, so every test runs in a copy of
 # the files git would commit (tracked and new ones, not ignored ones), alone
