@@ -32,9 +32,9 @@ const CALIBRATING: Limit = Limit::new(1_500, 1_500);
 /// The output's worst (orientation and Euler angles), cycles.
 const OUTPUT: Limit = Limit::new(3_000, 4_085);
 /// The pipeline's code, bytes.
-const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 20_440);
+const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 20_490);
 /// The whole benchmark binary, bytes.
-const BENCH_FLASH: Limit = Limit::new(16 * 1024, 24_270);
+const BENCH_FLASH: Limit = Limit::new(16 * 1024, 24_320);
 /// The pipeline's state, bytes.
 const STATE: Limit = Limit::new(160, 323);
 
@@ -138,25 +138,25 @@ fn main() -> ExitCode {
             name: "complementary 1st",
             estimator: EstimatorKind::Complementary1,
             flags: average,
-            cycles: Limit::new(5_000, 7_980),
+            cycles: Limit::new(5_000, 8_050),
         },
         Run {
             name: "complementary 2nd",
             estimator: EstimatorKind::Complementary2,
             flags: average,
-            cycles: Limit::new(5_000, 9_490),
+            cycles: Limit::new(5_000, 9_560),
         },
         Run {
             name: "Kalman",
             estimator: EstimatorKind::Kalman,
             flags: average,
-            cycles: Limit::new(6_000, 10_350),
+            cycles: Limit::new(6_000, 10_410),
         },
         Run {
             name: "Kalman, all filters",
             estimator: EstimatorKind::Kalman,
             flags: all,
-            cycles: Limit::new(7_000, 11_330),
+            cycles: Limit::new(7_000, 11_410),
         },
     ];
     println!(

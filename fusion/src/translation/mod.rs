@@ -26,7 +26,7 @@ use crate::direction::Direction;
 use crate::fixed::bytes::{ByteReader, ByteWriter};
 use crate::fixed::gain::Gain;
 #[cfg(not(target_arch = "avr"))]
-use crate::fixed::product::{mul_hi_signed, round_shift, saturate_i16};
+use crate::fixed::product::{mul_hi_signed, round_shift, saturate_i16, saturate_i31};
 use crate::fixed::product::{saturating_square, umul};
 use crate::numeric::{Fixed, Float};
 use core::fmt::Debug;
@@ -50,7 +50,8 @@ pub trait Motion: Attitude {
     fn threshold(mm_s2: u16, accel_lsb_per_g: u16) -> Self::Threshold;
     /// `world += c × world`: a world vector turned with the frame by the
     /// estimator's correction `c`, a small rotation about the world's
-    /// horizontal axes.
+    /// horizontal axes. Fixed: each component stays within 31 bits
+    /// (`saturate_i31`, after each product added), as a world reading is.
     fn turn(world: &mut Self::World, correction: &Self::Correction);
     /// `value += (target − value) · gain`.
     fn low_pass(value: &mut Self::World, target: &Self::World, gain: Self::Gain);
@@ -290,9 +291,15 @@ impl Motion for Fixed {
             let [cx, cy] = *correction;
             let lsb = |c: i32| saturate_i16(round_shift::<14>(c));
             let [ax, ay, az] = [lsb(world[0]), lsb(world[1]), lsb(world[2])];
-            world[0] += mul_hi_signed(cy, az);
-            world[1] -= mul_hi_signed(cx, az);
-            world[2] += mul_hi_signed(cx, ay) - mul_hi_signed(cy, ax);
+            // Each sum within 31 bits, so that repeated turns (which a
+            // first-order rotation lengthens a little each time) never
+            // leave the range where the low-pass's differences fit; a
+            // product is within 2³⁰, so no sum overflows before it.
+            world[0] = saturate_i31(world[0] + mul_hi_signed(cy, az));
+            world[1] = saturate_i31(world[1] - mul_hi_signed(cx, az));
+            world[2] = saturate_i31(
+                saturate_i31(world[2] + mul_hi_signed(cx, ay)) - mul_hi_signed(cy, ax),
+            );
         }
     }
 
