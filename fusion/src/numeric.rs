@@ -27,6 +27,7 @@
 //! by value is copied with a `memcpy` call.
 
 use crate::fixed::gain::{Factor, Gain};
+use crate::fixed::product::saturate_i31;
 use core::fmt::Debug;
 
 /// Fixed point for the 8-bit core (see the module docs).
@@ -78,9 +79,23 @@ pub trait Numeric: Copy + Debug + Default + PartialEq + 'static {
     fn rate_gain(factor: Self::Factor) -> Self::Gain;
     /// The correction `tilt · gain`.
     fn correction_of(tilt: &Self::Tilt, gain: Self::Gain) -> Self::Correction;
+    /// `value += change`.
+    fn add_correction(value: &mut Self::Correction, change: &Self::Correction);
+    /// Whether `value` is no rotation at all.
+    fn is_zero(value: &Self::Correction) -> bool;
     /// `value += (target − value) · gain`: one step of a low-pass toward a
     /// tilt.
     fn correction_toward(value: &mut Self::Correction, target: &Self::Tilt, gain: Self::Gain);
+    /// `value −= value · gain`: one step of a decay to zero.
+    fn decay(value: &mut Self::Correction, gain: Self::Gain);
+}
+
+/// `value + change`, each limited to 31 bits ([`saturate_i31`]): a
+/// fixed-point correction within ±1 rad in 2⁻³⁰, a rate within ±16 384 LSB
+/// in 2⁻¹⁶.
+pub(crate) fn add_saturating_i31(value: &mut i32, change: i32) {
+    debug_assert_eq!(saturate_i31(*value), *value, "kept within 31 bits");
+    *value = saturate_i31(value.wrapping_add(saturate_i31(change)));
 }
 
 impl Numeric for Fixed {
@@ -111,12 +126,25 @@ impl Numeric for Fixed {
     fn correction_of(tilt: &[i16; 2], gain: Gain) -> [i32; 2] {
         [gain.of_tilt(tilt[0]), gain.of_tilt(tilt[1])]
     }
+    fn add_correction(value: &mut [i32; 2], change: &[i32; 2]) {
+        for (value, &change) in value.iter_mut().zip(change) {
+            add_saturating_i31(value, change);
+        }
+    }
+    fn is_zero(value: &[i32; 2]) -> bool {
+        value[0] == 0 && value[1] == 0
+    }
     fn correction_toward(value: &mut [i32; 2], target: &[i16; 2], gain: Gain) {
         for i in 0..2 {
             // Both within ±2³⁰ (a sine, below one): the difference fits,
             // and a step of it too.
             let target = i32::from(target[i]).clamp(-(1 << 14) + 1, (1 << 14) - 1) << 16;
             value[i] += gain.of(target - value[i]);
+        }
+    }
+    fn decay(value: &mut [i32; 2], gain: Gain) {
+        for c in value {
+            *c -= gain.of(*c);
         }
     }
 }
@@ -150,9 +178,22 @@ impl Numeric for Float {
     fn correction_of(tilt: &[f32; 2], gain: f32) -> [f32; 2] {
         [tilt[0] * gain, tilt[1] * gain]
     }
+    fn add_correction(value: &mut [f32; 2], change: &[f32; 2]) {
+        for i in 0..2 {
+            value[i] = (value[i] + change[i]).clamp(-1.0, 1.0);
+        }
+    }
+    fn is_zero(value: &[f32; 2]) -> bool {
+        value[0] == 0.0 && value[1] == 0.0
+    }
     fn correction_toward(value: &mut [f32; 2], target: &[f32; 2], gain: f32) {
         for i in 0..2 {
             value[i] += (target[i] - value[i]) * gain;
+        }
+    }
+    fn decay(value: &mut [f32; 2], gain: f32) {
+        for c in value {
+            *c -= *c * gain;
         }
     }
 }

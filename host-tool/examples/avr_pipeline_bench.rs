@@ -30,13 +30,13 @@ const CYCLES_AT_1_KHZ: u32 = 16_000;
 /// The calibrating samples' worst, cycles.
 const CALIBRATING: Limit = Limit::new(1_500, 1_500);
 /// The output's worst (orientation and Euler angles), cycles.
-const OUTPUT: Limit = Limit::new(3_000, 4_085);
+const OUTPUT: Limit = Limit::new(3_000, 4_080);
 /// The pipeline's code, bytes.
-const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 20_490);
+const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 20_870);
 /// The whole benchmark binary, bytes.
-const BENCH_FLASH: Limit = Limit::new(16 * 1024, 24_320);
+const BENCH_FLASH: Limit = Limit::new(16 * 1024, 24_700);
 /// The pipeline's state, bytes.
-const STATE: Limit = Limit::new(160, 323);
+const STATE: Limit = Limit::new(160, 331);
 
 /// What a figure must not exceed: the budget, and the ceiling, the
 /// figure the code reached when the ceiling was last lowered (a change may
@@ -120,43 +120,43 @@ fn main() -> ExitCode {
             name: "gyro integration",
             estimator: EstimatorKind::GyroIntegration,
             flags: 0,
-            cycles: Limit::new(4_000, 5_730),
+            cycles: Limit::new(4_000, 5_940),
         },
         Run {
             name: "average subtraction",
             estimator: EstimatorKind::GyroIntegration,
             flags: average,
-            cycles: Limit::new(4_000, 5_800),
+            cycles: Limit::new(4_000, 5_940),
         },
         Run {
             name: "accelerometer",
             estimator: EstimatorKind::Accelerometer,
             flags: average,
-            cycles: Limit::new(4_000, 5_800),
+            cycles: Limit::new(4_000, 5_940),
         },
         Run {
             name: "complementary 1st",
             estimator: EstimatorKind::Complementary1,
             flags: average,
-            cycles: Limit::new(5_000, 8_050),
+            cycles: Limit::new(5_000, 8_550),
         },
         Run {
             name: "complementary 2nd",
             estimator: EstimatorKind::Complementary2,
             flags: average,
-            cycles: Limit::new(5_000, 9_560),
+            cycles: Limit::new(5_000, 10_070),
         },
         Run {
             name: "Kalman",
             estimator: EstimatorKind::Kalman,
             flags: average,
-            cycles: Limit::new(6_000, 10_410),
+            cycles: Limit::new(6_000, 10_920),
         },
         Run {
             name: "Kalman, all filters",
             estimator: EstimatorKind::Kalman,
             flags: all,
-            cycles: Limit::new(7_000, 11_410),
+            cycles: Limit::new(7_000, 11_900),
         },
     ];
     println!(

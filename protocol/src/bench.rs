@@ -237,9 +237,8 @@ pub fn decode_sample(body: &[u8; SAMPLE_LEN - 1]) -> (u32, [u8; RawSample::BURST
 /// roots, inverse square roots and roots of ratios, `atan2` and
 /// millidegrees, constant factors, the tilt quaternion with its Euler
 /// angles, the attitude kernels (frame, turn, correction, bias learning),
-/// translation's (low-pass, separation, integration, the turn of a world
-/// vector by a correction), the gyroscope's step and the smoothing, each
-/// folded into one word. On the
+/// translation's (low-pass, separation, integration, turning back), the
+/// gyroscope's step and the smoothing, each folded into one word. On the
 /// AVR these run hand-written code; the chip's digest (firmware-avr's
 /// `arith-check`) must equal the host's, which runs the portable code. Some
 /// calls take literal zeros, so that a compiler that hands a constant zero
@@ -400,10 +399,10 @@ fn translation_word(x: u32, y: u32, a: i32, b: i32) -> i32 {
         &[b >> 6, a >> 6, 0],
         &Fixed::step_scale((y >> 16) as u16, &factor),
     );
-    // A world reading of any size (saturating to whole LSB) turned by a
-    // correction of any size.
+    // A world reading of any size (saturating to whole LSB) turned back by
+    // an offset of any size.
     let mut turned = [a >> 1, b >> 1, (x as i32) >> 1];
-    Fixed::turn(&mut turned, &[(y as i32) >> 2, b >> 2]);
+    Fixed::turn_back(&mut turned, &[(y as i32) >> 2, b >> 2]);
     // Four readings of any size through the median and the average (the
     // third and the fourth take the median of three, the fourth of the row
     // the third replaced).

@@ -32,8 +32,10 @@ use crate::fixed::bytes::{ByteReader, ByteWriter};
 use crate::fixed::gain::Factor;
 use crate::fixed::product::{mul, mul_hi, round_shift, saturate_i16, shr_round, umul};
 #[cfg(not(target_arch = "avr"))]
-use crate::fixed::product::{mul_hi_signed, round_carrying, saturate_i31};
+use crate::fixed::product::{mul_hi_signed, round_carrying};
 use crate::fixed::root::{inverse_sqrt, sqrt};
+#[cfg(not(target_arch = "avr"))]
+use crate::numeric::add_saturating_i31;
 use crate::numeric::{Fixed, Float, Numeric};
 use crate::quaternion::{EulerAngles, Quaternion};
 use crate::reading::SensorScale;
@@ -165,14 +167,6 @@ fn limit_step(value: i32) -> i32 {
     } else {
         value
     }
-}
-
-/// `value + change`, each limited to 31 bits ([`saturate_i31`]): a rate
-/// within ±16 384 LSB in 2⁻¹⁶, as `avr::learn` adds to the learned bias.
-#[cfg(not(target_arch = "avr"))]
-fn add_saturating_i31(value: &mut i32, change: i32) {
-    debug_assert_eq!(saturate_i31(*value), *value, "kept within 31 bits");
-    *value = saturate_i31(value.wrapping_add(saturate_i31(change)));
 }
 
 /// A fixed-point orientation prepared for a sample (laid out for the AVR

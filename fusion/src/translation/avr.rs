@@ -6,51 +6,44 @@
 use crate::fixed::asm::{add4, add4_saturating, mul_hi_signed_subroutine, mul_set, mul_wide, sub4};
 use core::arch::asm;
 
-/// See `Fixed::turn`: `world += c × world` for the correction c
+/// See `Fixed::turn_back`: `world −= Γ × world` for the offset Γ
 /// ([i32; 2], 2⁻³⁰ rad), the world ([i32; 3]) in place. Subroutines inside
 /// the block, each called where Rust called its twin: `50`, the world
 /// component at Z+ (2⁻¹⁴ LSB) rounded to whole LSB and saturated to an
 /// i16, into r25:r24 (r20, r22, r23 scratch); `60`, `mul_hi_signed` (see
-/// `mul_hi_signed_subroutine`); `70`, `saturate_i31` of r27‥r24.
+/// `mul_hi_signed_subroutine`).
 #[inline(never)]
-pub(super) extern "C" fn turn(world: &mut [i32; 3], correction: &[i32; 2]) {
-    // SAFETY: reads `correction`, reads and writes `world`; every register it
+pub(super) extern "C" fn turn_back(world: &mut [i32; 3], offset: &[i32; 2]) {
+    // SAFETY: reads `offset`, reads and writes `world`; every register it
     // writes is declared, r1 is cleared at the end; the subroutine calls
     // use two bytes of stack.
     unsafe {
         asm!(
             "movw r30, r24\nmovw r26, r22\nclr r18",
-            // cx in r5‥r2, cy in r9‥r6; the reading in r11:r10, r13:r12, r15:r14
+            // gx in r5‥r2, gy in r9‥r6; the reading in r11:r10, r13:r12, r15:r14
             "ld r2, X+\nld r3, X+\nld r4, X+\nld r5, X+",
             "ld r6, X+\nld r7, X+\nld r8, X+\nld r9, X+",
             "rcall 50f\nmovw r10, r24\nrcall 50f\nmovw r12, r24\nrcall 50f\nmovw r14, r24",
             "sbiw r30, 12",
-            // x += cy·az
+            // x −= gy·az
             "movw r24, r6\nmovw r26, r8\nmovw r16, r14\nrcall 60f",
             "ld r24, Z\nldd r25, Z+1\nldd r26, Z+2\nldd r27, Z+3",
-            add4!(r24 r25 r26 r27 += r20 r21 r22 r23),
-            "rcall 70f\nst Z+, r24\nst Z+, r25\nst Z+, r26\nst Z+, r27",
-            // y −= cx·az
+            sub4!(r24 r25 r26 r27 -= r20 r21 r22 r23),
+            "st Z+, r24\nst Z+, r25\nst Z+, r26\nst Z+, r27",
+            // y += gx·az
             "movw r24, r2\nmovw r26, r4\nrcall 60f",
             "ld r24, Z\nldd r25, Z+1\nldd r26, Z+2\nldd r27, Z+3",
-            sub4!(r24 r25 r26 r27 -= r20 r21 r22 r23),
-            "rcall 70f\nst Z+, r24\nst Z+, r25\nst Z+, r26\nst Z+, r27",
-            // z += cx·ay, then z −= cy·ax
-            "movw r24, r2\nmovw r26, r4\nmovw r16, r12\nrcall 60f",
-            "ld r24, Z\nldd r25, Z+1\nldd r26, Z+2\nldd r27, Z+3",
             add4!(r24 r25 r26 r27 += r20 r21 r22 r23),
-            "rcall 70f\nst Z, r24\nstd Z+1, r25\nstd Z+2, r26\nstd Z+3, r27",
+            "st Z+, r24\nst Z+, r25\nst Z+, r26\nst Z+, r27",
+            // z += gy·ax − gx·ay
             "movw r24, r6\nmovw r26, r8\nmovw r16, r10\nrcall 60f",
-            "ld r24, Z\nldd r25, Z+1\nldd r26, Z+2\nldd r27, Z+3",
-            sub4!(r24 r25 r26 r27 -= r20 r21 r22 r23),
-            "rcall 70f\nst Z+, r24\nst Z+, r25\nst Z+, r26\nst Z+, r27",
+            "movw r6, r20\nmovw r8, r22",
+            "movw r24, r2\nmovw r26, r4\nmovw r16, r12\nrcall 60f",
+            sub4!(r6 r7 r8 r9 -= r20 r21 r22 r23),
+            "ld r20, Z\nldd r21, Z+1\nldd r22, Z+2\nldd r23, Z+3",
+            add4!(r20 r21 r22 r23 += r6 r7 r8 r9),
+            "st Z+, r20\nst Z+, r21\nst Z+, r22\nst Z+, r23",
             "rjmp 99f",
-            // 70: r27‥r24 limited to [−2³⁰, 2³⁰ − 1] on its top byte
-            "70:\ncpi r27, 0x40\nbrlt 71f",
-            "ldi r24, 0xff\nldi r25, 0xff\nldi r26, 0xff\nldi r27, 0x3f\nret",
-            "71:\ncpi r27, 0xc0\nbrge 72f",
-            "ldi r24, 0\nldi r25, 0\nldi r26, 0\nldi r27, 0xc0",
-            "72:\nret",
             // 50: + 2¹³, in range when the top three bits agree, then / 2¹⁴
             // (two bits up, the top two bytes)
             "50:\nld r22, Z+\nld r23, Z+\nld r24, Z+\nld r25, Z+",
@@ -61,7 +54,7 @@ pub(super) extern "C" fn turn(world: &mut [i32; 3], correction: &[i32; 2]) {
             mul_hi_signed_subroutine!(),
             "99:\nclr r1",
             inout("r25r24") world => _,
-            inout("r23r22") correction => _,
+            inout("r23r22") offset => _,
             out("r2") _, out("r3") _, out("r4") _, out("r5") _, out("r6") _, out("r7") _,
             out("r8") _, out("r9") _, out("r10") _, out("r11") _, out("r12") _, out("r13") _,
             out("r14") _, out("r15") _, out("r16") _, out("r17") _, out("r18") _, out("r19") _,

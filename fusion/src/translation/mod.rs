@@ -3,17 +3,18 @@
 //! remainder, the linear acceleration (2.3.3), integrated twice, with the
 //! zero-velocity rule of Listing 3.3.
 //!
-//! The gravity estimate is kept in the estimated world frame, and turns
-//! with it: each correction the estimator makes turns the frame by a small
-//! rotation c about the world's horizontal axes, so that a reading at rest
-//! reads R(c)·g from the next sample on, and the estimate turns alike,
-//! g ← g + c × g. A correction made while the device moves comes from
-//! linear acceleration as often as from a real tilt; without the turn it
-//! would show as linear acceleration (a degree of it is 0.17 m/s²,
-//! centimetres after a second). The gravity estimate is held while the
-//! device moves (the low-pass would otherwise absorb part of the motion)
-//! and adapts again at rest and after [`PipelineConfig::gravity_hold_ms`]
-//! of motion.
+//! The world frame translation works in follows the gyroscope alone: it is
+//! the estimated orientation minus the accelerometer corrections the
+//! estimator made since the device last rested. A correction made while
+//! the device moves comes from linear acceleration as often as from a real
+//! tilt; turning the frame by it would leak gravity into the linear
+//! acceleration (a degree of it is 0.17 m/s², centimetres after a second).
+//! So the corrections are summed into an offset Γ (a small rotation about
+//! the world's horizontal axes), the accelerometer is turned back by it,
+//! a ← a_w − Γ × a_w, and Γ decays with the gravity estimate wherever that
+//! adapts, which is at rest and after [`PipelineConfig::gravity_hold_ms`]
+//! of motion. The gravity estimate is held while the device moves: the
+//! low-pass would otherwise absorb part of the motion.
 //!
 //! Until the low-pass has seen about 1/α readings its weight is 2⁻ᵏ for the
 //! readings from 2ᵏ to 2ᵏ⁺¹ − 1 (whenever that is larger than α): a
@@ -26,7 +27,7 @@ use crate::direction::Direction;
 use crate::fixed::bytes::{ByteReader, ByteWriter};
 use crate::fixed::gain::Gain;
 #[cfg(not(target_arch = "avr"))]
-use crate::fixed::product::{mul_hi_signed, round_shift, saturate_i16, saturate_i31};
+use crate::fixed::product::{mul_hi_signed, round_shift, saturate_i16};
 use crate::fixed::product::{saturating_square, umul};
 use crate::numeric::{Fixed, Float};
 use core::fmt::Debug;
@@ -48,11 +49,8 @@ pub trait Motion: Attitude {
 
     /// The rest threshold of `mm_s2` mm/s² for `accel_lsb_per_g`.
     fn threshold(mm_s2: u16, accel_lsb_per_g: u16) -> Self::Threshold;
-    /// `world += c × world`: a world vector turned with the frame by the
-    /// estimator's correction `c`, a small rotation about the world's
-    /// horizontal axes. Fixed: each component stays within 31 bits
-    /// (`saturate_i31`, after each product added), as a world reading is.
-    fn turn(world: &mut Self::World, correction: &Self::Correction);
+    /// `world −= Γ × world` for the frame's offset Γ.
+    fn turn_back(world: &mut Self::World, offset: &Self::Correction);
     /// `value += (target − value) · gain`.
     fn low_pass(value: &mut Self::World, target: &Self::World, gain: Self::Gain);
     /// `accel −= gravity`, the linear acceleration; whether its magnitude
@@ -152,6 +150,8 @@ pub struct Translation<N: Motion> {
     readings: u16,
     /// The warm-up's weight is 2^−warm_up_k: k = ⌊log₂(readings + 1)⌋.
     warm_up_k: u8,
+    /// The frame's offset from the estimated orientation.
+    offset: N::Correction,
     velocity: N::Velocity,
     displacement: N::Displacement,
     /// Whether the latest acceleration was under the rest threshold.
@@ -168,6 +168,7 @@ impl<N: Motion> Default for Translation<N> {
             gravity: None,
             readings: 0,
             warm_up_k: 0,
+            offset: N::Correction::default(),
             velocity: N::Velocity::default(),
             displacement: N::Displacement::default(),
             below_threshold: true,
@@ -192,6 +193,13 @@ impl<N: Motion> Translation<N> {
         zero_velocity_rule: bool,
     ) {
         let accel = world;
+        if let Some(correction) = correction {
+            N::add_correction(&mut self.offset, correction);
+        }
+        let offset = !N::is_zero(&self.offset);
+        if offset {
+            N::turn_back(accel, &self.offset);
+        }
         let moving = !self.is_at_rest(gains);
         self.moving_us = if moving {
             self.moving_us.saturating_add(u32::from(dt_us))
@@ -216,16 +224,14 @@ impl<N: Motion> Translation<N> {
                 } else {
                     gains.gravity
                 };
+                if offset {
+                    N::decay(&mut self.offset, gain);
+                }
                 N::low_pass(gravity, accel, gain);
                 gravity
             }
         };
         self.below_threshold = N::separate(accel, gravity, &gains.rest_threshold);
-        // This reading was taken before the correction; the next is turned
-        // by it.
-        if let Some(correction) = correction {
-            N::turn(gravity, correction);
-        }
         if !self.below_threshold {
             self.still_us = 0;
         } else if self.still_us < gains.rest_hold_us {
@@ -280,26 +286,20 @@ impl Motion for Fixed {
     }
 
     #[inline(never)]
-    fn turn(world: &mut [i32; 3], correction: &[i32; 2]) {
-        // c in 2⁻³⁰ rad times a reading in whole LSB, over 2¹⁶, is in 2⁻¹⁴
-        // LSB: the correction keeps its resolution, the reading's sub-LSB
-        // part is below the correction's effect on it.
+    fn turn_back(world: &mut [i32; 3], offset: &[i32; 2]) {
+        // Γ in 2⁻³⁰ rad times a reading in whole LSB, over 2¹⁶, is in 2⁻¹⁴
+        // LSB: the offset keeps its resolution, the reading's sub-LSB part
+        // is below the offset's effect on it.
         #[cfg(target_arch = "avr")]
-        avr::turn(world, correction);
+        avr::turn_back(world, offset);
         #[cfg(not(target_arch = "avr"))]
         {
-            let [cx, cy] = *correction;
+            let [gx, gy] = *offset;
             let lsb = |c: i32| saturate_i16(round_shift::<14>(c));
             let [ax, ay, az] = [lsb(world[0]), lsb(world[1]), lsb(world[2])];
-            // Each sum within 31 bits, so that repeated turns (which a
-            // first-order rotation lengthens a little each time) never
-            // leave the range where the low-pass's differences fit; a
-            // product is within 2³⁰, so no sum overflows before it.
-            world[0] = saturate_i31(world[0] + mul_hi_signed(cy, az));
-            world[1] = saturate_i31(world[1] - mul_hi_signed(cx, az));
-            world[2] = saturate_i31(
-                saturate_i31(world[2] + mul_hi_signed(cx, ay)) - mul_hi_signed(cy, ax),
-            );
+            world[0] -= mul_hi_signed(gy, az);
+            world[1] += mul_hi_signed(gx, az);
+            world[2] += mul_hi_signed(gy, ax) - mul_hi_signed(gx, ay);
         }
     }
 
@@ -393,10 +393,10 @@ impl Motion for Float {
         lsb * lsb
     }
 
-    fn turn(world: &mut [f32; 3], correction: &[f32; 2]) {
-        let [cx, cy] = *correction;
+    fn turn_back(world: &mut [f32; 3], offset: &[f32; 2]) {
+        let [gx, gy] = *offset;
         let [ax, ay, az] = *world;
-        *world = [ax + cy * az, ay - cx * az, az + cx * ay - cy * ax];
+        *world = [ax - gy * az, ay + gx * az, az - gx * ay + gy * ax];
     }
 
     fn low_pass(value: &mut [f32; 3], target: &[f32; 3], gain: f32) {
@@ -506,42 +506,17 @@ mod tests {
     }
 
     #[test]
-    fn a_correction_turns_gravity_and_shows_as_no_motion() {
-        // At rest level, then a correction of 0.01 rad about x: the next
-        // readings are of gravity in the turned frame, (0, −0.01 g, g).
-        let g = 16384.0f32;
-        let c = 0.01f32;
-        let turned = [0.0, -c * g, g];
-        let fixed_world = |v: [f32; 3]| v.map(|c| (c * 16384.0).round() as i32);
-        let (fixed_c, float_c) = ([(c * (1u32 << 30) as f32) as i32, 0], [c, 0.0]);
-        for turn in [false, true] {
-            let mut fixed = Translation::<Fixed>::default();
-            let fixed_gains = TranslationGains::new(&config());
-            let mut float = Translation::<Float>::default();
-            let float_gains = TranslationGains::new(&config());
-            push(&mut fixed, &fixed_gains, fixed_world([0.0, 0.0, g]), 300);
-            push(&mut float, &float_gains, [0.0, 0.0, g], 300);
-            let (fixed_turn, float_turn) = (turn.then_some(&fixed_c), turn.then_some(&float_c));
-            let mut reading = fixed_world([0.0, 0.0, g]);
-            fixed.update(&fixed_gains, &mut reading, fixed_turn, 10_000, false);
-            float.update(&float_gains, &mut [0.0, 0.0, g], float_turn, 10_000, false);
-            for _ in 0..10 {
-                let mut reading = fixed_world(turned);
-                fixed.update(&fixed_gains, &mut reading, None, 10_000, false);
-                float.update(&float_gains, &mut turned.clone(), None, 10_000, false);
-            }
-            // 0.01 g for 0.1 s would be 9.8 mm/s.
-            for v in [
-                Fixed::velocity_f32(fixed.velocity(), 16384),
-                *float.velocity(),
-            ] {
-                if turn {
-                    assert!(v[1].abs() < 1e-4, "{v:?}");
-                } else {
-                    assert!(v[1] < -5e-3, "{v:?}");
-                }
-            }
-        }
+    fn the_frame_offset_turns_the_reading_back() {
+        // An offset of 0.01 rad about x turns 1 g on z into 0.01 g on y.
+        let mut back = [0.0, 0.0, 1.0];
+        Float::turn_back(&mut back, &[0.01, 0.0]);
+        assert!((back[1] - 0.01).abs() < 1e-6);
+        let mut fixed = [0, 0, 16384 << 14];
+        Fixed::turn_back(&mut fixed, &[(0.01 * (1u32 << 30) as f32) as i32, 0]);
+        assert!(
+            (fixed[1] as f32 / (16384 << 14) as f32 - 0.01).abs() < 1e-4,
+            "{fixed:?}"
+        );
     }
 
     #[test]
