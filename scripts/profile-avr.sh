@@ -6,7 +6,7 @@
 # arithmetic routines how often. Instructions, not cycles: for cycles per
 # sample use the benchmark (README, "Fusion on the chip").
 #
-#   scripts/profile-avr.sh [gyro|accel|cf1|cf2|kalman|output|calibration-end] [FUNCTION]
+#   scripts/profile-avr.sh [gyro|accel|cf1|cf2|kalman|quat|output|calibration-end] [FUNCTION]
 #   (default kalman; output: the tilt and Euler angles shown while
 #   calibrating; calibration-end: the sample that ends the window). With
 #   FUNCTION, part of a symbol's (mangled) name such as
@@ -22,9 +22,9 @@ cd "$(dirname "$0")/.."
 estimator=${1:-kalman}
 listing=${2:-}
 case "$estimator" in
-  gyro) index=0 ;; accel) index=1 ;; cf1) index=2 ;; cf2) index=3 ;; kalman) index=4 ;; output) index=5 ;;
-  calibration-end) index=6 ;;
-  *) echo "profile-avr: unknown estimator '$estimator' (gyro, accel, cf1, cf2, kalman, output, calibration-end)" >&2; exit 2 ;;
+  gyro) index=0 ;; accel) index=1 ;; cf1) index=2 ;; cf2) index=3 ;; kalman) index=4 ;; quat) index=5 ;;
+  output) index=6 ;; calibration-end) index=7 ;;
+  *) echo "profile-avr: unknown estimator '$estimator' (gyro, accel, cf1, cf2, kalman, quat, output, calibration-end)" >&2; exit 2 ;;
 esac
 
 bash scripts/setup.sh

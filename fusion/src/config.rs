@@ -24,20 +24,26 @@ pub enum EstimatorKind {
     /// Angle + gyro-bias Kalman filter (2.4–2.12) on the tilt error.
     #[default]
     Kalman,
+    /// The quaternion estimator (not in the thesis): the horizontal
+    /// specific force in the world frame, low-passed to second order, as
+    /// the tilt correction's rate (after VQF's; see
+    /// [`crate::estimators::quaternion`]).
+    Quaternion,
 }
 
 impl EstimatorKind {
     /// Every estimator, in wire-code order.
-    pub const ALL: [EstimatorKind; 5] = [
+    pub const ALL: [EstimatorKind; 6] = [
         Self::GyroIntegration,
         Self::Accelerometer,
         Self::Complementary1,
         Self::Complementary2,
         Self::Kalman,
+        Self::Quaternion,
     ];
 
     /// Short name, for command lines, channel names and text output:
-    /// `gyro`, `accel`, `cf1`, `cf2`, `kalman`.
+    /// `gyro`, `accel`, `cf1`, `cf2`, `kalman`, `quat`.
     pub const fn name(self) -> &'static str {
         match self {
             Self::GyroIntegration => "gyro",
@@ -45,6 +51,7 @@ impl EstimatorKind {
             Self::Complementary1 => "cf1",
             Self::Complementary2 => "cf2",
             Self::Kalman => "kalman",
+            Self::Quaternion => "quat",
         }
     }
 
@@ -134,6 +141,10 @@ pub struct EstimatorSettings {
     pub accel_limit_mdeg: u16,
     /// The Kalman filter's noise model.
     pub kalman: KalmanSettings,
+    /// The quaternion estimator's time constant τ, ms: its tilt correction
+    /// is a second-order low-pass of the horizontal specific force, with
+    /// poles at (−1 ± i)/τ. Default 3000 (VQF's).
+    pub quaternion_time_constant_ms: u16,
 }
 
 impl Default for EstimatorSettings {
@@ -143,6 +154,7 @@ impl Default for EstimatorSettings {
             second_order_gain_milli: 1000,
             accel_limit_mdeg: 2000,
             kalman: KalmanSettings::default(),
+            quaternion_time_constant_ms: 3000,
         }
     }
 }
@@ -300,7 +312,7 @@ mod tests {
             assert_eq!(EstimatorKind::from_code(code as u8), Some(kind));
             assert_eq!(EstimatorKind::from_name(kind.name()), Some(kind));
         }
-        assert_eq!(EstimatorKind::from_code(5), None);
+        assert_eq!(EstimatorKind::from_code(6), None);
         assert_eq!(EstimatorKind::from_name("madgwick"), None);
     }
 }

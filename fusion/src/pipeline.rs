@@ -18,8 +18,7 @@ use crate::average::Average2;
 use crate::calibration::{Calibration, CalibrationWindow, Finishing};
 use crate::config::{DirectionSettings, EstimatorKind, PipelineConfig};
 use crate::direction::{Direction, DirectionDetector};
-use crate::estimators::kalman::Covariance;
-use crate::estimators::{Estimator, Gains};
+use crate::estimators::{Estimation, Estimator, Gains};
 use crate::fixed::bytes::{ByteReader, ByteWriter};
 use crate::fixed::gain::Factor;
 use crate::fixed::product::saturating_square;
@@ -33,9 +32,9 @@ use crate::vector::Vec3;
 
 /// An arithmetic the whole pipeline runs in: [`Fixed`] or
 /// [`Float`](crate::numeric::Float).
-pub trait Fusion: Covariance + Motion {}
+pub trait Fusion: Estimation + Motion {}
 
-impl<N: Covariance + Motion> Fusion for N {}
+impl<N: Estimation + Motion> Fusion for N {}
 
 /// What the pipeline knows after a reading, in `f32` (for a host).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -106,7 +105,7 @@ impl<N: Fusion> Constants<N> {
 
 impl Constants<Fixed> {
     /// Length of [`to_bytes`](Self::to_bytes)'s encoding.
-    pub const BYTES: usize = 95;
+    pub const BYTES: usize = 100;
 
     /// The constants as bytes: every field in turn, little-endian.
     pub fn to_bytes(&self) -> [u8; Self::BYTES] {
@@ -222,6 +221,7 @@ impl<N: Fusion> Fusing<N> {
         let correction = self.estimator.update(
             &constants.gains,
             &frame,
+            &world,
             innovation.as_ref(),
             &mut self.learned_bias,
         );

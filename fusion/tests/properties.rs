@@ -91,6 +91,7 @@ fn any_config() -> impl Strategy<Value = PipelineConfig> {
                     r_measure_ndeg2: k[2],
                     gate_tenths_sigma: s[9] % 100,
                 },
+                quaternion_time_constant_ms: s[3],
             },
             translation: TranslationSettings {
                 rest_threshold_mm_s2: s[10],

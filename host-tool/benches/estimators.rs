@@ -69,7 +69,7 @@ fn ours<N: Fusion>(config: PipelineConfig, readings: &[Reading]) {
 /// the crates.
 fn filters(fixture: &Fixture) -> Vec<Filter> {
     let mut filters = Vec::new();
-    for mode in [Mode::Complementary1, Mode::Kalman] {
+    for mode in [Mode::Complementary1, Mode::Kalman, Mode::Quaternion] {
         let config = ReplayOptions::new(mode).config(fixture);
         filters.push(Filter {
             name: format!("{} fixed", mode.name()),

@@ -32,11 +32,11 @@ const CALIBRATING: Limit = Limit::new(1_500, 1_500);
 /// The output's worst (orientation and Euler angles), cycles.
 const OUTPUT: Limit = Limit::new(3_000, 4_080);
 /// The pipeline's code, bytes.
-const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 20_870);
+const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 21_760);
 /// The whole benchmark binary, bytes.
-const BENCH_FLASH: Limit = Limit::new(16 * 1024, 24_700);
+const BENCH_FLASH: Limit = Limit::new(16 * 1024, 25_610);
 /// The pipeline's state, bytes.
-const STATE: Limit = Limit::new(160, 331);
+const STATE: Limit = Limit::new(160, 336);
 
 /// What a figure must not exceed: the issue's budget, and the ceiling, the
 /// figure the code reached when the ceiling was last lowered (a change may
@@ -157,6 +157,13 @@ fn main() -> ExitCode {
             estimator: EstimatorKind::Kalman,
             flags: all,
             cycles: Limit::new(7_000, 11_900),
+        },
+        // Issue 15's budget, translation included.
+        Run {
+            name: "quaternion",
+            estimator: EstimatorKind::Quaternion,
+            flags: average,
+            cycles: Limit::new(6_000, 8_330),
         },
     ];
     println!(

@@ -19,7 +19,12 @@ use std::fmt::Write as _;
 
 /// Our estimators in the comparison, in table order; each runs in both
 /// arithmetics ([`Numeric::ALL`]). A new estimator is one more line here.
-pub const OUR_MODES: [Mode; 3] = [Mode::Complementary1, Mode::Complementary2, Mode::Kalman];
+pub const OUR_MODES: [Mode; 4] = [
+    Mode::Complementary1,
+    Mode::Complementary2,
+    Mode::Kalman,
+    Mode::Quaternion,
+];
 
 /// Standard gravity, m/s²: the fixtures' specific force is in g.
 pub const STANDARD_GRAVITY_MPS2: f64 = 9.80665;

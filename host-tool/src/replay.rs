@@ -25,16 +25,20 @@ pub enum Mode {
     Complementary2,
     /// Angle + bias Kalman filter.
     Kalman,
+    /// The quaternion estimator (second-order low-pass of the world's
+    /// horizontal specific force).
+    Quaternion,
 }
 
 impl Mode {
     /// Every mode, in the order reports list them.
-    pub const ALL: [Mode; 6] = [
+    pub const ALL: [Mode; 7] = [
         Mode::Raw,
         Mode::AverageSubtraction,
         Mode::Complementary1,
         Mode::Complementary2,
         Mode::Kalman,
+        Mode::Quaternion,
         Mode::Accelerometer,
     ];
 
@@ -56,6 +60,7 @@ impl Mode {
             Mode::Complementary1 => EstimatorKind::Complementary1,
             Mode::Complementary2 => EstimatorKind::Complementary2,
             Mode::Kalman => EstimatorKind::Kalman,
+            Mode::Quaternion => EstimatorKind::Quaternion,
         }
     }
 

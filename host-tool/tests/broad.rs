@@ -2,7 +2,8 @@
 //! inclination RMSE beside the public filters' figures from the dataset's
 //! README, and kalman and cf1 must beat the per-axis Kalman and complementary
 //! filters there on every trial; over the six, the Kalman is no worse than
-//! cf1, and cf1 keeps its figure from before the 8-bit redesign. VQF and
+//! cf1, cf1 keeps its figure from before the 8-bit redesign, and the
+//! quaternion estimator is at VQF's level (mean and worst trial). VQF and
 //! Madgwick from their Rust crates, run through the same harness, give the
 //! README's figures: the comparison is like for like.
 
@@ -13,12 +14,17 @@ use host_tool::compare::{self, Estimator, BROAD};
 use host_tool::replay::{Mode, Numeric};
 use reference::{MadgwickCrate, VqfCrate};
 
-const MODES: [Mode; 4] = [
+const MODES: [Mode; 5] = [
     Mode::AverageSubtraction,
     Mode::Complementary1,
     Mode::Complementary2,
     Mode::Kalman,
+    Mode::Quaternion,
 ];
+
+/// VQF's mean and worst trial in the BROAD README, degrees, which the
+/// quaternion estimator must match (within 0.03°) or beat.
+const VQF_MEAN_AND_WORST: (f64, f64) = (0.67, 1.21);
 
 /// cf1's mean over the six before the fixed-point path was redesigned for
 /// the 8-bit core, degrees; the redesign keeps it within 0.05°.
@@ -40,12 +46,13 @@ fn score(numeric: Numeric) -> Vec<String> {
         dir.display()
     );
     println!(
-        "{:<36} {:>7} {:>7} {:>7} {:>7} | {:>5} {:>8} {:>6} {:>9} {:>7}",
+        "{:<36} {:>7} {:>7} {:>7} {:>7} {:>7} | {:>5} {:>8} {:>6} {:>9} {:>7}",
         "trial",
         "avgsub",
         "cf1",
         "cf2",
         "kalman",
+        "quat",
         "VQF",
         "Madgwick",
         "Fusion",
@@ -53,7 +60,8 @@ fn score(numeric: Numeric) -> Vec<String> {
         "axisCF"
     );
     let mut failures = Vec::new();
-    let mut sums = [0.0; 4];
+    let mut sums = [0.0; 5];
+    let mut quat_worst = 0.0f64;
     for public in BROAD {
         let trial = public.trial;
         let recording = common::load_broad(trial);
@@ -68,12 +76,14 @@ fn score(numeric: Numeric) -> Vec<String> {
         for (sum, r) in sums.iter_mut().zip(&rmse) {
             *sum += r / BROAD.len() as f64;
         }
+        quat_worst = quat_worst.max(rmse[4]);
         println!(
-            "{trial:<36} {:>7.2} {:>7.2} {:>7.2} {:>7.2} | {:>5.2} {:>8.2} {:>6.2} {:>9.2} {:>7.2}",
+            "{trial:<36} {:>7.2} {:>7.2} {:>7.2} {:>7.2} {:>7.2} | {:>5.2} {:>8.2} {:>6.2} {:>9.2} {:>7.2}",
             rmse[0],
             rmse[1],
             rmse[2],
             rmse[3],
+            rmse[4],
             public.vqf_deg,
             public.madgwick_deg,
             public.fusion_deg,
@@ -91,10 +101,17 @@ fn score(numeric: Numeric) -> Vec<String> {
         }
     }
     println!(
-        "{:<36} {:>7.2} {:>7.2} {:>7.2} {:>7.2} | {:>5.2} {:>8.2} {:>6.2} {:>9.2} {:>7.2}",
-        "mean", sums[0], sums[1], sums[2], sums[3], 0.67, 1.65, 4.08, 20.91, 19.09
+        "{:<36} {:>7.2} {:>7.2} {:>7.2} {:>7.2} {:>7.2} | {:>5.2} {:>8.2} {:>6.2} {:>9.2} {:>7.2}",
+        "mean", sums[0], sums[1], sums[2], sums[3], sums[4], 0.67, 1.65, 4.08, 20.91, 19.09
     );
-    let [_, cf1, _, kalman] = sums;
+    let [_, cf1, _, kalman, quat] = sums;
+    let (vqf_mean, vqf_worst) = VQF_MEAN_AND_WORST;
+    if quat > vqf_mean + 0.03 || quat_worst > vqf_worst + 0.03 {
+        failures.push(format!(
+            "in {}: quat {quat:.3}° mean, {quat_worst:.3}° worst, against VQF's {vqf_mean}° and {vqf_worst}°",
+            numeric.name()
+        ));
+    }
     if kalman > cf1 {
         failures.push(format!(
             "mean in {}: kalman {kalman:.3}° worse than cf1 {cf1:.3}°",

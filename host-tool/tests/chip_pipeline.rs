@@ -115,6 +115,18 @@ fn complementary_filters_on_chip_equal_the_host() {
 }
 
 #[test]
+fn the_quaternion_estimator_on_chip_equals_the_host() {
+    assert_identical(
+        "rotations",
+        EstimatorKind::Quaternion,
+        flags::SUBTRACT_AVERAGE,
+        SAMPLES,
+    );
+    let all = flags::SUBTRACT_AVERAGE | flags::MEDIAN | flags::AVERAGE | flags::NOISE_GATE;
+    assert_identical("translation", EstimatorKind::Quaternion, all, 2400);
+}
+
+#[test]
 fn integration_and_tilt_on_chip_equal_the_host() {
     // Raw data (no calibration), average subtraction, and the accelerometer.
     assert_identical("random_rotation", EstimatorKind::GyroIntegration, 0, 800);

@@ -10,11 +10,12 @@ use host_tool::generate;
 use host_tool::metrics::{inclination_rmse, index_at};
 use host_tool::replay::{self, Mode, Numeric, ReplayOptions};
 
-const ESTIMATORS: [Mode; 4] = [
+const ESTIMATORS: [Mode; 5] = [
     Mode::AverageSubtraction,
     Mode::Complementary1,
     Mode::Complementary2,
     Mode::Kalman,
+    Mode::Quaternion,
 ];
 
 /// The fixtures start level, as the thesis's board did, and say so: the
@@ -66,7 +67,12 @@ fn every_estimator_returns_to_its_start_after_each_rotation() {
 #[test]
 fn random_rotation_keeps_the_inclination_within_one_and_a_half_degrees() {
     let fixture = common::load("random_rotation");
-    for mode in [Mode::Complementary1, Mode::Complementary2, Mode::Kalman] {
+    for mode in [
+        Mode::Complementary1,
+        Mode::Complementary2,
+        Mode::Kalman,
+        Mode::Quaternion,
+    ] {
         let rmse = inclination_rmse(&fixture, &run(&fixture, mode)).unwrap();
         println!(
             "random_rotation {:<7} inclination RMSE {rmse:.3}°",
@@ -195,7 +201,12 @@ fn direction_names_every_move_within_three_tenths_of_a_second() {
     let fixture = common::load("translation");
     let found = moves(&fixture);
     assert_eq!(found.len(), 6, "the fixture moves ± along x, y and z");
-    for mode in [Mode::Kalman, Mode::Complementary1, Mode::Complementary2] {
+    for mode in [
+        Mode::Kalman,
+        Mode::Complementary1,
+        Mode::Complementary2,
+        Mode::Quaternion,
+    ] {
         let options = ReplayOptions {
             gate: true,
             ..options(mode)
@@ -268,6 +279,7 @@ fn a_board_resting_on_a_thirty_degree_wedge_is_read_within_a_degree() {
         Mode::Complementary1,
         Mode::Complementary2,
         Mode::Kalman,
+        Mode::Quaternion,
     ] {
         for numeric in [Numeric::Fixed, Numeric::F32] {
             let options = ReplayOptions {

@@ -30,7 +30,12 @@ fn fused_angles_beat_the_thesis_at_rest() {
     println!(
         "stationary.csv, no noise gate (thesis Table 4.1: kalman 0.279°, cf1 0.309°, cf2 0.288°)"
     );
-    for mode in [Mode::Kalman, Mode::Complementary1, Mode::Complementary2] {
+    for mode in [
+        Mode::Kalman,
+        Mode::Complementary1,
+        Mode::Complementary2,
+        Mode::Quaternion,
+    ] {
         let d = drift("stationary", mode, false);
         println!(
             "{:<7} roll {:.4}° pitch {:.4}° yaw {:.4}° mean {:.4}°",
@@ -71,7 +76,12 @@ fn fused_angles_beat_the_thesis_at_rest() {
 fn displacement_stays_put_with_the_zero_velocity_rule() {
     // Translation needs the thesis's optimization mode (Listing 3.3): without
     // it, double integration of the sensor's bias walk drifts (printed below).
-    for mode in [Mode::Kalman, Mode::Complementary1, Mode::Complementary2] {
+    for mode in [
+        Mode::Kalman,
+        Mode::Complementary1,
+        Mode::Complementary2,
+        Mode::Quaternion,
+    ] {
         let gated = drift("stationary", mode, true);
         let ungated = drift("stationary", mode, false);
         println!(
@@ -108,7 +118,12 @@ fn raw_integration_drifts_and_average_subtraction_removes_most_of_it() {
 
 #[test]
 fn vibration_does_not_shake_the_fused_angles() {
-    for mode in [Mode::Kalman, Mode::Complementary1, Mode::Complementary2] {
+    for mode in [
+        Mode::Kalman,
+        Mode::Complementary1,
+        Mode::Complementary2,
+        Mode::Quaternion,
+    ] {
         let d = drift("vibration", mode, false);
         println!(
             "vibration.csv {:<7} mean drift {:.4}°",

@@ -169,6 +169,13 @@ fn limit_step(value: i32) -> i32 {
     }
 }
 
+/// A fixed-point world reading's component (2⁻¹⁴ LSB) in whole LSB,
+/// rounded and saturated to an `i16` (as the AVR kernels that take world
+/// readings into products round them).
+pub(crate) fn whole_lsb(world: i32) -> i16 {
+    saturate_i16(round_shift::<14>(world))
+}
+
 /// A fixed-point orientation prepared for a sample (laid out for the AVR
 /// kernels: the quaternion at byte 0, the matrix at 8, the norm at 26).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

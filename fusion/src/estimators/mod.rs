@@ -5,10 +5,13 @@
 //! filter; the second-order filter and the Kalman filter also learn the
 //! gyroscope's residual bias. The accelerometer-only estimator reports the
 //! tilt of the latest reading (computed when the orientation is asked for)
-//! and integrates the gyroscope only to carry translation's frame.
+//! and integrates the gyroscope only to carry translation's frame. The
+//! quaternion estimator (not in the thesis) takes the world reading itself,
+//! low-passed, as its correction's rate.
 
 pub mod complementary;
 pub mod kalman;
+pub mod quaternion;
 
 use crate::attitude::FixedLimit;
 use crate::attitude::Innovation;
@@ -17,17 +20,24 @@ use crate::fixed::bytes::{ByteReader, ByteWriter};
 use crate::numeric::Fixed;
 use complementary::{FirstOrder, SecondOrder, SecondOrderGains};
 use kalman::{Covariance, Kalman};
+use quaternion::{QuaternionFilter, QuaternionGains, WorldLowPass};
+
+/// The arithmetic of every estimator.
+pub trait Estimation: Covariance + WorldLowPass {}
+
+impl<N: Covariance + WorldLowPass> Estimation for N {}
 
 /// Every estimator's constants, derived from the configuration.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Gains<N: Covariance> {
+pub struct Gains<N: Estimation> {
     first_order: FirstOrder<N>,
     second_order: SecondOrderGains<N>,
     limit: Option<N::Limit>,
     kalman: N::Noise,
+    quaternion: QuaternionGains<N>,
 }
 
-impl<N: Covariance> Gains<N> {
+impl<N: Estimation> Gains<N> {
     /// The gains of `config`.
     pub fn new(config: &PipelineConfig) -> Self {
         let settings = &config.estimators;
@@ -36,6 +46,7 @@ impl<N: Covariance> Gains<N> {
             second_order: SecondOrderGains::new(settings, config.rate_hz, config.scale),
             limit: (settings.accel_limit_mdeg > 0).then(|| N::limit(settings.accel_limit_mdeg)),
             kalman: N::noise(&settings.kalman, config),
+            quaternion: QuaternionGains::new(settings, config.rate_hz, config.scale),
         }
     }
 }
@@ -47,6 +58,7 @@ impl Gains<Fixed> {
         w.u8(u8::from(self.limit.is_some()));
         self.limit.unwrap_or_default().write_to(w);
         self.kalman.write_to(w);
+        self.quaternion.write_to(w);
     }
 
     pub(crate) const fn read_from(r: &mut ByteReader) -> Self {
@@ -59,13 +71,14 @@ impl Gains<Fixed> {
             second_order,
             limit: if limited { Some(limit) } else { None },
             kalman: kalman::FixedNoise::read_from(r),
+            quaternion: QuaternionGains::read_from(r),
         }
     }
 }
 
 /// One estimator of any kind with its state (no heap, no `dyn`).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Estimator<N: Covariance> {
+pub enum Estimator<N: Estimation> {
     /// See [`EstimatorKind::GyroIntegration`].
     GyroIntegration,
     /// See [`EstimatorKind::Accelerometer`].
@@ -76,9 +89,11 @@ pub enum Estimator<N: Covariance> {
     Complementary2(SecondOrder<N>),
     /// See [`EstimatorKind::Kalman`].
     Kalman(Kalman<N>),
+    /// See [`EstimatorKind::Quaternion`].
+    Quaternion(QuaternionFilter<N>),
 }
 
-impl<N: Covariance> Estimator<N> {
+impl<N: Estimation> Estimator<N> {
     /// A fresh estimator of `kind`, starting from an orientation that is
     /// `settled` or taken from one reading (it matters to the Kalman
     /// filter's covariance).
@@ -89,6 +104,7 @@ impl<N: Covariance> Estimator<N> {
             EstimatorKind::Complementary1 => Self::Complementary1,
             EstimatorKind::Complementary2 => Self::Complementary2(SecondOrder::default()),
             EstimatorKind::Kalman => Self::Kalman(Kalman::new(&gains.kalman, settled)),
+            EstimatorKind::Quaternion => Self::Quaternion(QuaternionFilter::default()),
         }
     }
 
@@ -100,12 +116,16 @@ impl<N: Covariance> Estimator<N> {
             Self::Complementary1 => EstimatorKind::Complementary1,
             Self::Complementary2(_) => EstimatorKind::Complementary2,
             Self::Kalman(_) => EstimatorKind::Kalman,
+            Self::Quaternion(_) => EstimatorKind::Quaternion,
         }
     }
 
     /// Whether it uses the accelerometer's tilt error.
     pub fn needs_innovation(&self) -> bool {
-        !matches!(self, Self::GyroIntegration | Self::Accelerometer)
+        !matches!(
+            self,
+            Self::GyroIntegration | Self::Accelerometer | Self::Quaternion(_)
+        )
     }
 
     /// The innovation limit it wants the tilt error limited to: the
@@ -118,11 +138,13 @@ impl<N: Covariance> Estimator<N> {
     }
 
     /// One sample: the correction of the orientation (a world rotation),
-    /// if it makes one, with the learned gyroscope `bias` updated.
+    /// if it makes one, with the learned gyroscope `bias` updated, from the
+    /// accelerometer reading in world axes (`world`) or its tilt error.
     pub fn update(
         &mut self,
         gains: &Gains<N>,
         frame: &N::Frame,
+        world: &N::World,
         innovation: Option<&Innovation<N>>,
         bias: &mut N::Rate,
     ) -> Option<N::Correction> {
@@ -140,6 +162,7 @@ impl<N: Covariance> Estimator<N> {
             (Self::Kalman(filter), innovation) => {
                 filter.update(&gains.kalman, frame, innovation, bias)
             }
+            (Self::Quaternion(filter), _) => Some(filter.update(&gains.quaternion, world)),
             _ => None,
         }
     }

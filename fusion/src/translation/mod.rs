@@ -21,6 +21,8 @@
 //! running average, so that the first noisy reading leaves no lasting
 //! offset in the linear acceleration.
 
+#[cfg(not(target_arch = "avr"))]
+use crate::attitude::whole_lsb;
 use crate::attitude::Attitude;
 use crate::config::PipelineConfig;
 use crate::direction::Direction;
@@ -295,8 +297,7 @@ impl Motion for Fixed {
         #[cfg(not(target_arch = "avr"))]
         {
             let [gx, gy] = *offset;
-            let lsb = |c: i32| saturate_i16(round_shift::<14>(c));
-            let [ax, ay, az] = [lsb(world[0]), lsb(world[1]), lsb(world[2])];
+            let [ax, ay, az] = world.map(whole_lsb);
             world[0] -= mul_hi_signed(gy, az);
             world[1] += mul_hi_signed(gx, az);
             world[2] += mul_hi_signed(gy, ax) - mul_hi_signed(gx, ay);
