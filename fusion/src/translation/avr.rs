@@ -11,7 +11,7 @@ use core::arch::asm;
 /// the block, each called where Rust called its twin: `50`, the world
 /// component at Z+ (2⁻¹⁴ LSB) rounded to whole LSB and saturated to an
 /// i16, into r25:r24 (r20, r22, r23 scratch); `60`, `mul_hi_signed` (see
-/// `mul_hi_signed_subroutine`).
+/// `mul_hi_signed_subroutine`); `70`, `saturate_i31` of r27‥r24.
 #[inline(never)]
 pub(super) extern "C" fn turn_back(world: &mut [i32; 3], offset: &[i32; 2]) {
     // SAFETY: reads `offset`, reads and writes `world`; every register it
@@ -29,21 +29,27 @@ pub(super) extern "C" fn turn_back(world: &mut [i32; 3], offset: &[i32; 2]) {
             "movw r24, r6\nmovw r26, r8\nmovw r16, r14\nrcall 60f",
             "ld r24, Z\nldd r25, Z+1\nldd r26, Z+2\nldd r27, Z+3",
             sub4!(r24 r25 r26 r27 -= r20 r21 r22 r23),
-            "st Z+, r24\nst Z+, r25\nst Z+, r26\nst Z+, r27",
+            "rcall 70f\nst Z+, r24\nst Z+, r25\nst Z+, r26\nst Z+, r27",
             // y += gx·az
             "movw r24, r2\nmovw r26, r4\nrcall 60f",
             "ld r24, Z\nldd r25, Z+1\nldd r26, Z+2\nldd r27, Z+3",
             add4!(r24 r25 r26 r27 += r20 r21 r22 r23),
-            "st Z+, r24\nst Z+, r25\nst Z+, r26\nst Z+, r27",
+            "rcall 70f\nst Z+, r24\nst Z+, r25\nst Z+, r26\nst Z+, r27",
             // z += gy·ax − gx·ay
             "movw r24, r6\nmovw r26, r8\nmovw r16, r10\nrcall 60f",
             "movw r6, r20\nmovw r8, r22",
             "movw r24, r2\nmovw r26, r4\nmovw r16, r12\nrcall 60f",
             sub4!(r6 r7 r8 r9 -= r20 r21 r22 r23),
-            "ld r20, Z\nldd r21, Z+1\nldd r22, Z+2\nldd r23, Z+3",
-            add4!(r20 r21 r22 r23 += r6 r7 r8 r9),
-            "st Z+, r20\nst Z+, r21\nst Z+, r22\nst Z+, r23",
+            "ld r24, Z\nldd r25, Z+1\nldd r26, Z+2\nldd r27, Z+3",
+            add4!(r24 r25 r26 r27 += r6 r7 r8 r9),
+            "rcall 70f\nst Z+, r24\nst Z+, r25\nst Z+, r26\nst Z+, r27",
             "rjmp 99f",
+            // 70: r27‥r24 limited to [−2³⁰, 2³⁰ − 1] on its top byte
+            "70:\ncpi r27, 0x40\nbrlt 71f",
+            "ldi r24, 0xff\nldi r25, 0xff\nldi r26, 0xff\nldi r27, 0x3f\nret",
+            "71:\ncpi r27, 0xc0\nbrge 72f",
+            "ldi r24, 0\nldi r25, 0\nldi r26, 0\nldi r27, 0xc0",
+            "72:\nret",
             // 50: + 2¹³, in range when the top three bits agree, then / 2¹⁴
             // (two bits up, the top two bytes)
             "50:\nld r22, Z+\nld r23, Z+\nld r24, Z+\nld r25, Z+",

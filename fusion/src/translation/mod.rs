@@ -29,7 +29,7 @@ use crate::direction::Direction;
 use crate::fixed::bytes::{ByteReader, ByteWriter};
 use crate::fixed::gain::Gain;
 #[cfg(not(target_arch = "avr"))]
-use crate::fixed::product::{mul_hi_signed, round_shift, saturate_i16};
+use crate::fixed::product::{mul_hi_signed, round_shift, saturate_i16, saturate_i31};
 use crate::fixed::product::{saturating_square, umul};
 use crate::numeric::{Fixed, Float};
 use core::fmt::Debug;
@@ -51,7 +51,8 @@ pub trait Motion: Attitude {
 
     /// The rest threshold of `mm_s2` mm/s² for `accel_lsb_per_g`.
     fn threshold(mm_s2: u16, accel_lsb_per_g: u16) -> Self::Threshold;
-    /// `world −= Γ × world` for the frame's offset Γ.
+    /// `world −= Γ × world` for the frame's offset Γ. Fixed: each component
+    /// limited to 31 bits again (`saturate_i31`), as a world reading is.
     fn turn_back(world: &mut Self::World, offset: &Self::Correction);
     /// `value += (target − value) · gain`.
     fn low_pass(value: &mut Self::World, target: &Self::World, gain: Self::Gain);
@@ -298,9 +299,13 @@ impl Motion for Fixed {
         {
             let [gx, gy] = *offset;
             let [ax, ay, az] = world.map(whole_lsb);
-            world[0] -= mul_hi_signed(gy, az);
-            world[1] += mul_hi_signed(gx, az);
-            world[2] += mul_hi_signed(gy, ax) - mul_hi_signed(gx, ay);
+            // Each within 31 bits again, as a world reading is, so that
+            // the low-pass's and the separation's differences fit however
+            // large the offset grew (an estimator's corrections are not
+            // bounded; Γ is, to 31 bits): no sum overflows before it.
+            world[0] = saturate_i31(world[0] - mul_hi_signed(gy, az));
+            world[1] = saturate_i31(world[1] + mul_hi_signed(gx, az));
+            world[2] = saturate_i31(world[2] + (mul_hi_signed(gy, ax) - mul_hi_signed(gx, ay)));
         }
     }
 
