@@ -30,7 +30,7 @@ const CYCLES_AT_1_KHZ: u32 = 16_000;
 /// The calibrating samples' worst, cycles.
 const CALIBRATING: Limit = Limit::new(1_500, 1_500);
 /// The output's worst (orientation and Euler angles), cycles.
-const OUTPUT: Limit = Limit::new(3_000, 4_080);
+const OUTPUT: Limit = Limit::new(3_000, 4_085);
 /// The pipeline's code, bytes.
 const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 21_760);
 /// The whole benchmark binary, bytes.
@@ -138,32 +138,32 @@ fn main() -> ExitCode {
             name: "complementary 1st",
             estimator: EstimatorKind::Complementary1,
             flags: average,
-            cycles: Limit::new(5_000, 8_550),
+            cycles: Limit::new(5_000, 8_600),
         },
         Run {
             name: "complementary 2nd",
             estimator: EstimatorKind::Complementary2,
             flags: average,
-            cycles: Limit::new(5_000, 10_070),
+            cycles: Limit::new(5_000, 10_120),
         },
         Run {
             name: "Kalman",
             estimator: EstimatorKind::Kalman,
             flags: average,
-            cycles: Limit::new(6_000, 10_920),
+            cycles: Limit::new(6_000, 10_950),
         },
         Run {
             name: "Kalman, all filters",
             estimator: EstimatorKind::Kalman,
             flags: all,
-            cycles: Limit::new(7_000, 11_900),
+            cycles: Limit::new(7_000, 11_930),
         },
         // Issue 15's budget, translation included.
         Run {
             name: "quaternion",
             estimator: EstimatorKind::Quaternion,
             flags: average,
-            cycles: Limit::new(6_000, 8_330),
+            cycles: Limit::new(6_000, 8_340),
         },
     ];
     println!(

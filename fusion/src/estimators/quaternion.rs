@@ -97,7 +97,10 @@ pub struct QuaternionFilter<N: WorldLowPass> {
 }
 
 impl<N: WorldLowPass> QuaternionFilter<N> {
-    /// The correction for the world reading `world`.
+    /// The correction for the world reading `world`. (Out of line: inside
+    /// the sample's update, whose frame is already large, the AVR build
+    /// spilled its every value.)
+    #[inline(never)]
     pub fn update(&mut self, gains: &QuaternionGains<N>, world: &N::World) -> N::Correction {
         let horizontal = N::horizontal(world, &gains.per_g);
         N::low_pass_toward(&mut self.filtered, &horizontal, gains.gain);
