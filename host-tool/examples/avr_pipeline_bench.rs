@@ -32,9 +32,9 @@ const CALIBRATING: Limit = Limit::new(1_500, 1_500);
 /// The output's worst (orientation and Euler angles), cycles.
 const OUTPUT: Limit = Limit::new(3_000, 4_085);
 /// The pipeline's code, bytes.
-const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 21_760);
+const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 21_640);
 /// The whole benchmark binary, bytes.
-const BENCH_FLASH: Limit = Limit::new(16 * 1024, 25_610);
+const BENCH_FLASH: Limit = Limit::new(16 * 1024, 25_490);
 /// The pipeline's state, bytes.
 const STATE: Limit = Limit::new(160, 336);
 
@@ -150,20 +150,20 @@ fn main() -> ExitCode {
             name: "Kalman",
             estimator: EstimatorKind::Kalman,
             flags: average,
-            cycles: Limit::new(6_000, 10_950),
+            cycles: Limit::new(6_000, 10_960),
         },
         Run {
             name: "Kalman, all filters",
             estimator: EstimatorKind::Kalman,
             flags: all,
-            cycles: Limit::new(7_000, 11_930),
+            cycles: Limit::new(7_000, 11_870),
         },
         // Issue 15's budget, translation included.
         Run {
             name: "quaternion",
             estimator: EstimatorKind::Quaternion,
             flags: average,
-            cycles: Limit::new(6_000, 8_340),
+            cycles: Limit::new(6_000, 8_000),
         },
     ];
     println!(

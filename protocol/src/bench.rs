@@ -365,10 +365,11 @@ fn attitude_word(x: u32, y: u32, a: i32, b: i32, carry: &mut <Fixed as Attitude>
         ^ carried
 }
 
-/// The translation kernels, the gyroscope's step and the smoothing on one
-/// input: a gain of any whole bytes, readings, states and offsets of any
-/// size.
+/// The translation kernels, the gyroscope's step, the smoothing and the
+/// quaternion estimator's step on one input: a gain of any whole bytes,
+/// readings, states and offsets of any size.
 fn translation_word(x: u32, y: u32, a: i32, b: i32) -> i32 {
+    use fusion::estimators::quaternion::WorldLowPass;
     use fusion::fixed::gain::Gain;
     use fusion::translation::Motion;
     let mut value = [a >> 2, b >> 2, (x as i32) >> 2];
@@ -425,6 +426,10 @@ fn translation_word(x: u32, y: u32, a: i32, b: i32) -> i32 {
             *word = word.rotate_left(3) ^ pair ^ gyro_q8[i];
         }
     }
+    // The quaternion estimator's step: a reading and a filtered force of
+    // any size (the latter within its 31 bits), for any scale and gain.
+    let mut filtered = [a >> 1, (y as i32) >> 1];
+    let correction = Fixed::filter(&mut filtered, &[b, a, x as i32], &(x as u16), gain);
     let words = [
         value,
         linear,
@@ -437,6 +442,8 @@ fn translation_word(x: u32, y: u32, a: i32, b: i32) -> i32 {
     words
         .iter()
         .flatten()
+        .chain(&filtered)
+        .chain(&correction)
         .fold(i32::from(at_most), |h, &w| h.rotate_left(5) ^ w)
 }
 

@@ -8,7 +8,8 @@
 
 use super::FixedFrame;
 use crate::fixed::asm::{
-    add4, copy4, mul_add, mul_hi_signed_subroutine, mul_set, mul_sub, mul_wide, shl4, sub4,
+    add4, copy4, limit_i31, mul_add, mul_hi_signed_subroutine, mul_set, mul_sub, mul_wide, shl4,
+    sub4,
 };
 use core::arch::asm;
 
@@ -340,12 +341,10 @@ pub(super) extern "C" fn learn(
             "movw r30, r4\nadiw r30, 2\nmovw r4, r30",
             "dec r12\nbreq 21f\nrjmp 20b\n21:",
             "rjmp 99f",
-            // 70: r23‥r20 limited to [−2³⁰, 2³⁰ − 1] on its top byte
-            "70:\ncpi r23, 0x40\nbrlt 71f",
-            "ldi r20, 0xff\nldi r21, 0xff\nldi r22, 0xff\nldi r23, 0x3f\nret",
-            "71:\ncpi r23, 0xc0\nbrge 72f",
-            "ldi r20, 0\nldi r21, 0\nldi r22, 0\nldi r23, 0xc0",
-            "72:\nret",
+            // 70: r23‥r20 limited to 31 bits
+            "70:",
+            limit_i31!(r20 r21 r22 r23),
+            "ret",
             mul_hi_signed_subroutine!(),
             "99:\nclr r1",
             inout("r7r6") bias => _,

@@ -171,7 +171,8 @@ fn limit_step(value: i32) -> i32 {
 
 /// A fixed-point world reading's component (2⁻¹⁴ LSB) in whole LSB,
 /// rounded and saturated to an `i16` (as the AVR kernels that take world
-/// readings into products round them).
+/// readings into products round them, `whole_lsb_subroutine`).
+#[cfg(not(target_arch = "avr"))]
 pub(crate) fn whole_lsb(world: i32) -> i16 {
     saturate_i16(round_shift::<14>(world))
 }

@@ -488,7 +488,83 @@ macro_rules! mul_hi_signed_subroutine {
     };
 }
 
+/// `b3‥b0` limited to [−2³⁰, 2³⁰ − 1] (`saturate_i31`), decided on its top
+/// byte (upper registers, for `cpi` and `ldi`). Labels 71 and 72.
+macro_rules! limit_i31 {
+    ($b0:ident $b1:ident $b2:ident $b3:ident) => {
+        concat!(
+            "cpi ",
+            stringify!($b3),
+            ", 0x40\nbrlt 71f\n",
+            "ldi ",
+            stringify!($b0),
+            ", 0xff\nldi ",
+            stringify!($b1),
+            ", 0xff\n",
+            "ldi ",
+            stringify!($b2),
+            ", 0xff\nldi ",
+            stringify!($b3),
+            ", 0x3f\nrjmp 72f\n",
+            "71:\ncpi ",
+            stringify!($b3),
+            ", 0xc0\nbrge 72f\n",
+            "ldi ",
+            stringify!($b0),
+            ", 0\nldi ",
+            stringify!($b1),
+            ", 0\n",
+            "ldi ",
+            stringify!($b2),
+            ", 0\nldi ",
+            stringify!($b3),
+            ", 0xc0\n",
+            "72:\n",
+        )
+    };
+}
+
+/// A subroutine for a kernel's asm block (it jumps past it): a world
+/// component at Z+ (2⁻¹⁴ LSB, Z advanced) in whole LSB, at label 50, as
+/// `attitude::whole_lsb` rounds it: + 2¹³, in range when the top three
+/// bits agree (then / 2¹⁴: two bits up, the top two bytes), else saturated;
+/// into r25:r24, r20, r22 and r23 scratch.
+macro_rules! whole_lsb_subroutine {
+    () => {
+        concat!(
+            "50:\nld r22, Z+\nld r23, Z+\nld r24, Z+\nld r25, Z+\n",
+            "subi r23, 0xe0\nsbci r24, 0xff\nsbci r25, 0xff\n",
+            "mov r20, r25\nandi r20, 0xe0\nbreq 53f\ncpi r20, 0xe0\nbreq 53f\n",
+            "ldi r24, 0xff\nldi r25, 0x7f\nsbrs r20, 7\nret\nldi r24, 0\nldi r25, 0x80\nret\n",
+            "53:\nlsl r23\nrol r24\nrol r25\nlsl r23\nrol r24\nrol r25\nret\n",
+        )
+    };
+}
+
+/// `Gain::of`: r19‥r16 times the gain (its mantissa in r7:r6, its whole
+/// bytes in r8), rounded half up, into r24‥r21: the product's top over 2¹⁶
+/// (+2¹⁵), then (u + 2^(8n − 1)) / 2^(8n) for n bytes; r9 zero, r16 and r20
+/// scratch. Labels 2 to 4.
+macro_rules! gain_of {
+    () => {
+        concat!(
+            mul_wide!(r20 r21 r22 r23 r24 = r16 r17 r18 r19 * r6 r7, r9),
+            "subi r20, 0x80\nsbci r21, 0xff\nsbci r22, 0xff\nsbci r23, 0xff\nsbci r24, 0xff\n",
+            "mov r16, r8\ncpi r16, 0\nbreq 4f\ncpi r16, 1\nbrne 2f\n",
+            "subi r21, 0x80\nsbci r22, 0xff\nsbci r23, 0xff\nsbci r24, 0xff\n",
+            "mov r21, r22\nmov r22, r23\nmov r23, r24\nlsl r24\nsbc r24, r24\nrjmp 4f\n",
+            "2:\ncpi r16, 2\nbrne 3f\n",
+            "subi r22, 0x80\nsbci r23, 0xff\nsbci r24, 0xff\n",
+            "mov r21, r23\nmov r22, r24\nlsl r24\nsbc r24, r24\nmov r23, r24\nrjmp 4f\n",
+            "3:\n",
+            "subi r23, 0x80\nsbci r24, 0xff\n",
+            "mov r21, r24\nlsl r24\nsbc r24, r24\nmov r22, r24\nmov r23, r24\n",
+            "4:\n",
+        )
+    };
+}
+
 pub(crate) use {
-    add4, add4_saturating, copy4, mul_add, mul_hi_signed_subroutine, mul_set, mul_sub, mul_wide,
-    shl4, sub4,
+    add4, add4_saturating, copy4, gain_of, limit_i31, mul_add, mul_hi_signed_subroutine, mul_set,
+    mul_sub, mul_wide, shl4, sub4, whole_lsb_subroutine,
 };

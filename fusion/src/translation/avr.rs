@@ -3,7 +3,10 @@
 //! kernels, `crate::attitude`, for the conventions).
 #![allow(unsafe_code)]
 
-use crate::fixed::asm::{add4, add4_saturating, mul_hi_signed_subroutine, mul_set, mul_wide, sub4};
+use crate::fixed::asm::{
+    add4, add4_saturating, gain_of, limit_i31, mul_hi_signed_subroutine, mul_set, mul_wide, sub4,
+    whole_lsb_subroutine,
+};
 use core::arch::asm;
 
 /// See `Fixed::turn_back`: `world −= Γ × world` for the offset Γ
@@ -44,19 +47,11 @@ pub(super) extern "C" fn turn_back(world: &mut [i32; 3], offset: &[i32; 2]) {
             add4!(r24 r25 r26 r27 += r6 r7 r8 r9),
             "rcall 70f\nst Z+, r24\nst Z+, r25\nst Z+, r26\nst Z+, r27",
             "rjmp 99f",
-            // 70: r27‥r24 limited to [−2³⁰, 2³⁰ − 1] on its top byte
-            "70:\ncpi r27, 0x40\nbrlt 71f",
-            "ldi r24, 0xff\nldi r25, 0xff\nldi r26, 0xff\nldi r27, 0x3f\nret",
-            "71:\ncpi r27, 0xc0\nbrge 72f",
-            "ldi r24, 0\nldi r25, 0\nldi r26, 0\nldi r27, 0xc0",
-            "72:\nret",
-            // 50: + 2¹³, in range when the top three bits agree, then / 2¹⁴
-            // (two bits up, the top two bytes)
-            "50:\nld r22, Z+\nld r23, Z+\nld r24, Z+\nld r25, Z+",
-            "subi r23, 0xe0\nsbci r24, 0xff\nsbci r25, 0xff",
-            "mov r20, r25\nandi r20, 0xe0\nbreq 3f\ncpi r20, 0xe0\nbreq 3f",
-            "ldi r24, 0xff\nldi r25, 0x7f\nsbrs r20, 7\nret\nldi r24, 0\nldi r25, 0x80\nret",
-            "3:\nlsl r23\nrol r24\nrol r25\nlsl r23\nrol r24\nrol r25\nret",
+            // 70: r27‥r24 limited to 31 bits
+            "70:",
+            limit_i31!(r24 r25 r26 r27),
+            "ret",
+            whole_lsb_subroutine!(),
             mul_hi_signed_subroutine!(),
             "99:\nclr r1",
             inout("r25r24") world => _,
@@ -196,20 +191,7 @@ macro_rules! low_pass_axis {
             "ld r16, X+\nld r17, X+\nld r18, X+\nld r19, X+\n",
             "ld r12, Z\nldd r13, Z+1\nldd r14, Z+2\nldd r15, Z+3\n",
             sub4!(r16 r17 r18 r19 -= r12 r13 r14 r15),
-            mul_wide!(r20 r21 r22 r23 r24 = r16 r17 r18 r19 * r6 r7, r9),
-            // u = (d·m + 2¹⁵) / 2¹⁶ in r24‥r21
-            "subi r20, 0x80\nsbci r21, 0xff\nsbci r22, 0xff\nsbci r23, 0xff\nsbci r24, 0xff\n",
-            // then (u + 2^(8n − 1)) / 2^(8n) for n whole bytes
-            "mov r16, r8\ncpi r16, 0\nbreq 4f\ncpi r16, 1\nbrne 2f\n",
-            "subi r21, 0x80\nsbci r22, 0xff\nsbci r23, 0xff\nsbci r24, 0xff\n",
-            "mov r21, r22\nmov r22, r23\nmov r23, r24\nlsl r24\nsbc r24, r24\nrjmp 4f\n",
-            "2:\ncpi r16, 2\nbrne 3f\n",
-            "subi r22, 0x80\nsbci r23, 0xff\nsbci r24, 0xff\n",
-            "mov r21, r23\nmov r22, r24\nlsl r24\nsbc r24, r24\nmov r23, r24\nrjmp 4f\n",
-            "3:\n",
-            "subi r23, 0x80\nsbci r24, 0xff\n",
-            "mov r21, r24\nlsl r24\nsbc r24, r24\nmov r22, r24\nmov r23, r24\n",
-            "4:\n",
+            gain_of!(),
             add4!(r12 r13 r14 r15 += r21 r22 r23 r24),
             "st Z+, r12\nst Z+, r13\nst Z+, r14\nst Z+, r15\n",
         )

@@ -24,10 +24,13 @@
 //! On the six BROAD trials it matches VQF (see the README): its second
 //! order, not any gate, is what rejects the translations.
 
-use crate::attitude::{whole_lsb, Attitude};
+#[cfg(not(target_arch = "avr"))]
+use crate::attitude::whole_lsb;
+use crate::attitude::Attitude;
 use crate::config::EstimatorSettings;
 use crate::fixed::bytes::{ByteReader, ByteWriter};
 use crate::fixed::gain::Gain;
+#[cfg(not(target_arch = "avr"))]
 use crate::fixed::product::{mul_su, saturate_i31, saturating_shl};
 use crate::numeric::{Fixed, Float};
 use crate::reading::SensorScale;
@@ -35,24 +38,24 @@ use core::fmt::Debug;
 
 /// The estimator's arithmetic.
 pub trait WorldLowPass: Attitude {
-    /// The accelerometer's scale for [`horizontal`](Self::horizontal).
-    /// Fixed: 2²⁵ over the LSB per g, rounded, at most 2¹⁶ − 1 (exact in
-    /// scale for 512 LSB/g and more).
+    /// The accelerometer's scale for [`filter`](Self::filter). Fixed: 2²⁵
+    /// over the LSB per g, rounded, at most 2¹⁶ − 1 (exact in scale for
+    /// 512 LSB/g and more).
     type PerG: Copy + Debug + PartialEq;
 
     /// The scale of an accelerometer of `accel_lsb_per_g`.
     fn per_g(accel_lsb_per_g: u16) -> Self::PerG;
-    /// h = (a_w,y, −a_w,x)/g of the world reading `world`, in the
-    /// correction's type. Fixed: in 2⁻²⁵ g (the reading rounded to whole
-    /// LSB), each within 31 bits.
-    fn horizontal(world: &Self::World, per_g: &Self::PerG) -> Self::Correction;
-    /// `value += (target − value) · gain`, both in [`horizontal`]'s unit.
-    ///
-    /// [`horizontal`]: Self::horizontal
-    fn low_pass_toward(value: &mut Self::Correction, target: &Self::Correction, gain: Self::Gain);
-    /// The correction `gain/2 · filtered` (rad) of the low-passed
-    /// horizontal specific force `filtered` (g).
-    fn half_gain_of(filtered: &Self::Correction, gain: Self::Gain) -> Self::Correction;
+    /// One sample: h = (a_w,y, −a_w,x)/g of the world reading `world`,
+    /// `filtered += (h − filtered) · gain`, and the correction `gain/2 ·
+    /// filtered` (rad). Fixed: h and the filtered value in 2⁻²⁵ g (the
+    /// reading rounded to whole LSB), h within 31 bits; the correction
+    /// saturated.
+    fn filter(
+        filtered: &mut Self::Correction,
+        world: &Self::World,
+        per_g: &Self::PerG,
+        gain: Self::Gain,
+    ) -> Self::Correction;
 }
 
 /// The estimator's constants.
@@ -97,14 +100,9 @@ pub struct QuaternionFilter<N: WorldLowPass> {
 }
 
 impl<N: WorldLowPass> QuaternionFilter<N> {
-    /// The correction for the world reading `world`. (Out of line: inside
-    /// the sample's update, whose frame is already large, the AVR build
-    /// spilled its every value.)
-    #[inline(never)]
+    /// The correction for the world reading `world`.
     pub fn update(&mut self, gains: &QuaternionGains<N>, world: &N::World) -> N::Correction {
-        let horizontal = N::horizontal(world, &gains.per_g);
-        N::low_pass_toward(&mut self.filtered, &horizontal, gains.gain);
-        N::half_gain_of(&self.filtered, gains.gain)
+        N::filter(&mut self.filtered, world, &gains.per_g, gains.gain)
     }
 }
 
@@ -118,24 +116,38 @@ impl WorldLowPass for Fixed {
             .min(u32::from(u16::MAX)) as u16
     }
 
-    fn horizontal(world: &[i32; 3], per_g: &u16) -> [i32; 2] {
-        [
-            saturate_i31(mul_su(whole_lsb(world[1]), *per_g)),
-            saturate_i31(mul_su(whole_lsb(world[0]), *per_g).wrapping_neg()),
-        ]
-    }
-
-    fn low_pass_toward(value: &mut [i32; 2], target: &[i32; 2], gain: Gain) {
-        for i in 0..2 {
-            // Both within 31 bits: the difference fits, and the value stays
-            // between the two.
-            value[i] += gain.of(target[i] - value[i]);
+    #[inline(never)]
+    fn filter(filtered: &mut [i32; 2], world: &[i32; 3], per_g: &u16, gain: Gain) -> [i32; 2] {
+        #[cfg(target_arch = "avr")]
+        #[allow(unsafe_code)]
+        {
+            let mut correction = core::mem::MaybeUninit::<[i32; 2]>::uninit();
+            avr::filter(
+                filtered,
+                world,
+                *per_g,
+                gain.mantissa,
+                gain.bytes,
+                correction.as_mut_ptr(),
+            );
+            // SAFETY: the kernel writes all of it.
+            unsafe { correction.assume_init() }
         }
-    }
-
-    fn half_gain_of(filtered: &[i32; 2], gain: Gain) -> [i32; 2] {
-        // gain · u in 2⁻²⁵ is gain/2 · u in 2⁻²⁶, 2⁻³⁰ rad after four bits.
-        filtered.map(|u| saturating_shl::<4>(gain.of(u)))
+        #[cfg(not(target_arch = "avr"))]
+        {
+            let horizontal = [
+                saturate_i31(mul_su(whole_lsb(world[1]), *per_g)),
+                saturate_i31(mul_su(whole_lsb(world[0]), *per_g).wrapping_neg()),
+            ];
+            core::array::from_fn(|i| {
+                // Both within 31 bits: the difference fits, and the value
+                // stays between the two.
+                filtered[i] += gain.of(horizontal[i] - filtered[i]);
+                // gain · u in 2⁻²⁵ is gain/2 · u in 2⁻²⁶, 2⁻³⁰ rad after four
+                // bits.
+                saturating_shl::<4>(gain.of(filtered[i]))
+            })
+        }
     }
 }
 
@@ -146,20 +158,17 @@ impl WorldLowPass for Float {
         1.0 / f32::from(accel_lsb_per_g.max(1))
     }
 
-    fn horizontal(world: &[f32; 3], per_g: &f32) -> [f32; 2] {
-        [world[1] * per_g, -world[0] * per_g]
-    }
-
-    fn low_pass_toward(value: &mut [f32; 2], target: &[f32; 2], gain: f32) {
-        for i in 0..2 {
-            value[i] += (target[i] - value[i]) * gain;
-        }
-    }
-
-    fn half_gain_of(filtered: &[f32; 2], gain: f32) -> [f32; 2] {
-        filtered.map(|u| 0.5 * gain * u)
+    fn filter(filtered: &mut [f32; 2], world: &[f32; 3], per_g: &f32, gain: f32) -> [f32; 2] {
+        let horizontal = [world[1] * per_g, -world[0] * per_g];
+        core::array::from_fn(|i| {
+            filtered[i] += (horizontal[i] - filtered[i]) * gain;
+            0.5 * gain * filtered[i]
+        })
     }
 }
+
+#[cfg(target_arch = "avr")]
+mod avr;
 
 #[cfg(test)]
 mod tests {
