@@ -23,7 +23,8 @@ estimator=${1:-kalman}
 listing=${2:-}
 case "$estimator" in
   gyro) index=0 ;; accel) index=1 ;; cf1) index=2 ;; cf2) index=3 ;; kalman) index=4 ;; quat) index=5 ;;
-  output) index=6 ;; calibration-end) index=7 ;;
+  # (each a build of its own: see pipeline-profile's PROFILE)
+  output|calibration-end) index=0; build="$estimator" ;;
   *) echo "profile-avr: unknown estimator '$estimator' (gyro, accel, cf1, cf2, kalman, quat, output, calibration-end)" >&2; exit 2 ;;
 esac
 
@@ -34,7 +35,11 @@ if ! command -v avr-gdb >/dev/null 2>&1; then
   $SUDO apt-get install -y -qq --no-install-recommends gdb-avr >/dev/null
 fi
 
-(cd firmware-avr && cargo build --quiet --release --bin pipeline-profile)
+if [ -n "${build:-}" ]; then
+  (cd firmware-avr && IMU_FUSION_PROFILE="$build" cargo build --quiet --release --bin pipeline-profile)
+else
+  (cd firmware-avr && env -u IMU_FUSION_PROFILE cargo build --quiet --release --bin pipeline-profile)
+fi
 elf=firmware-avr/target/avr-none/release/pipeline-profile.elf
 work=$(mktemp -d)
 simavr_pid=""

@@ -31,15 +31,26 @@ pub extern "C" fn profile_end() {
     black_box(1u8);
 }
 
+/// What this build profiles, from `IMU_FUSION_PROFILE` at build time:
+/// every estimator (unset), the output (`output`) or the end of a
+/// calibration (`calibration-end`). One at a time: the pipeline with every
+/// mode and its constants' derivation on the chip nearly fill the 32 KB,
+/// and the output's Euler angles with the rest do not fit.
+const PROFILE: Option<&str> = option_env!("IMU_FUSION_PROFILE");
+
 #[avr_device::entry]
 fn main() -> ! {
     // In profile order: `profile-avr.sh` skips to the one asked for by
     // counting `profile_start` calls.
-    for estimator in EstimatorKind::ALL {
-        profile(estimator);
+    match PROFILE {
+        Some("output") => profile_output(),
+        Some("calibration-end") => profile_calibration_end(),
+        _ => {
+            for estimator in EstimatorKind::ALL {
+                profile(estimator);
+            }
+        }
     }
-    profile_output();
-    profile_calibration_end();
     halt()
 }
 
