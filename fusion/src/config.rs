@@ -145,6 +145,20 @@ pub struct EstimatorSettings {
     /// is a second-order low-pass of the horizontal specific force, with
     /// poles at (−1 ± i)/τ. Default 3000 (VQF's).
     pub quaternion_time_constant_ms: u16,
+    /// The quaternion estimator's rest: the gyroscope's residual rate, on
+    /// every axis, at most this, m°/s. Default 500, some fifteen times the
+    /// MPU-6050's noise (VQF's 2 °/s took the slow turns of
+    /// `random_rotation.csv` for bias: 0.81° of inclination RMSE there,
+    /// against 0.09°). A turn slower than this that lasts the rest time is
+    /// taken for bias, as it is by any 6-axis rest detector.
+    pub quaternion_rest_mdps: u16,
+    /// How long that rest, with translation's at rest, must last before
+    /// the bias is learned from it, ms. Default 3000.
+    pub quaternion_rest_ms: u16,
+    /// The time constant of the bias learned at rest, ms, taken to the
+    /// nearest power of two samples. Default 3000 (2¹⁰ samples at 200 Hz,
+    /// 5.1 s; 2¹¹ at 1 kHz, 2.0 s).
+    pub quaternion_bias_ms: u16,
 }
 
 impl Default for EstimatorSettings {
@@ -155,6 +169,9 @@ impl Default for EstimatorSettings {
             accel_limit_mdeg: 2000,
             kalman: KalmanSettings::default(),
             quaternion_time_constant_ms: 3000,
+            quaternion_rest_mdps: 500,
+            quaternion_rest_ms: 3000,
+            quaternion_bias_ms: 3000,
         }
     }
 }

@@ -105,7 +105,7 @@ impl<N: Fusion> Constants<N> {
 
 impl Constants<Fixed> {
     /// Length of [`to_bytes`](Self::to_bytes)'s encoding.
-    pub const BYTES: usize = 100;
+    pub const BYTES: usize = 109;
 
     /// The constants as bytes: every field in turn, little-endian.
     pub fn to_bytes(&self) -> [u8; Self::BYTES] {
@@ -218,6 +218,16 @@ impl<N: Fusion> Fusing<N> {
         } else {
             None
         };
+        if self.estimator.learns_at_rest() {
+            let accel_still = self.translation.is_at_rest(&constants.translation);
+            self.estimator.learn_at_rest(
+                &constants.gains,
+                gyro_q8,
+                dt_us,
+                accel_still,
+                &mut self.learned_bias,
+            );
+        }
         let correction = self.estimator.update(
             &constants.gains,
             &frame,

@@ -92,6 +92,9 @@ fn any_config() -> impl Strategy<Value = PipelineConfig> {
                     gate_tenths_sigma: s[9] % 100,
                 },
                 quaternion_time_constant_ms: s[3],
+                quaternion_rest_mdps: s[4],
+                quaternion_rest_ms: s[6],
+                quaternion_bias_ms: s[7],
             },
             translation: TranslationSettings {
                 rest_threshold_mm_s2: s[10],

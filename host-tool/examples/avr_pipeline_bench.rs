@@ -32,11 +32,11 @@ const CALIBRATING: Limit = Limit::new(1_500, 1_500);
 /// The output's worst (orientation and Euler angles), cycles.
 const OUTPUT: Limit = Limit::new(3_000, 4_085);
 /// The pipeline's code, bytes.
-const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 21_640);
+const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 22_410);
 /// The whole benchmark binary, bytes.
-const BENCH_FLASH: Limit = Limit::new(16 * 1024, 25_490);
+const BENCH_FLASH: Limit = Limit::new(16 * 1024, 26_310);
 /// The pipeline's state, bytes.
-const STATE: Limit = Limit::new(160, 336);
+const STATE: Limit = Limit::new(160, 345);
 
 /// What a figure must not exceed: the issue's budget, and the ceiling, the
 /// figure the code reached when the ceiling was last lowered (a change may
@@ -120,7 +120,7 @@ fn main() -> ExitCode {
             name: "gyro integration",
             estimator: EstimatorKind::GyroIntegration,
             flags: 0,
-            cycles: Limit::new(4_000, 5_940),
+            cycles: Limit::new(4_000, 5_890),
         },
         Run {
             name: "average subtraction",
@@ -150,20 +150,20 @@ fn main() -> ExitCode {
             name: "Kalman",
             estimator: EstimatorKind::Kalman,
             flags: average,
-            cycles: Limit::new(6_000, 10_960),
+            cycles: Limit::new(6_000, 10_970),
         },
         Run {
             name: "Kalman, all filters",
             estimator: EstimatorKind::Kalman,
             flags: all,
-            cycles: Limit::new(7_000, 11_870),
+            cycles: Limit::new(7_000, 11_940),
         },
         // Issue 15's budget, translation included.
         Run {
             name: "quaternion",
             estimator: EstimatorKind::Quaternion,
             flags: average,
-            cycles: Limit::new(6_000, 8_000),
+            cycles: Limit::new(6_000, 8_530),
         },
     ];
     println!(

@@ -73,6 +73,33 @@ fn fused_angles_beat_the_thesis_at_rest() {
 }
 
 #[test]
+fn the_quaternion_estimators_heading_holds_at_rest() {
+    // Issue 15: at most 0.05°/min of yaw once calibrated. The bias the
+    // calibration window leaves drifts the others' heading by 0.09° over
+    // the minute; the quaternion estimator takes it up at rest.
+    let fixture = common::load("stationary");
+    for numeric in Numeric::ALL {
+        let options = ReplayOptions {
+            numeric,
+            ..ReplayOptions::new(Mode::Quaternion)
+        };
+        let outputs = replay::run(&fixture, &options);
+        let d = stationary_drift(
+            &fixture,
+            &outputs,
+            f64::from(options.calibration_ms) / 1000.0,
+        )
+        .expect("fixture is long enough");
+        println!(
+            "quat in {}: yaw drift {:.4}° over the minute",
+            numeric.name(),
+            d.yaw_deg
+        );
+        assert!(d.yaw_deg <= 0.05, "{}: {}°", numeric.name(), d.yaw_deg);
+    }
+}
+
+#[test]
 fn displacement_stays_put_with_the_zero_velocity_rule() {
     // Translation needs the thesis's optimization mode (Listing 3.3): without
     // it, double integration of the sensor's bias walk drifts (printed below).

@@ -366,8 +366,8 @@ fn attitude_word(x: u32, y: u32, a: i32, b: i32, carry: &mut <Fixed as Attitude>
 }
 
 /// The translation kernels, the gyroscope's step, the smoothing and the
-/// quaternion estimator's step on one input: a gain of any whole bytes,
-/// readings, states and offsets of any size.
+/// quaternion estimator's step and rest on one input: a gain of any whole
+/// bytes, readings, states and offsets of any size.
 fn translation_word(x: u32, y: u32, a: i32, b: i32) -> i32 {
     use fusion::estimators::quaternion::WorldLowPass;
     use fusion::fixed::gain::Gain;
@@ -430,6 +430,12 @@ fn translation_word(x: u32, y: u32, a: i32, b: i32) -> i32 {
     // any size (the latter within its 31 bits), for any scale and gain.
     let mut filtered = [a >> 1, (y as i32) >> 1];
     let correction = Fixed::filter(&mut filtered, &[b, a, x as i32], &(x as u16), gain);
+    // Its rest: a reading (2⁻⁸ LSB, within 24 bits) against a bias (within
+    // 31 bits) of any size, any limit, any shift.
+    let gyro = [a >> 8, b >> 8, (y as i32) >> 8];
+    let mut bias = [b >> 1, (x as i32) >> 1, a >> 9];
+    let still = Fixed::is_still(&gyro, &bias, &((x >> 8) as i32 >> (y & 15)));
+    Fixed::follow_rate(&mut bias, &gyro, (y >> 8) as u8 % 24);
     let words = [
         value,
         linear,
@@ -444,7 +450,10 @@ fn translation_word(x: u32, y: u32, a: i32, b: i32) -> i32 {
         .flatten()
         .chain(&filtered)
         .chain(&correction)
-        .fold(i32::from(at_most), |h, &w| h.rotate_left(5) ^ w)
+        .chain(&bias)
+        .fold(i32::from(at_most) ^ i32::from(still) << 1, |h, &w| {
+            h.rotate_left(5) ^ w
+        })
 }
 
 #[cfg(test)]

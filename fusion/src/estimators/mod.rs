@@ -120,6 +120,28 @@ impl<N: Estimation> Estimator<N> {
         }
     }
 
+    /// Whether it learns the gyroscope's bias at rest (the quaternion
+    /// estimator, see [`QuaternionFilter::learn_at_rest`]).
+    pub fn learns_at_rest(&self) -> bool {
+        matches!(self, Self::Quaternion(_))
+    }
+
+    /// At rest, what the calibrated gyroscope reading `gyro_q8` (2⁻⁸ LSB)
+    /// of a step of `dt_us` teaches the learned `bias`, `accel_still` being
+    /// translation's verdict (for an estimator that learns at rest).
+    pub fn learn_at_rest(
+        &mut self,
+        gains: &Gains<N>,
+        gyro_q8: &[i32; 3],
+        dt_us: u16,
+        accel_still: bool,
+        bias: &mut N::Rate,
+    ) {
+        if let Self::Quaternion(filter) = self {
+            filter.learn_at_rest(&gains.quaternion, gyro_q8, dt_us, accel_still, bias);
+        }
+    }
+
     /// Whether it uses the accelerometer's tilt error.
     pub fn needs_innovation(&self) -> bool {
         !matches!(

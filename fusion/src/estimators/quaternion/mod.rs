@@ -18,8 +18,18 @@
 //! separate recovery rule). The reading is divided by 1 g, not by |a|: it
 //! needs no root, and a vertical acceleration does not rectify into a
 //! tilt (h/|a| under a shake along a tilted axis has a mean that h/g has
-//! not). The gyroscope's bias is the calibration's; τ is
-//! [`EstimatorSettings::quaternion_time_constant_ms`].
+//! not). τ is [`EstimatorSettings::quaternion_time_constant_ms`].
+//!
+//! Rest (after VQF's rest detection): while translation finds the device
+//! at rest and every axis of the gyroscope's residual rate (the calibrated
+//! reading less the learned bias) stays within
+//! [`EstimatorSettings::quaternion_rest_mdps`], for
+//! [`EstimatorSettings::quaternion_rest_ms`], the learned bias follows the
+//! residual rate, b ← b + (ω − b)/2ᵏ, 2ᵏ samples the nearest power of two
+//! to [`EstimatorSettings::quaternion_bias_ms`] (a shift on the 8-bit
+//! core, where a product was twice the code): whatever bias the calibration
+//! window left (its noise, a warm-up drift since) is taken up at every
+//! rest, and the heading stops drifting.
 //!
 //! On the six BROAD trials it matches VQF (see the README): its second
 //! order, not any gate, is what rejects the translations.
@@ -31,7 +41,7 @@ use crate::config::EstimatorSettings;
 use crate::fixed::bytes::{ByteReader, ByteWriter};
 use crate::fixed::gain::Gain;
 #[cfg(not(target_arch = "avr"))]
-use crate::fixed::product::{mul_su, saturate_i31, saturating_shl};
+use crate::fixed::product::{mul_su, round_shift, saturate_i31, saturating_shl, shift_by};
 use crate::numeric::{Fixed, Float};
 use crate::reading::SensorScale;
 use core::fmt::Debug;
@@ -56,6 +66,19 @@ pub trait WorldLowPass: Attitude {
         per_g: &Self::PerG,
         gain: Self::Gain,
     ) -> Self::Correction;
+
+    /// A bound on the gyroscope's residual rate. Fixed: 2⁻⁸ LSB.
+    type RestRate: Copy + Debug + PartialEq;
+
+    /// `mdps` m°/s for a gyroscope of `scale`.
+    fn rest_rate(mdps: u16, scale: SensorScale) -> Self::RestRate;
+    /// Whether every axis of the residual rate, the reading `gyro_q8` (2⁻⁸
+    /// LSB) less the learned `bias`, is within `limit`.
+    fn is_still(gyro_q8: &[i32; 3], bias: &Self::Rate, limit: &Self::RestRate) -> bool;
+    /// `bias += (rate − bias) / 2^k` for the rate `gyro_q8` (2⁻⁸ LSB).
+    /// Fixed: the difference limited to 2²² (2⁻⁸ LSB), rounded half up,
+    /// and the bias to 31 bits.
+    fn follow_rate(bias: &mut Self::Rate, gyro_q8: &[i32; 3], k: u8);
 }
 
 /// The estimator's constants.
@@ -64,6 +87,10 @@ pub struct QuaternionGains<N: WorldLowPass> {
     /// 2Δt/τ.
     gain: N::Gain,
     per_g: N::PerG,
+    rest_rate: N::RestRate,
+    rest_us: u32,
+    /// k, the bias at rest following over 2ᵏ samples.
+    bias_shift: u8,
 }
 
 impl<N: WorldLowPass> QuaternionGains<N> {
@@ -72,9 +99,17 @@ impl<N: WorldLowPass> QuaternionGains<N> {
     pub fn new(settings: &EstimatorSettings, rate_hz: u16, scale: SensorScale) -> Self {
         // 2Δt/τ = 2000 / (τ_ms · rate)
         let samples_per_tau = u32::from(settings.quaternion_time_constant_ms) * u32::from(rate_hz);
+        let samples_per_bias =
+            (u32::from(settings.quaternion_bias_ms) * u32::from(rate_hz) / 1000).max(1);
+        // The nearest power of two: ⌊log₂⌋, one more from 1.5 times it.
+        let floor = 31 - samples_per_bias.leading_zeros();
+        let above_half = floor > 0 && samples_per_bias - (1 << floor) >= 1 << (floor - 1);
         Self {
             gain: N::gain(2000, samples_per_tau.max(2000)),
             per_g: N::per_g(scale.accel_lsb_per_g),
+            rest_rate: N::rest_rate(settings.quaternion_rest_mdps, scale),
+            rest_us: u32::from(settings.quaternion_rest_ms) * 1000,
+            bias_shift: (floor + u32::from(above_half)) as u8,
         }
     }
 }
@@ -83,20 +118,28 @@ impl QuaternionGains<Fixed> {
     pub(crate) fn write_to(&self, w: &mut ByteWriter) {
         self.gain.write_to(w);
         w.u16(self.per_g);
+        w.u32(self.rest_rate as u32);
+        w.u32(self.rest_us);
+        w.u8(self.bias_shift);
     }
 
     pub(crate) const fn read_from(r: &mut ByteReader) -> Self {
         Self {
             gain: Gain::read_from(r),
             per_g: r.u16(),
+            rest_rate: r.u32() as i32,
+            rest_us: r.u32(),
+            bias_shift: r.u8(),
         }
     }
 }
 
-/// The estimator's state: u, the low-passed horizontal specific force.
+/// The estimator's state: u, the low-passed horizontal specific force, and
+/// how long the device has been still, µs (up to the rest time).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct QuaternionFilter<N: WorldLowPass> {
     filtered: N::Correction,
+    still_us: u32,
 }
 
 impl<N: WorldLowPass> QuaternionFilter<N> {
@@ -104,10 +147,60 @@ impl<N: WorldLowPass> QuaternionFilter<N> {
     pub fn update(&mut self, gains: &QuaternionGains<N>, world: &N::World) -> N::Correction {
         N::filter(&mut self.filtered, world, &gains.per_g, gains.gain)
     }
+
+    /// The learned `bias` at rest (see the module docs): the calibrated
+    /// reading `gyro_q8` of a step of `dt_us`, with translation's verdict
+    /// on the accelerometer (`accel_still`).
+    #[inline(never)]
+    pub fn learn_at_rest(
+        &mut self,
+        gains: &QuaternionGains<N>,
+        gyro_q8: &[i32; 3],
+        dt_us: u16,
+        accel_still: bool,
+        bias: &mut N::Rate,
+    ) {
+        if !accel_still || !N::is_still(gyro_q8, bias, &gains.rest_rate) {
+            self.still_us = 0;
+        } else if self.still_us < gains.rest_us {
+            self.still_us += u32::from(dt_us);
+        } else {
+            N::follow_rate(bias, gyro_q8, gains.bias_shift);
+        }
+    }
 }
 
 impl WorldLowPass for Fixed {
     type PerG = u16;
+    type RestRate = i32;
+
+    fn rest_rate(mdps: u16, scale: SensorScale) -> i32 {
+        // m°/s · LSB per 10 °/s / 10⁴ · 2⁸, rounded.
+        let lsb_q8 = u64::from(mdps) * u64::from(scale.gyro_lsb_per_ten_dps) * 256;
+        ((lsb_q8 + 5000) / 10_000).min(1 << 22) as i32
+    }
+
+    fn is_still(gyro_q8: &[i32; 3], bias: &[i32; 3], limit: &i32) -> bool {
+        #[cfg(target_arch = "avr")]
+        {
+            avr::is_still(gyro_q8, bias, *limit)
+        }
+        #[cfg(not(target_arch = "avr"))]
+        {
+            (0..3).all(|i| (gyro_q8[i] - round_shift::<8>(bias[i])).abs() <= *limit)
+        }
+    }
+
+    fn follow_rate(bias: &mut [i32; 3], gyro_q8: &[i32; 3], k: u8) {
+        #[cfg(target_arch = "avr")]
+        avr::follow_rate(bias, gyro_q8, k);
+        #[cfg(not(target_arch = "avr"))]
+        for i in 0..3 {
+            let residual = (gyro_q8[i] - round_shift::<8>(bias[i])).clamp(-(1 << 22), 1 << 22);
+            // In 2⁻¹⁶ LSB, over 2ᵏ: 2⁸⁻ᵏ, exact up, rounded down.
+            bias[i] = saturate_i31(bias[i] + shift_by(residual, 8 - k.min(40) as i8));
+        }
+    }
 
     fn per_g(accel_lsb_per_g: u16) -> u16 {
         let lsb = u32::from(accel_lsb_per_g.max(1));
@@ -153,6 +246,22 @@ impl WorldLowPass for Fixed {
 
 impl WorldLowPass for Float {
     type PerG = f32;
+    type RestRate = f32;
+
+    fn rest_rate(mdps: u16, scale: SensorScale) -> f32 {
+        f32::from(mdps) * f32::from(scale.gyro_lsb_per_ten_dps) / 10_000.0
+    }
+
+    fn is_still(gyro_q8: &[i32; 3], bias: &[f32; 3], limit: &f32) -> bool {
+        (0..3).all(|i| (gyro_q8[i] as f32 / 256.0 - bias[i]).abs() <= *limit)
+    }
+
+    fn follow_rate(bias: &mut [f32; 3], gyro_q8: &[i32; 3], k: u8) {
+        let gain = libm::exp2f(-f32::from(k));
+        for i in 0..3 {
+            bias[i] += (gyro_q8[i] as f32 / 256.0 - bias[i]) * gain;
+        }
+    }
 
     fn per_g(accel_lsb_per_g: u16) -> f32 {
         1.0 / f32::from(accel_lsb_per_g.max(1))
