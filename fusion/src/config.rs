@@ -156,8 +156,8 @@ pub struct EstimatorSettings {
     /// the bias is learned from it, ms. Default 3000.
     pub quaternion_rest_ms: u16,
     /// The time constant of the bias learned at rest, ms, taken to the
-    /// nearest power of two samples. Default 3000 (2¹⁰ samples at 200 Hz,
-    /// 5.1 s; 2¹¹ at 1 kHz, 2.0 s).
+    /// nearest power of two samples. Default 3000 (2⁹ samples at 200 Hz,
+    /// 2.6 s; 2¹¹ at 1 kHz, 2.0 s).
     pub quaternion_bias_ms: u16,
 }
 

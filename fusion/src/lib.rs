@@ -17,6 +17,7 @@
 //! | orientation, tilt error, gyro integration | [`attitude`] | 2.1–2.2, 3.2.1 |
 //! | complementary, 1st and 2nd order | [`estimators::complementary`] | 2.13, 2.14–2.17 |
 //! | angle + bias Kalman | [`estimators::kalman`] | 2.4–2.12 |
+//! | the quaternion estimator: world-frame low-pass of the specific force, bias at rest | [`estimators::quaternion`] | (5.2, future work) |
 //! | quaternion, Euler angles | [`quaternion`], [`attitude`] | 2.4.1, 2.19–2.21 |
 //! | gravity low-pass, linear high-pass, velocity, displacement | [`translation`] | 2.18, 2.3.3, 3.2.2, Listing 3.3 |
 //! | direction detection | [`direction`] | Listing 3.4 |
@@ -28,9 +29,11 @@
 //! g, `_mps2` m/s², `_m` m, `_deg` degrees, `_mdeg` millidegrees, `_ms`
 //! milliseconds, `_us` microseconds, `lsb` the sensor's counts.
 //!
-//! The crate's only `unsafe` code is the AVR assembly of [`fixed`] (the
-//! products and one division), compiled for the AVR alone and checked there
-//! against the portable code the host runs.
+//! The crate's only `unsafe` code is its AVR assembly, in the `avr`
+//! modules of [`fixed`], [`attitude`], [`translation`] and
+//! [`estimators::quaternion`] (products, roots and the per-sample kernels),
+//! compiled for the AVR alone and checked there against the portable code
+//! the host runs.
 #![no_std]
 #![cfg_attr(target_arch = "avr", feature(asm_experimental_arch))]
 #![deny(missing_docs, unsafe_code)]

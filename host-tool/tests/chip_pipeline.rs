@@ -124,6 +124,14 @@ fn the_quaternion_estimator_on_chip_equals_the_host() {
     );
     let all = flags::SUBTRACT_AVERAGE | flags::MEDIAN | flags::AVERAGE | flags::NOISE_GATE;
     assert_identical("translation", EstimatorKind::Quaternion, all, 2400);
+    // At rest past the calibration (5 s) and the rest time (3 s): the bias
+    // is learned from the still gyroscope for the last 4 s.
+    assert_identical(
+        "stationary",
+        EstimatorKind::Quaternion,
+        flags::SUBTRACT_AVERAGE,
+        2400,
+    );
 }
 
 #[test]

@@ -7,7 +7,7 @@
 //! tilt of the latest reading (computed when the orientation is asked for)
 //! and integrates the gyroscope only to carry translation's frame. The
 //! quaternion estimator (not in the thesis) takes the world reading itself,
-//! low-passed, as its correction's rate.
+//! low-passed, as its correction's rate, and learns the bias at rest.
 
 pub mod complementary;
 pub mod kalman;

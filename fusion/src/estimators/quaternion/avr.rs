@@ -50,10 +50,10 @@ pub(super) extern "C" fn filter(
             "rcall 90f",
             add4!(r2 r3 r4 r5 += r21 r22 r23 r24),
             "st -X, r5\nst -X, r4\nst -X, r3\nst -X, r2\nadiw r26, 4",
-            // c = gain.of(u) · 2⁴, saturated on its top byte
+            // c = gain.of(u) · 2⁴, limited to 31 bits on its top byte
             "movw r16, r2\nmovw r18, r4\nrcall 90f",
-            "cpi r24, 0x08\nbrlt 15f\nldi r21, 0xff\nldi r22, 0xff\nldi r23, 0xff\nldi r24, 0x7f\nrjmp 17f",
-            "15:\ncpi r24, 0xf8\nbrge 16f\nldi r21, 0\nldi r22, 0\nldi r23, 0\nldi r24, 0x80\nrjmp 17f",
+            "cpi r24, 0x04\nbrlt 15f\nldi r21, 0xff\nldi r22, 0xff\nldi r23, 0xff\nldi r24, 0x3f\nrjmp 17f",
+            "15:\ncpi r24, 0xfc\nbrge 16f\nldi r21, 0\nldi r22, 0\nldi r23, 0\nldi r24, 0xc0\nrjmp 17f",
             "16:",
             shl4!(r21 r22 r23 r24),
             shl4!(r21 r22 r23 r24),

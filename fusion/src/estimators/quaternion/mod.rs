@@ -50,7 +50,7 @@ use core::fmt::Debug;
 pub trait WorldLowPass: Attitude {
     /// The accelerometer's scale for [`filter`](Self::filter). Fixed: 2²⁵
     /// over the LSB per g, rounded, at most 2¹⁶ − 1 (exact in scale for
-    /// 512 LSB/g and more).
+    /// 1024 LSB/g and more).
     type PerG: Copy + Debug + PartialEq;
 
     /// The scale of an accelerometer of `accel_lsb_per_g`.
@@ -58,8 +58,7 @@ pub trait WorldLowPass: Attitude {
     /// One sample: h = (a_w,y, −a_w,x)/g of the world reading `world`,
     /// `filtered += (h − filtered) · gain`, and the correction `gain/2 ·
     /// filtered` (rad). Fixed: h and the filtered value in 2⁻²⁵ g (the
-    /// reading rounded to whole LSB), h within 31 bits; the correction
-    /// saturated.
+    /// reading rounded to whole LSB), h and the correction within 31 bits.
     fn filter(
         filtered: &mut Self::Correction,
         world: &Self::World,
@@ -237,8 +236,9 @@ impl WorldLowPass for Fixed {
                 // stays between the two.
                 filtered[i] += gain.of(horizontal[i] - filtered[i]);
                 // gain · u in 2⁻²⁵ is gain/2 · u in 2⁻²⁶, 2⁻³⁰ rad after four
-                // bits.
-                saturating_shl::<4>(gain.of(filtered[i]))
+                // bits; within 31 bits, as the rotation's carried rounding
+                // needs it (a full i32 would wrap there).
+                saturate_i31(saturating_shl::<4>(gain.of(filtered[i])))
             })
         }
     }
@@ -283,6 +283,20 @@ mod avr;
 mod tests {
     use super::*;
     use crate::config::PipelineConfig;
+
+    #[test]
+    fn the_largest_correction_stays_within_31_bits_and_keeps_its_sign() {
+        // A gain of one and 8 g on y at ±16 g: 2⁻²⁵ g · 2⁴ beyond 31 bits,
+        // which the rotation's carried rounding could not take whole.
+        let gain = Gain::ratio(2000, 2000);
+        let world = [0, (8 * 2048) << 14, 0];
+        let mut filtered = [0; 2];
+        let c = Fixed::filter(&mut filtered, &world, &Fixed::per_g(2048), gain);
+        assert_eq!(c, [(1 << 30) - 1, 0]);
+        let mut filtered = [0; 2];
+        let c = Fixed::filter(&mut filtered, &[0, -world[1], 0], &Fixed::per_g(2048), gain);
+        assert_eq!(c, [-(1 << 30), 0]);
+    }
 
     #[test]
     fn the_scale_is_two_to_the_25_over_the_sensitivity() {
