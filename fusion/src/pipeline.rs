@@ -200,8 +200,10 @@ impl<N: Fusion> Fusing<N> {
 
     /// One reading: the orientation's frame, the accelerometer reading of
     /// the same instant (`accel`, the previous sample's) in world axes, the
-    /// estimator's correction, one rotation by it and this sample's
-    /// gyroscope reading, translation and direction.
+    /// bias learned at rest (by an estimator that does, from translation's
+    /// verdict of the last sample), the estimator's correction, one
+    /// rotation by it and this sample's gyroscope reading, translation and
+    /// direction.
     #[inline(never)]
     fn update(
         &mut self,

@@ -196,7 +196,9 @@ impl WorldLowPass for Fixed {
         #[cfg(not(target_arch = "avr"))]
         for i in 0..3 {
             let residual = (gyro_q8[i] - round_shift::<8>(bias[i])).clamp(-(1 << 22), 1 << 22);
-            // In 2⁻¹⁶ LSB, over 2ᵏ: 2⁸⁻ᵏ, exact up, rounded down.
+            // In 2⁻¹⁶ LSB over 2ᵏ: times 2⁸⁻ᵏ, exact for k ≤ 8 and rounded
+            // half up beyond (k is below 24 from any setting; past 31 both
+            // this and the kernel give zero).
             bias[i] = saturate_i31(bias[i] + shift_by(residual, 8 - k.min(40) as i8));
         }
     }
