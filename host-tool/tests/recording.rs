@@ -104,7 +104,7 @@ fn frames_become_foxglove_messages_with_monotonic_device_times() {
             json(&w[1])["t_us"].as_u64().unwrap() as u32
                 - json(&w[0])["t_us"].as_u64().unwrap() as u32
         ) * 1000));
-    for estimator in ["kalman", "cf1", "cf2"] {
+    for estimator in ["kalman", "cf1", "cf2", "quat"] {
         let orientation = &topics[&format!("/host/orientation/{estimator}")];
         assert_eq!(schema_name(orientation), "foxglove.FrameTransform");
         let first = json(&orientation[0]);
@@ -117,11 +117,13 @@ fn frames_become_foxglove_messages_with_monotonic_device_times() {
         assert!((norm - 1.0).abs() < 1e-4);
     }
     // What the recorder fused equals a replay of the same raw samples
-    // through the host pipelines (Kalman, cf1, cf2, with the noise gate).
+    // through the host pipelines (Kalman, cf1, cf2, quat, with the noise
+    // gate).
     for (estimator, name) in [
         (EstimatorKind::Kalman, "kalman"),
         (EstimatorKind::Complementary1, "cf1"),
         (EstimatorKind::Complementary2, "cf2"),
+        (EstimatorKind::Quaternion, "quat"),
     ] {
         let config = host_tool::record::host_pipeline_config(estimator, PipelineConfig::default());
         let mut pipeline: Pipeline<Float> = Pipeline::new(config);

@@ -27,10 +27,11 @@ pub const FLUSH_PERIOD: Duration = Duration::from_secs(1);
 
 /// The estimators the host runs on the raw samples (their names name the
 /// topics and frames).
-const HOST_ESTIMATORS: [EstimatorKind; 3] = [
+const HOST_ESTIMATORS: [EstimatorKind; 4] = [
     EstimatorKind::Kalman,
     EstimatorKind::Complementary1,
     EstimatorKind::Complementary2,
+    EstimatorKind::Quaternion,
 ];
 
 /// The configuration of the host's pipeline for `estimator` on a device
