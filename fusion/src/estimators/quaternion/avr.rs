@@ -1,6 +1,6 @@
-//! The AVR assembly of the quaternion estimator's fixed-point step, the
-//! same bits as the Rust beside it in the parent module (see the attitude
-//! kernels, `crate::attitude`, for the conventions).
+//! The AVR assembly of the quaternion estimator's fixed-point kernels (its
+//! step and its rest), the same bits as the Rust beside them in the parent
+//! module (see the attitude kernels, `crate::attitude`, for the conventions).
 #![allow(unsafe_code)]
 
 use crate::fixed::asm::{add4, gain_of, limit_i31, mul_wide, shl4, sub4, whole_lsb_subroutine};
