@@ -169,6 +169,14 @@ fn limit_step(value: i32) -> i32 {
     }
 }
 
+/// The rate a fixed-point gyroscope reading (2⁻⁸ LSB) shows less the
+/// learned `bias` (2⁻¹⁶ LSB) rounded to 2⁻⁸ LSB, as the AVR kernels that
+/// take it subtract it.
+#[cfg(not(target_arch = "avr"))]
+pub(crate) fn residual_rate(gyro_q8: i32, bias: i32) -> i32 {
+    gyro_q8 - round_shift::<8>(bias)
+}
+
 /// A fixed-point world reading's component (2⁻¹⁴ LSB) in whole LSB,
 /// rounded and saturated to an `i16` (as the AVR kernels that take world
 /// readings into products round them, `whole_lsb_subroutine`).
@@ -417,8 +425,7 @@ impl Attitude for Fixed {
         {
             let mut step = [0i32; 3];
             for i in 0..3 {
-                let rate =
-                    (gyro_q8[i] - round_shift::<8>(bias[i])).clamp(-(1 << 23), (1 << 23) - 1);
+                let rate = residual_rate(gyro_q8[i], bias[i]).clamp(-(1 << 23), (1 << 23) - 1);
                 let unscaled = mul_hi(rate << pre, k);
                 step[i] = limit_step(if post < 0 {
                     let up = post.unsigned_abs();

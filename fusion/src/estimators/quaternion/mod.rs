@@ -34,14 +34,14 @@
 //! On the six BROAD trials it matches VQF (see the README): its second
 //! order, not any gate, is what rejects the translations.
 
-#[cfg(not(target_arch = "avr"))]
-use crate::attitude::whole_lsb;
 use crate::attitude::Attitude;
+#[cfg(not(target_arch = "avr"))]
+use crate::attitude::{residual_rate, whole_lsb};
 use crate::config::EstimatorSettings;
 use crate::fixed::bytes::{ByteReader, ByteWriter};
 use crate::fixed::gain::Gain;
 #[cfg(not(target_arch = "avr"))]
-use crate::fixed::product::{mul_su, round_shift, saturate_i31, saturating_shl, shift_by};
+use crate::fixed::product::{mul_su, saturate_i31, saturating_shl, shift_by};
 use crate::numeric::{Fixed, Float};
 use crate::reading::SensorScale;
 use core::fmt::Debug;
@@ -186,7 +186,7 @@ impl WorldLowPass for Fixed {
         }
         #[cfg(not(target_arch = "avr"))]
         {
-            (0..3).all(|i| (gyro_q8[i] - round_shift::<8>(bias[i])).abs() <= *limit)
+            (0..3).all(|i| residual_rate(gyro_q8[i], bias[i]).abs() <= *limit)
         }
     }
 
@@ -195,7 +195,7 @@ impl WorldLowPass for Fixed {
         avr::follow_rate(bias, gyro_q8, k);
         #[cfg(not(target_arch = "avr"))]
         for i in 0..3 {
-            let residual = (gyro_q8[i] - round_shift::<8>(bias[i])).clamp(-(1 << 22), 1 << 22);
+            let residual = residual_rate(gyro_q8[i], bias[i]).clamp(-(1 << 22), 1 << 22);
             // In 2⁻¹⁶ LSB over 2ᵏ: times 2⁸⁻ᵏ, exact for k ≤ 8 and rounded
             // half up beyond (k is below 24 from any setting; past 31 both
             // this and the kernel give zero).
