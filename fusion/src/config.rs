@@ -145,6 +145,11 @@ pub struct EstimatorSettings {
     /// is a second-order low-pass of the horizontal specific force, with
     /// poles at (−1 ± i)/τ. Default 3000 (VQF's).
     pub quaternion_time_constant_ms: u16,
+    /// The quaternion estimator's time constant τ_r once the device has
+    /// rested for as long, ms: the accelerometer then reads gravity alone,
+    /// and what a disturbance left in the estimate goes in about 2τ_r. The
+    /// rest's accelerometer level follows over τ_r/4. Default 500.
+    pub quaternion_rest_time_constant_ms: u16,
     /// The quaternion estimator's rest: the gyroscope's residual rate, on
     /// every axis, at most this, m°/s. Default 500, some fifteen times the
     /// MPU-6050's noise (VQF's 2 °/s took the slow turns of
@@ -152,8 +157,13 @@ pub struct EstimatorSettings {
     /// against 0.09°). A turn slower than this that lasts the rest time is
     /// taken for bias, as it is by any 6-axis rest detector.
     pub quaternion_rest_mdps: u16,
-    /// How long that rest, with translation's at rest, must last before
-    /// the bias is learned from it, ms. Default 3000.
+    /// The quaternion estimator's rest: the accelerometer, on every axis,
+    /// within this of its level (its own low-pass over τ_r/4), mg.
+    /// Default 20, some eight times the MPU-6050's noise (VQF's 50 mg took
+    /// the slow peaks of a 3 s move for rest: 5.6° off, against 2.0°).
+    pub quaternion_rest_mg: u16,
+    /// How long the rest must last before the bias is learned from it, ms.
+    /// Default 3000.
     pub quaternion_rest_ms: u16,
     /// The time constant of the bias learned at rest, ms, taken to the
     /// nearest power of two samples. Default 3000 (2⁹ samples at 200 Hz,
@@ -169,7 +179,9 @@ impl Default for EstimatorSettings {
             accel_limit_mdeg: 2000,
             kalman: KalmanSettings::default(),
             quaternion_time_constant_ms: 3000,
+            quaternion_rest_time_constant_ms: 500,
             quaternion_rest_mdps: 500,
+            quaternion_rest_mg: 20,
             quaternion_rest_ms: 3000,
             quaternion_bias_ms: 3000,
         }

@@ -105,7 +105,7 @@ impl<N: Fusion> Constants<N> {
 
 impl Constants<Fixed> {
     /// Length of [`to_bytes`](Self::to_bytes)'s encoding.
-    pub const BYTES: usize = 109;
+    pub const BYTES: usize = 121;
 
     /// The constants as bytes: every field in turn, little-endian.
     pub fn to_bytes(&self) -> [u8; Self::BYTES] {
@@ -200,8 +200,8 @@ impl<N: Fusion> Fusing<N> {
 
     /// One reading: the orientation's frame, the accelerometer reading of
     /// the same instant (`accel`, the previous sample's) in world axes, the
-    /// bias learned at rest (by an estimator that does, from translation's
-    /// verdict of the last sample), the estimator's correction, one
+    /// rest and the bias learned at it (by an estimator that does, from
+    /// that reading and `gyro_q8`), the estimator's correction, one
     /// rotation by it and this sample's gyroscope reading, translation and
     /// direction.
     #[inline(never)]
@@ -221,12 +221,11 @@ impl<N: Fusion> Fusing<N> {
             None
         };
         if self.estimator.learns_at_rest() {
-            let accel_still = self.translation.is_at_rest(&constants.translation);
             self.estimator.learn_at_rest(
                 &constants.gains,
                 gyro_q8,
+                accel,
                 dt_us,
-                accel_still,
                 &mut self.learned_bias,
             );
         }

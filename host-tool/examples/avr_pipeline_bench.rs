@@ -32,11 +32,11 @@ const CALIBRATING: Limit = Limit::new(1_500, 1_500);
 /// The output's worst (orientation and Euler angles), cycles.
 const OUTPUT: Limit = Limit::new(3_000, 4_085);
 /// The pipeline's code, bytes.
-const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 22_410);
+const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 22_760);
 /// The whole benchmark binary, bytes.
-const BENCH_FLASH: Limit = Limit::new(16 * 1024, 26_310);
+const BENCH_FLASH: Limit = Limit::new(16 * 1024, 26_700);
 /// The pipeline's state, bytes.
-const STATE: Limit = Limit::new(160, 345);
+const STATE: Limit = Limit::new(160, 359);
 
 /// What a figure must not exceed: the budget, and the ceiling, the
 /// figure the code reached when the ceiling was last lowered (a change may
@@ -126,13 +126,13 @@ fn main() -> ExitCode {
             name: "average subtraction",
             estimator: EstimatorKind::GyroIntegration,
             flags: average,
-            cycles: Limit::new(4_000, 5_940),
+            cycles: Limit::new(4_000, 5_950),
         },
         Run {
             name: "accelerometer",
             estimator: EstimatorKind::Accelerometer,
             flags: average,
-            cycles: Limit::new(4_000, 5_940),
+            cycles: Limit::new(4_000, 5_950),
         },
         Run {
             name: "complementary 1st",
@@ -163,7 +163,7 @@ fn main() -> ExitCode {
             name: "quaternion",
             estimator: EstimatorKind::Quaternion,
             flags: average,
-            cycles: Limit::new(6_000, 8_530),
+            cycles: Limit::new(6_000, 9_030),
         },
     ];
     println!(

@@ -302,3 +302,68 @@ fn a_board_resting_on_a_thirty_degree_wedge_is_read_within_a_degree() {
     println!("wedge cf1 calibrated as if level: {level:.1}° off");
     assert!(level > 25.0, "{level}°");
 }
+
+/// The disturbances of `DISTURBANCES`, each (start, end) in seconds, with
+/// what it stands for.
+const DISTURBED: [(f64, f64, &str); 6] = [
+    (8.0, 8.1, "a knock, 3 g at 40 Hz"),
+    (16.1, 19.1, "shaken by hand, 2 g at 5 Hz"),
+    (27.1, 28.1, "0.5 m there and back in 1 s"),
+    (36.1, 39.1, "carried 3 m in 3 s"),
+    (47.1, 51.1, "a vehicle's 10 m in 4 s"),
+    (59.1, 64.1, "a motor's vibration, 1 g at 25 Hz"),
+];
+
+/// The board on a 20° slope (no accelerometer offset: at rest no
+/// calibration can tell one from a tilt) disturbed by accelerations that
+/// are not gravity, each followed by 8 s at rest.
+const DISTURBANCES: &str = "seed 40\naccel_fs_g 4\naccel_offset_g 0\ntilt x 20\nrest 8\n\
+    vibrate 0.1 3 40\nrest 8\n\
+    vibrate 3 2 5\nrest 8\n\
+    move x 0.5 0.5\nmove x -0.5 0.5\nrest 8\n\
+    move y 3 3\nrest 8\n\
+    move y 10 4\nrest 8\n\
+    vibrate 5 1 25\nrest 8";
+
+#[test]
+fn the_quaternion_estimator_is_back_under_a_degree_within_two_seconds_of_each_disturbance() {
+    let fixture = generate::generate(
+        &generate::parse_script(DISTURBANCES).unwrap(),
+        "disturbances",
+    );
+    for mode in ESTIMATORS {
+        for numeric in [Numeric::Fixed, Numeric::F32] {
+            let options = ReplayOptions {
+                numeric,
+                ..ReplayOptions::new(mode)
+            };
+            let errors: Vec<f32> = replay::run(&fixture, &options)
+                .iter()
+                .zip(&fixture.rows)
+                .map(|(o, row)| {
+                    o.orientation
+                        .inclination_error_deg(row.truth_quaternion().unwrap())
+                })
+                .collect();
+            for (start_s, end_s, what) in DISTURBED {
+                let start = index_at(&fixture, start_s).unwrap();
+                let end = index_at(&fixture, end_s).unwrap();
+                let rest_end = index_at(&fixture, end_s + 8.0).unwrap_or(errors.len());
+                let peak = errors[start..rest_end].iter().copied().fold(0.0, f32::max);
+                // From the end of the disturbance to the last sample at 1°
+                // or more in the rest after it.
+                let recovery_s = (end..rest_end)
+                    .rev()
+                    .find(|&i| errors[i] >= 1.0)
+                    .map_or(0.0, |i| fixture.rows[i].t_s - end_s);
+                println!(
+                    "{:<7} {numeric:?} {what:<34} largest error {peak:5.2}°, back under 1° {recovery_s:.2} s after",
+                    mode.name()
+                );
+                if mode == Mode::Quaternion {
+                    assert!(recovery_s <= 2.0, "{numeric:?}, {what}: {recovery_s} s");
+                }
+            }
+        }
+    }
+}

@@ -126,19 +126,19 @@ impl<N: Estimation> Estimator<N> {
         matches!(self, Self::Quaternion(_))
     }
 
-    /// At rest, what the calibrated gyroscope reading `gyro_q8` (2⁻⁸ LSB)
-    /// of a step of `dt_us` teaches the learned `bias`, `accel_still` being
-    /// translation's verdict (for an estimator that learns at rest).
+    /// The rest, and what the calibrated gyroscope reading `gyro_q8` (2⁻⁸
+    /// LSB) and the accelerometer reading `accel` of a step of `dt_us` teach
+    /// the learned `bias` at it (for an estimator that learns at rest).
     pub fn learn_at_rest(
         &mut self,
         gains: &Gains<N>,
         gyro_q8: &[i32; 3],
+        accel: &[i16; 3],
         dt_us: u16,
-        accel_still: bool,
         bias: &mut N::Rate,
     ) {
         if let Self::Quaternion(filter) = self {
-            filter.learn_at_rest(&gains.quaternion, gyro_q8, dt_us, accel_still, bias);
+            filter.learn_at_rest(&gains.quaternion, gyro_q8, accel, dt_us, bias);
         }
     }
 

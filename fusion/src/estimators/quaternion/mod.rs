@@ -20,16 +20,31 @@
 //! tilt (h/|a| under a shake along a tilted axis has a mean that h/g has
 //! not). τ is [`EstimatorSettings::quaternion_time_constant_ms`].
 //!
-//! Rest (after VQF's rest detection): while translation finds the device
-//! at rest and every axis of the gyroscope's residual rate (the calibrated
-//! reading less the learned bias) stays within
-//! [`EstimatorSettings::quaternion_rest_mdps`], for
-//! [`EstimatorSettings::quaternion_rest_ms`], the learned bias follows the
-//! residual rate, b ← b + (ω − b)/2ᵏ, 2ᵏ samples the nearest power of two
-//! to [`EstimatorSettings::quaternion_bias_ms`] (a shift on the 8-bit
-//! core, where a product was twice the code): whatever bias the calibration
-//! window left (its noise, a warm-up drift since) is taken up at every
-//! rest, and the heading stops drifting.
+//! Rest (after VQF's rest detection): the device is still while every axis
+//! of the accelerometer stays within [`EstimatorSettings::quaternion_rest_mg`]
+//! of its level ā (ā ← ā + (a − ā)/2ʲ, 2ʲ samples the nearest power of two
+//! to a quarter of the rest time constant τ_r) and every axis of the
+//! gyroscope's residual rate (the calibrated reading less the learned
+//! bias) within [`EstimatorSettings::quaternion_rest_mdps`]. Two things
+//! follow from it:
+//!
+//! - Still for τ_r ([`EstimatorSettings::quaternion_rest_time_constant_ms`]),
+//!   the filter runs with τ_r in place of τ: the accelerometer then reads
+//!   gravity alone, and what a disturbance left in u and in the estimate
+//!   is gone in about 2τ_r instead of 2τ (a vehicle's 10 m in 4 s leaves
+//!   5° that τ = 3 s takes 6.5 s to bring under 1°; τ_r = 0.5 s, 1.7 s).
+//!   The wait keeps the acceleration's own slow peaks, when a and ā meet
+//!   for a moment, from counting.
+//! - Still for [`EstimatorSettings::quaternion_rest_ms`], the learned bias
+//!   follows the residual rate, b ← b + (ω − b)/2ᵏ, 2ᵏ samples the nearest
+//!   power of two to [`EstimatorSettings::quaternion_bias_ms`] (a shift on
+//!   the 8-bit core, where a product was twice the code): whatever bias
+//!   the calibration window left (its noise, a warm-up drift since) is
+//!   taken up at every rest, and the heading stops drifting.
+//!
+//! The level is the accelerometer's own, not translation's verdict:
+//! translation's gravity estimate adapts during long motion, and after it
+//! translation took seconds to find the rest again.
 //!
 //! On the six BROAD trials it matches VQF (see the README): its second
 //! order, not any gate, is what rejects the translations.
@@ -66,11 +81,14 @@ pub trait WorldLowPass: Attitude {
         gain: Self::Gain,
     ) -> Self::Correction;
 
-    /// A bound on the gyroscope's residual rate. Fixed: 2⁻⁸ LSB.
+    /// A bound on a rest measure (the gyroscope's residual rate, the
+    /// accelerometer's departure from its level). Fixed: 2⁻⁸ of the unit.
     type RestRate: Copy + Debug + PartialEq;
 
-    /// `mdps` m°/s for a gyroscope of `scale`.
+    /// `mdps` m°/s for a gyroscope of `scale`, in 2⁻⁸ LSB.
     fn rest_rate(mdps: u16, scale: SensorScale) -> Self::RestRate;
+    /// `mg` mg for an accelerometer of `scale`, in 2⁻⁸ LSB.
+    fn rest_accel(mg: u16, scale: SensorScale) -> Self::RestRate;
     /// Whether every axis of the residual rate, the reading `gyro_q8` (2⁻⁸
     /// LSB) less the learned `bias`, is within `limit`.
     fn is_still(gyro_q8: &[i32; 3], bias: &Self::Rate, limit: &Self::RestRate) -> bool;
@@ -78,6 +96,23 @@ pub trait WorldLowPass: Attitude {
     /// Fixed: the difference limited to 2²² (2⁻⁸ LSB), rounded half up,
     /// and the bias to 31 bits.
     fn follow_rate(bias: &mut Self::Rate, gyro_q8: &[i32; 3], k: u8);
+
+    /// The accelerometer's level. Fixed: `[i32; 3]` in 2⁻⁸ LSB.
+    type Level: Copy + Debug + Default + PartialEq;
+
+    /// Whether every axis of the reading `accel` is within `limit` of the
+    /// `level`, which then follows it: `level += (accel − level) / 2^k`
+    /// (fixed: rounded down).
+    fn is_steady(level: &mut Self::Level, accel: &[i16; 3], k: u8, limit: &Self::RestRate) -> bool;
+}
+
+/// k for the power of two samples nearest to `ms` at `rate_hz` (⌊log₂⌋,
+/// one more from 1.5 times it).
+fn nearest_power_of_two(ms: u16, rate_hz: u16) -> u8 {
+    let samples = (u32::from(ms) * u32::from(rate_hz) / 1000).max(1);
+    let floor = 31 - samples.leading_zeros();
+    let above_half = floor > 0 && samples - (1 << floor) >= 1 << (floor - 1);
+    (floor + u32::from(above_half)) as u8
 }
 
 /// The estimator's constants.
@@ -85,11 +120,17 @@ pub trait WorldLowPass: Attitude {
 pub struct QuaternionGains<N: WorldLowPass> {
     /// 2Δt/τ.
     gain: N::Gain,
+    /// 2Δt/τ at rest.
+    rest_gain: N::Gain,
     per_g: N::PerG,
     rest_rate: N::RestRate,
+    rest_accel: N::RestRate,
     rest_us: u32,
+    settle_us: u32,
     /// k, the bias at rest following over 2ᵏ samples.
     bias_shift: u8,
+    /// k, the accelerometer's level following over 2ᵏ samples.
+    level_shift: u8,
 }
 
 impl<N: WorldLowPass> QuaternionGains<N> {
@@ -97,18 +138,23 @@ impl<N: WorldLowPass> QuaternionGains<N> {
     /// (τ is at least two samples).
     pub fn new(settings: &EstimatorSettings, rate_hz: u16, scale: SensorScale) -> Self {
         // 2Δt/τ = 2000 / (τ_ms · rate)
-        let samples_per_tau = u32::from(settings.quaternion_time_constant_ms) * u32::from(rate_hz);
-        let samples_per_bias =
-            (u32::from(settings.quaternion_bias_ms) * u32::from(rate_hz) / 1000).max(1);
-        // The nearest power of two: ⌊log₂⌋, one more from 1.5 times it.
-        let floor = 31 - samples_per_bias.leading_zeros();
-        let above_half = floor > 0 && samples_per_bias - (1 << floor) >= 1 << (floor - 1);
+        let samples_per_tau = |tau_ms: u16| (u32::from(tau_ms) * u32::from(rate_hz)).max(2000);
         Self {
-            gain: N::gain(2000, samples_per_tau.max(2000)),
+            gain: N::gain(2000, samples_per_tau(settings.quaternion_time_constant_ms)),
+            rest_gain: N::gain(
+                2000,
+                samples_per_tau(settings.quaternion_rest_time_constant_ms),
+            ),
             per_g: N::per_g(scale.accel_lsb_per_g),
             rest_rate: N::rest_rate(settings.quaternion_rest_mdps, scale),
+            rest_accel: N::rest_accel(settings.quaternion_rest_mg, scale),
             rest_us: u32::from(settings.quaternion_rest_ms) * 1000,
-            bias_shift: (floor + u32::from(above_half)) as u8,
+            settle_us: u32::from(settings.quaternion_rest_time_constant_ms) * 1000,
+            bias_shift: nearest_power_of_two(settings.quaternion_bias_ms, rate_hz),
+            level_shift: nearest_power_of_two(
+                settings.quaternion_rest_time_constant_ms / 4,
+                rate_hz,
+            ),
         }
     }
 }
@@ -116,50 +162,73 @@ impl<N: WorldLowPass> QuaternionGains<N> {
 impl QuaternionGains<Fixed> {
     pub(crate) fn write_to(&self, w: &mut ByteWriter) {
         self.gain.write_to(w);
+        self.rest_gain.write_to(w);
         w.u16(self.per_g);
         w.u32(self.rest_rate as u32);
+        w.u32(self.rest_accel as u32);
         w.u32(self.rest_us);
+        w.u32(self.settle_us);
         w.u8(self.bias_shift);
+        w.u8(self.level_shift);
     }
 
     pub(crate) const fn read_from(r: &mut ByteReader) -> Self {
         Self {
             gain: Gain::read_from(r),
+            rest_gain: Gain::read_from(r),
             per_g: r.u16(),
             rest_rate: r.u32() as i32,
+            rest_accel: r.u32() as i32,
             rest_us: r.u32(),
+            settle_us: r.u32(),
             bias_shift: r.u8(),
+            level_shift: r.u8(),
         }
     }
 }
 
-/// The estimator's state: u, the low-passed horizontal specific force, and
-/// how long the device has been still, µs (up to the rest time).
+/// The estimator's state: u, the low-passed horizontal specific force, the
+/// accelerometer's level, and how long the device has been still, µs (up
+/// to the rest time).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct QuaternionFilter<N: WorldLowPass> {
     filtered: N::Correction,
+    accel_level: N::Level,
     still_us: u32,
 }
 
 impl<N: WorldLowPass> QuaternionFilter<N> {
-    /// The correction for the world reading `world`.
+    /// The correction for the world reading `world`, with the rest's time
+    /// constant while [`learn_at_rest`](Self::learn_at_rest) found the
+    /// device still this sample.
     pub fn update(&mut self, gains: &QuaternionGains<N>, world: &N::World) -> N::Correction {
-        N::filter(&mut self.filtered, world, &gains.per_g, gains.gain)
+        let gain = if self.still_us >= gains.settle_us {
+            gains.rest_gain
+        } else {
+            gains.gain
+        };
+        N::filter(&mut self.filtered, world, &gains.per_g, gain)
     }
 
-    /// The learned `bias` at rest (see the module docs): the calibrated
-    /// reading `gyro_q8` of a step of `dt_us`, with translation's verdict
-    /// on the accelerometer (`accel_still`).
+    /// The rest (see the module docs) and the learned `bias` at it: the
+    /// calibrated gyroscope reading `gyro_q8` and the accelerometer reading
+    /// `accel` of a step of `dt_us`.
     #[inline(never)]
     pub fn learn_at_rest(
         &mut self,
         gains: &QuaternionGains<N>,
         gyro_q8: &[i32; 3],
+        accel: &[i16; 3],
         dt_us: u16,
-        accel_still: bool,
         bias: &mut N::Rate,
     ) {
-        if !accel_still || !N::is_still(gyro_q8, bias, &gains.rest_rate) {
+        let steady = N::is_steady(
+            &mut self.accel_level,
+            accel,
+            gains.level_shift,
+            &gains.rest_accel,
+        );
+        if !steady || !N::is_still(gyro_q8, bias, &gains.rest_rate) {
             self.still_us = 0;
         } else if self.still_us < gains.rest_us {
             self.still_us += u32::from(dt_us);
@@ -177,6 +246,12 @@ impl WorldLowPass for Fixed {
         // m°/s · LSB per 10 °/s / 10⁴ · 2⁸, rounded.
         let lsb_q8 = u64::from(mdps) * u64::from(scale.gyro_lsb_per_ten_dps) * 256;
         ((lsb_q8 + 5000) / 10_000).min(1 << 22) as i32
+    }
+
+    fn rest_accel(mg: u16, scale: SensorScale) -> i32 {
+        // mg · LSB per g / 1000 · 2⁸, rounded.
+        let q8 = u64::from(mg) * u64::from(scale.accel_lsb_per_g) * 256;
+        ((q8 + 500) / 1000).min(1 << 24) as i32
     }
 
     fn is_still(gyro_q8: &[i32; 3], bias: &[i32; 3], limit: &i32) -> bool {
@@ -201,6 +276,19 @@ impl WorldLowPass for Fixed {
             // this and the kernel give zero).
             bias[i] = saturate_i31(bias[i] + shift_by(residual, 8 - k.min(40) as i8));
         }
+    }
+
+    type Level = [i32; 3];
+
+    fn is_steady(level: &mut [i32; 3], accel: &[i16; 3], k: u8, limit: &i32) -> bool {
+        let mut steady = true;
+        for (level, &reading) in level.iter_mut().zip(accel) {
+            // Both within 2²³: the difference fits.
+            let departure = (i32::from(reading) << 8) - *level;
+            steady &= departure.abs() <= *limit;
+            *level += departure >> k.min(31);
+        }
+        steady
     }
 
     fn per_g(accel_lsb_per_g: u16) -> u16 {
@@ -254,6 +342,10 @@ impl WorldLowPass for Float {
         f32::from(mdps) * f32::from(scale.gyro_lsb_per_ten_dps) / 10_000.0
     }
 
+    fn rest_accel(mg: u16, scale: SensorScale) -> f32 {
+        f32::from(mg) * f32::from(scale.accel_lsb_per_g) / 1000.0
+    }
+
     fn is_still(gyro_q8: &[i32; 3], bias: &[f32; 3], limit: &f32) -> bool {
         (0..3).all(|i| (gyro_q8[i] as f32 / 256.0 - bias[i]).abs() <= *limit)
     }
@@ -263,6 +355,19 @@ impl WorldLowPass for Float {
         for i in 0..3 {
             bias[i] += (gyro_q8[i] as f32 / 256.0 - bias[i]) * gain;
         }
+    }
+
+    type Level = [f32; 3];
+
+    fn is_steady(level: &mut [f32; 3], accel: &[i16; 3], k: u8, limit: &f32) -> bool {
+        let gain = libm::exp2f(-f32::from(k));
+        let mut steady = true;
+        for (level, &reading) in level.iter_mut().zip(accel) {
+            let departure = f32::from(reading) - *level;
+            steady &= departure.abs() <= *limit;
+            *level += departure * gain;
+        }
+        steady
     }
 
     fn per_g(accel_lsb_per_g: u16) -> f32 {
@@ -298,6 +403,35 @@ mod tests {
         let mut filtered = [0; 2];
         let c = Fixed::filter(&mut filtered, &[0, -world[1], 0], &Fixed::per_g(2048), gain);
         assert_eq!(c, [-(1 << 30), 0]);
+    }
+
+    /// The level catches up with a steady reading, and a departure counts
+    /// as rest only within the bound, in both arithmetics.
+    #[test]
+    fn the_accelerometer_is_steady_only_within_its_bound_of_its_level() {
+        fn check<N: WorldLowPass>() {
+            let scale = SensorScale::default();
+            let limit = N::rest_accel(20, scale);
+            let lsb_per_mg = f32::from(scale.accel_lsb_per_g) / 1000.0;
+            let mut level = N::Level::default();
+            let at_rest = [0, 0, scale.accel_lsb_per_g as i16];
+            assert!(!N::is_steady(&mut level, &at_rest, 3, &limit));
+            for _ in 0..200 {
+                N::is_steady(&mut level, &at_rest, 3, &limit);
+            }
+            assert!(N::is_steady(&mut level, &at_rest, 3, &limit));
+            for (mg, steady) in [(19.0, true), (-19.0, true), (21.0, false), (-21.0, false)] {
+                let mut moved = level;
+                let x = (mg * lsb_per_mg) as i16;
+                assert_eq!(
+                    N::is_steady(&mut moved, &[x, 0, at_rest[2]], 3, &limit),
+                    steady,
+                    "{mg} mg"
+                );
+            }
+        }
+        check::<Fixed>();
+        check::<Float>();
     }
 
     #[test]
