@@ -160,7 +160,12 @@ impl Numeric for Float {
         Self::factor(numerator, denominator).min(1.0)
     }
     fn half_power(k: u8) -> f32 {
-        libm::exp2f(-f32::from(k))
+        if k < 127 {
+            // 2⁻ᵏ exactly, in the exponent alone (no libm call a sample).
+            f32::from_bits(u32::from(127 - k) << 23)
+        } else {
+            libm::exp2f(-f32::from(k))
+        }
     }
     fn factor(numerator: u32, denominator: u32) -> f32 {
         if denominator == 0 {
@@ -194,6 +199,23 @@ impl Numeric for Float {
     fn decay(value: &mut [f32; 2], gain: f32) {
         for c in value {
             *c -= *c * gain;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_f32_half_power_is_libm_s_two_to_the_minus_k_bit_for_bit() {
+        for k in 0..=u8::MAX {
+            let expected = libm::exp2f(-f32::from(k));
+            assert_eq!(
+                <Float as Numeric>::half_power(k).to_bits(),
+                expected.to_bits(),
+                "k = {k}"
+            );
         }
     }
 }

@@ -57,7 +57,7 @@ use crate::fixed::bytes::{ByteReader, ByteWriter};
 use crate::fixed::gain::Gain;
 #[cfg(not(target_arch = "avr"))]
 use crate::fixed::product::{mul_su, saturate_i31, saturating_shl, shift_by};
-use crate::numeric::{Fixed, Float};
+use crate::numeric::{Fixed, Float, Numeric};
 use crate::reading::SensorScale;
 use core::fmt::Debug;
 
@@ -281,11 +281,14 @@ impl WorldLowPass for Fixed {
     type Level = [i32; 3];
 
     fn is_steady(level: &mut [i32; 3], accel: &[i16; 3], k: u8, limit: &i32) -> bool {
+        // |d| ≤ limit as 0 ≤ d + limit ≤ 2·limit, one unsigned compare (the
+        // limit is below 2²⁵, d within 2²⁴: nothing overflows).
+        let width = 2 * *limit as u32;
         let mut steady = true;
         for (level, &reading) in level.iter_mut().zip(accel) {
             // Both within 2²³: the difference fits.
             let departure = (i32::from(reading) << 8) - *level;
-            steady &= departure.abs() <= *limit;
+            steady &= (departure + *limit) as u32 <= width;
             *level += departure >> k.min(31);
         }
         steady
@@ -351,7 +354,7 @@ impl WorldLowPass for Float {
     }
 
     fn follow_rate(bias: &mut [f32; 3], gyro_q8: &[i32; 3], k: u8) {
-        let gain = libm::exp2f(-f32::from(k));
+        let gain = <Self as Numeric>::half_power(k);
         for i in 0..3 {
             bias[i] += (gyro_q8[i] as f32 / 256.0 - bias[i]) * gain;
         }
@@ -360,7 +363,7 @@ impl WorldLowPass for Float {
     type Level = [f32; 3];
 
     fn is_steady(level: &mut [f32; 3], accel: &[i16; 3], k: u8, limit: &f32) -> bool {
-        let gain = libm::exp2f(-f32::from(k));
+        let gain = <Self as Numeric>::half_power(k);
         let mut steady = true;
         for (level, &reading) in level.iter_mut().zip(accel) {
             let departure = f32::from(reading) - *level;
