@@ -42,7 +42,8 @@
 //!   the calibration window left (its noise, a warm-up drift since) is
 //!   taken up at every rest, and the heading stops drifting.
 //!
-//! The level is the accelerometer's own, not translation's verdict:
+//! The level starts at zero and catches up within a few of its time
+//! constants. It is the accelerometer's own, not translation's verdict:
 //! translation's gravity estimate adapts during long motion, and after it
 //! translation took seconds to find the rest again.
 //!
@@ -82,7 +83,7 @@ pub trait WorldLowPass: Attitude {
     ) -> Self::Correction;
 
     /// A bound on a rest measure (the gyroscope's residual rate, the
-    /// accelerometer's departure from its level). Fixed: 2⁻⁸ of the unit.
+    /// accelerometer's departure from its level). Fixed: 2⁻⁸ LSB.
     type RestRate: Copy + Debug + PartialEq;
 
     /// `mdps` m°/s for a gyroscope of `scale`, in 2⁻⁸ LSB.
@@ -199,8 +200,8 @@ pub struct QuaternionFilter<N: WorldLowPass> {
 
 impl<N: WorldLowPass> QuaternionFilter<N> {
     /// The correction for the world reading `world`, with the rest's time
-    /// constant while [`learn_at_rest`](Self::learn_at_rest) found the
-    /// device still this sample.
+    /// constant once [`learn_at_rest`](Self::learn_at_rest) has found the
+    /// device still for as long.
     pub fn update(&mut self, gains: &QuaternionGains<N>, world: &N::World) -> N::Correction {
         let gain = if self.still_us >= gains.settle_us {
             gains.rest_gain
