@@ -158,13 +158,19 @@ pub struct EstimatorSettings {
     /// taken for bias, as it is by any 6-axis rest detector.
     pub quaternion_rest_mdps: u16,
     /// The quaternion estimator's rest: the accelerometer, on every axis,
-    /// within this of its level (its own low-pass over τ_r/4), mg.
+    /// within this of its level (its own low-pass over τ_r/4), mg; and the
+    /// band about 1 g in which it learns the bias in motion.
     /// Default 20, some eight times the MPU-6050's noise (VQF's 50 mg took
     /// the slow peaks of a 3 s move for rest: 5.6° off, against 2.0°).
     pub quaternion_rest_mg: u16,
     /// How long the rest must last before the bias is learned from it, ms.
     /// Default 3000.
     pub quaternion_rest_ms: u16,
+    /// The time constant T_b of the bias learned in motion, ms: the bias
+    /// takes up the correction's lasting rate over this, while |a| is
+    /// within [`quaternion_rest_mg`](Self::quaternion_rest_mg) of 1 g (0:
+    /// not learned in motion). Default 30000.
+    pub quaternion_motion_bias_ms: u16,
     /// The time constant of the bias learned at rest, ms, taken to the
     /// nearest power of two samples. Default 3000 (2⁹ samples at 200 Hz,
     /// 2.6 s; 2¹¹ at 1 kHz, 2.0 s).
@@ -184,6 +190,7 @@ impl Default for EstimatorSettings {
             quaternion_rest_mg: 20,
             quaternion_rest_ms: 3000,
             quaternion_bias_ms: 3000,
+            quaternion_motion_bias_ms: 30000,
         }
     }
 }

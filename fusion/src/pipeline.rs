@@ -105,7 +105,7 @@ impl<N: Fusion> Constants<N> {
 
 impl Constants<Fixed> {
     /// Length of [`to_bytes`](Self::to_bytes)'s encoding.
-    pub const BYTES: usize = 121;
+    pub const BYTES: usize = 133;
 
     /// The constants as bytes: every field in turn, little-endian.
     pub fn to_bytes(&self) -> [u8; Self::BYTES] {

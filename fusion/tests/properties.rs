@@ -97,6 +97,7 @@ fn any_config() -> impl Strategy<Value = PipelineConfig> {
                 quaternion_rest_mg: s[5],
                 quaternion_rest_ms: s[6],
                 quaternion_bias_ms: s[7],
+                quaternion_motion_bias_ms: s[9],
             },
             translation: TranslationSettings {
                 rest_threshold_mm_s2: s[10],

@@ -367,3 +367,35 @@ fn the_quaternion_estimator_is_back_under_a_degree_within_two_seconds_of_each_di
         }
     }
 }
+
+#[test]
+fn the_bias_learned_in_motion_holds_the_inclination_under_a_drifting_gyroscope() {
+    // Four minutes of smooth random rotation, never at rest, while the
+    // gyroscope's bias wanders (0.03 °/s/√s, some 0.5 °/s by the end, as a
+    // warming sensor's may): what the calibration took no longer holds,
+    // and only the bias learned in motion can follow it.
+    let script =
+        "seed 41\naccel_offset_g 0\ngyro_bias_walk_dps_rts 0.03\nrest 8\nwobble 240 60\nrest 4";
+    let fixture = generate::generate(&generate::parse_script(script).unwrap(), "drift");
+    let options = ReplayOptions::new(Mode::Quaternion);
+    for numeric in [Numeric::Fixed, Numeric::F32] {
+        let rmse_with = |motion_bias_ms: u16| {
+            let mut config = options.config(&fixture);
+            config.estimators.quaternion_motion_bias_ms = motion_bias_ms;
+            inclination_rmse(
+                &fixture,
+                &replay::run_with_config(&fixture, config, numeric),
+            )
+            .unwrap()
+        };
+        let (learned, not_learned) = (
+            rmse_with(fusion::config::EstimatorSettings::default().quaternion_motion_bias_ms),
+            rmse_with(0),
+        );
+        println!(
+            "drifting gyroscope, quat {numeric:?}: inclination RMSE {learned:.3}° learning in motion, {not_learned:.3}° without"
+        );
+        assert!(learned <= 0.6, "{numeric:?}: {learned}°");
+        assert!(not_learned > 1.0, "{numeric:?}: {not_learned}°");
+    }
+}

@@ -184,7 +184,9 @@ impl<N: Estimation> Estimator<N> {
             (Self::Kalman(filter), innovation) => {
                 filter.update(&gains.kalman, frame, innovation, bias)
             }
-            (Self::Quaternion(filter), _) => Some(filter.update(&gains.quaternion, world)),
+            (Self::Quaternion(filter), _) => {
+                Some(filter.update(&gains.quaternion, frame, world, bias))
+            }
             _ => None,
         }
     }

@@ -42,6 +42,18 @@
 //!   the calibration window left (its noise, a warm-up drift since) is
 //!   taken up at every rest, and the heading stops drifting.
 //!
+//! In motion (after VQF's motion bias estimation, as an integral): a
+//! lasting correction is a rate the gyroscope gets wrong, so the learned
+//! bias takes it up, b ← b − Rᵀ(Δt/(τ·T_b))·(u_x, u_y, 0) per sample, T_b
+//! [`EstimatorSettings::quaternion_motion_bias_ms`]; its horizontal world
+//! axes turn into body axes as the device turns, so every axis is learned
+//! in time. It learns only while |a| is within
+//! [`EstimatorSettings::quaternion_rest_mg`] of 1 g: a translation's
+//! acceleration, averaged into u, would teach it a false bias (ungated,
+//! the BROAD translation trials lost 0.06–0.17°; gated, the six score as
+//! without it). With T_b = 30 s, four minutes of rotation under a
+//! wandering bias keep 0.44° of inclination RMSE, against 1.35° unlearned.
+//!
 //! The level starts at zero and catches up within a few of its time
 //! constants. It is the accelerometer's own, not translation's verdict:
 //! translation's gravity estimate adapts during long motion, and after it
@@ -56,6 +68,7 @@ use crate::attitude::{residual_rate, whole_lsb};
 use crate::config::EstimatorSettings;
 use crate::fixed::bytes::{ByteReader, ByteWriter};
 use crate::fixed::gain::Gain;
+use crate::fixed::product::{mul, saturate_i16};
 #[cfg(not(target_arch = "avr"))]
 use crate::fixed::product::{mul_su, saturate_i31, saturating_shl, shift_by};
 use crate::numeric::{Fixed, Float, Numeric};
@@ -98,6 +111,17 @@ pub trait WorldLowPass: Attitude {
     /// and the bias to 31 bits.
     fn follow_rate(bias: &mut Self::Rate, gyro_q8: &[i32; 3], k: u8);
 
+    /// A band about 1 g on the squared accelerometer reading. Fixed: LSB².
+    type GravityBand: Copy + Debug + PartialEq;
+
+    /// The band of ±`mg` about 1 g for an accelerometer of `accel_lsb_per_g`.
+    fn gravity_band(mg: u16, accel_lsb_per_g: u16) -> Self::GravityBand;
+    /// Whether the reading `accel`'s magnitude is within `band`.
+    fn near_gravity(accel: &[i16; 3], band: &Self::GravityBand) -> bool;
+
+    /// The filtered force as a tilt error. Fixed: in 2⁻¹⁴, saturated.
+    fn tilt_of(filtered: &Self::Correction) -> Self::Tilt;
+
     /// The accelerometer's level. Fixed: `[i32; 3]` in 2⁻⁸ LSB.
     type Level: Copy + Debug + Default + PartialEq;
 
@@ -123,6 +147,10 @@ pub struct QuaternionGains<N: WorldLowPass> {
     gain: N::Gain,
     /// 2Δt/τ at rest.
     rest_gain: N::Gain,
+    /// The learned bias's change, LSB, per radian of filtered tilt and
+    /// sample (`None`: not learned in motion).
+    motion_bias: Option<N::Gain>,
+    gravity_band: N::GravityBand,
     per_g: N::PerG,
     rest_rate: N::RestRate,
     rest_accel: N::RestRate,
@@ -140,7 +168,19 @@ impl<N: WorldLowPass> QuaternionGains<N> {
     pub fn new(settings: &EstimatorSettings, rate_hz: u16, scale: SensorScale) -> Self {
         // 2Δt/τ = 2000 / (τ_ms · rate)
         let samples_per_tau = |tau_ms: u16| (u32::from(tau_ms) * u32::from(rate_hz)).max(2000);
+        // Δt/(τ·T_b) per sample, in LSB per rad/s: 10⁶ / (rate · τ_ms · T_b_ms).
+        let per_rad_s = N::factor(u32::from(scale.gyro_lsb_per_ten_dps) * 18 * 113, 355);
+        let motion_bias = (settings.quaternion_motion_bias_ms > 0).then(|| {
+            let per_tau = N::factor(1000, samples_per_tau(settings.quaternion_time_constant_ms));
+            let per_bias = N::factor(1000, u32::from(settings.quaternion_motion_bias_ms));
+            N::rate_gain(N::factor_times(
+                N::factor_times(per_tau, per_bias),
+                per_rad_s,
+            ))
+        });
         Self {
+            motion_bias,
+            gravity_band: N::gravity_band(settings.quaternion_rest_mg, scale.accel_lsb_per_g),
             gain: N::gain(2000, samples_per_tau(settings.quaternion_time_constant_ms)),
             rest_gain: N::gain(
                 2000,
@@ -164,6 +204,10 @@ impl QuaternionGains<Fixed> {
     pub(crate) fn write_to(&self, w: &mut ByteWriter) {
         self.gain.write_to(w);
         self.rest_gain.write_to(w);
+        w.u8(u8::from(self.motion_bias.is_some()));
+        self.motion_bias.unwrap_or_default().write_to(w);
+        w.u32(self.gravity_band[0]);
+        w.u32(self.gravity_band[1]);
         w.u16(self.per_g);
         w.u32(self.rest_rate as u32);
         w.u32(self.rest_accel as u32);
@@ -174,9 +218,20 @@ impl QuaternionGains<Fixed> {
     }
 
     pub(crate) const fn read_from(r: &mut ByteReader) -> Self {
+        let gain = Gain::read_from(r);
+        let rest_gain = Gain::read_from(r);
+        let learns_in_motion = r.u8() != 0;
+        let motion_bias = Gain::read_from(r);
+        let gravity_band = [r.u32(), r.u32()];
         Self {
-            gain: Gain::read_from(r),
-            rest_gain: Gain::read_from(r),
+            gravity_band,
+            gain,
+            rest_gain,
+            motion_bias: if learns_in_motion {
+                Some(motion_bias)
+            } else {
+                None
+            },
             per_g: r.u16(),
             rest_rate: r.u32() as i32,
             rest_accel: r.u32() as i32,
@@ -189,26 +244,41 @@ impl QuaternionGains<Fixed> {
 }
 
 /// The estimator's state: u, the low-passed horizontal specific force, the
-/// accelerometer's level, and how long the device has been still, µs (up
-/// to the rest time).
+/// accelerometer's level, how long the device has been still, µs (up to
+/// the rest time), and whether it may learn in motion.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct QuaternionFilter<N: WorldLowPass> {
     filtered: N::Correction,
     accel_level: N::Level,
     still_us: u32,
+    /// Whether the latest reading's magnitude is within the band about 1 g.
+    near_gravity: bool,
 }
 
 impl<N: WorldLowPass> QuaternionFilter<N> {
     /// The correction for the world reading `world`, with the rest's time
     /// constant once [`learn_at_rest`](Self::learn_at_rest) has found the
-    /// device still for as long.
-    pub fn update(&mut self, gains: &QuaternionGains<N>, world: &N::World) -> N::Correction {
+    /// device still for as long, and the learned `bias` taking up its
+    /// lasting rate (at `frame`) while `learn_at_rest` found the reading
+    /// near 1 g.
+    pub fn update(
+        &mut self,
+        gains: &QuaternionGains<N>,
+        frame: &N::Frame,
+        world: &N::World,
+        bias: &mut N::Rate,
+    ) -> N::Correction {
         let gain = if self.still_us >= gains.settle_us {
             gains.rest_gain
         } else {
             gains.gain
         };
-        N::filter(&mut self.filtered, world, &gains.per_g, gain)
+        let correction = N::filter(&mut self.filtered, world, &gains.per_g, gain);
+        if let Some(motion_bias) = gains.motion_bias.filter(|_| self.near_gravity) {
+            let step = N::correction_of(&N::tilt_of(&self.filtered), motion_bias);
+            N::learn(bias, frame, &step, true);
+        }
+        correction
     }
 
     /// The rest (see the module docs) and the learned `bias` at it: the
@@ -229,6 +299,7 @@ impl<N: WorldLowPass> QuaternionFilter<N> {
             gains.level_shift,
             &gains.rest_accel,
         );
+        self.near_gravity = N::near_gravity(accel, &gains.gravity_band);
         if !steady || !N::is_still(gyro_q8, bias, &gains.rest_rate) {
             self.still_us = 0;
         } else if self.still_us < gains.rest_us {
@@ -277,6 +348,28 @@ impl WorldLowPass for Fixed {
             // this and the kernel give zero).
             bias[i] = saturate_i31(bias[i] + shift_by(residual, 8 - k.min(40) as i8));
         }
+    }
+
+    type GravityBand = [u32; 2];
+
+    fn gravity_band(mg: u16, accel_lsb_per_g: u16) -> [u32; 2] {
+        // (g · (1000 ∓ mg) / 1000)², rounded, within u32.
+        let square = |milli: u32| {
+            let lsb = (u64::from(accel_lsb_per_g) * u64::from(milli) + 500) / 1000;
+            (lsb * lsb).min(u64::from(u32::MAX)) as u32
+        };
+        let mg = u32::from(mg);
+        [square(1000u32.saturating_sub(mg)), square(1000 + mg)]
+    }
+
+    fn near_gravity(accel: &[i16; 3], band: &[u32; 2]) -> bool {
+        // Each square at most 2³⁰: their sum fits a u32.
+        let square: u32 = accel.iter().map(|&a| mul(a, a) as u32).sum();
+        band[0] <= square && square <= band[1]
+    }
+
+    fn tilt_of(filtered: &[i32; 2]) -> [i16; 2] {
+        filtered.map(|u| saturate_i16(u >> 11))
     }
 
     type Level = [i32; 3];
@@ -359,6 +452,24 @@ impl WorldLowPass for Float {
         for i in 0..3 {
             bias[i] += (gyro_q8[i] as f32 / 256.0 - bias[i]) * gain;
         }
+    }
+
+    type GravityBand = [f32; 2];
+
+    fn gravity_band(mg: u16, accel_lsb_per_g: u16) -> [f32; 2] {
+        let g = f32::from(accel_lsb_per_g);
+        let d = f32::from(mg) / 1000.0;
+        let square = |x: f32| x * x;
+        [square(g * (1.0 - d)), square(g * (1.0 + d))]
+    }
+
+    fn near_gravity(accel: &[i16; 3], band: &[f32; 2]) -> bool {
+        let square: f32 = accel.iter().map(|&a| f32::from(a) * f32::from(a)).sum();
+        band[0] <= square && square <= band[1]
+    }
+
+    fn tilt_of(filtered: &[f32; 2]) -> [f32; 2] {
+        *filtered
     }
 
     type Level = [f32; 3];
@@ -463,6 +574,8 @@ mod tests {
             QuaternionFilter::<Fixed>::default(),
             QuaternionFilter::<Float>::default(),
         );
+        let fixed_frame = Fixed::frame(&Fixed::IDENTITY, &mut Default::default());
+        let float_frame = Float::frame(&Float::IDENTITY, &mut ());
         // The estimate is off by θ about x: the reading shows −sin θ·g on
         // y in the world; each correction takes its share off θ.
         let (mut theta_fixed, mut theta_float) = (0.01f32, 0.01f32);
@@ -474,9 +587,15 @@ mod tests {
                 (-theta_fixed * g * 16384.0).round() as i32,
                 (g * 16384.0) as i32,
             ];
-            let c = fixed.update(&fixed_gains, &world_fixed);
+            // (learn_at_rest never ran: nothing is learned in motion.)
+            let c = fixed.update(&fixed_gains, &fixed_frame, &world_fixed, &mut [0; 3]);
             theta_fixed += c[0] as f32 / (1u32 << 30) as f32;
-            let c = float.update(&float_gains, &[0.0, -theta_float * g, g]);
+            let c = float.update(
+                &float_gains,
+                &float_frame,
+                &[0.0, -theta_float * g, g],
+                &mut [0.0; 3],
+            );
             theta_float += c[0];
             if sample == tau_samples {
                 at_tau = [theta_fixed, theta_float];
