@@ -32,11 +32,11 @@ const CALIBRATING: Limit = Limit::new(1_500, 1_500);
 /// The output's worst (orientation and Euler angles), cycles.
 const OUTPUT: Limit = Limit::new(3_000, 4_085);
 /// The pipeline's code, bytes.
-const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 23_520);
+const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 23_870);
 /// The whole benchmark binary, bytes.
-const BENCH_FLASH: Limit = Limit::new(16 * 1024, 27_480);
+const BENCH_FLASH: Limit = Limit::new(16 * 1024, 27_830);
 /// The pipeline's state, bytes.
-const STATE: Limit = Limit::new(160, 371);
+const STATE: Limit = Limit::new(160, 372);
 
 /// What a figure must not exceed: the budget, and the ceiling, the
 /// figure the code reached when the ceiling was last lowered (a change may
@@ -138,13 +138,13 @@ fn main() -> ExitCode {
             name: "complementary 1st",
             estimator: EstimatorKind::Complementary1,
             flags: average,
-            cycles: Limit::new(5_000, 8_610),
+            cycles: Limit::new(5_000, 8_620),
         },
         Run {
             name: "complementary 2nd",
             estimator: EstimatorKind::Complementary2,
             flags: average,
-            cycles: Limit::new(5_000, 10_150),
+            cycles: Limit::new(5_000, 10_160),
         },
         Run {
             name: "Kalman",
@@ -163,7 +163,7 @@ fn main() -> ExitCode {
             name: "quaternion",
             estimator: EstimatorKind::Quaternion,
             flags: average,
-            cycles: Limit::new(6_000, 10_570),
+            cycles: Limit::new(6_000, 10_100),
         },
     ];
     println!(

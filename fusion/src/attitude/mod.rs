@@ -30,11 +30,12 @@
 use crate::fixed::angle::{atan2, half_angle};
 use crate::fixed::bytes::{ByteReader, ByteWriter};
 use crate::fixed::gain::Factor;
-use crate::fixed::product::{mul, mul_hi, round_shift, saturate_i16, shr_round, umul};
 #[cfg(not(target_arch = "avr"))]
-use crate::fixed::product::{mul_hi_signed, round_carrying};
+use crate::fixed::product::round_carrying;
+use crate::fixed::product::{
+    mul, mul_hi, mul_hi_signed, round_shift, saturate_i16, shr_round, umul,
+};
 use crate::fixed::root::{inverse_sqrt, sqrt};
-#[cfg(not(target_arch = "avr"))]
 use crate::numeric::add_saturating_i31;
 use crate::numeric::{Fixed, Float, Numeric};
 use crate::quaternion::{EulerAngles, Quaternion};
@@ -121,6 +122,16 @@ pub trait Attitude: Numeric {
     /// in 2⁻¹⁸ LSB, so that its products with the Q14 matrix entries are
     /// in the bias's 2⁻¹⁶ LSB.
     fn learn(bias: &mut Self::Rate, frame: &Self::Frame, change: &Self::Correction, subtract: bool);
+    /// One body axis (0, 1, 2) of [`learn`](Self::learn), with the bits
+    /// `learn` gives it: a third of its work, for a bias learned one axis a
+    /// sample.
+    fn learn_axis(
+        bias: &mut Self::Rate,
+        frame: &Self::Frame,
+        change: &Self::Correction,
+        axis: usize,
+        subtract: bool,
+    );
     /// `q` turned by the gyroscope's `step` and by the world `correction`
     /// (see the module docs); `carry` holds what rounding left over.
     /// (`step` is used up.)
@@ -512,14 +523,28 @@ impl Attitude for Fixed {
         #[cfg(target_arch = "avr")]
         avr::learn(bias, frame, change, subtract);
         #[cfg(not(target_arch = "avr"))]
-        for (i, rate) in bias.iter_mut().enumerate() {
-            // (A rotation matrix's entries are within 2¹⁴, so each product
-            // is at most a quarter of the change; the sum wraps, as the
-            // kernel's does, for any other.)
-            let body = mul_hi_signed(change[0], frame.r[0][i])
-                .wrapping_add(mul_hi_signed(change[1], frame.r[1][i]));
-            add_saturating_i31(rate, if subtract { body.wrapping_neg() } else { body });
+        for axis in 0..3 {
+            Self::learn_axis(bias, frame, change, axis, subtract);
         }
+    }
+
+    #[inline(never)]
+    fn learn_axis(
+        bias: &mut [i32; 3],
+        frame: &FixedFrame,
+        change: &[i32; 2],
+        axis: usize,
+        subtract: bool,
+    ) {
+        // (A rotation matrix's entries are within 2¹⁴, so each product is
+        // at most a quarter of the change; the sum wraps, as the kernel's
+        // does, for any other.)
+        let body = mul_hi_signed(change[0], frame.r[0][axis])
+            .wrapping_add(mul_hi_signed(change[1], frame.r[1][axis]));
+        add_saturating_i31(
+            &mut bias[axis],
+            if subtract { body.wrapping_neg() } else { body },
+        );
     }
 
     #[inline(never)]
@@ -749,10 +774,20 @@ impl Attitude for Float {
     }
 
     fn learn(bias: &mut [f32; 3], frame: &FloatFrame, change: &[f32; 2], subtract: bool) {
-        let sign = if subtract { -1.0 } else { 1.0 };
-        for (i, b) in bias.iter_mut().enumerate() {
-            *b += sign * (frame.r[0][i] * change[0] + frame.r[1][i] * change[1]);
+        for axis in 0..3 {
+            Self::learn_axis(bias, frame, change, axis, subtract);
         }
+    }
+
+    fn learn_axis(
+        bias: &mut [f32; 3],
+        frame: &FloatFrame,
+        change: &[f32; 2],
+        axis: usize,
+        subtract: bool,
+    ) {
+        let sign = if subtract { -1.0 } else { 1.0 };
+        bias[axis] += sign * (frame.r[0][axis] * change[0] + frame.r[1][axis] * change[1]);
     }
 
     fn rotate(

@@ -45,7 +45,9 @@
 //! In motion (after VQF's motion bias estimation, as an integral): a
 //! lasting correction is a rate the gyroscope gets wrong, so the learned
 //! bias takes it up, b ← b − Rᵀ(Δt/(τ·T_b))·(u_x, u_y, 0) per sample, T_b
-//! [`EstimatorSettings::quaternion_motion_bias_ms`]; its horizontal world
+//! [`EstimatorSettings::quaternion_motion_bias_ms`] (one body axis a
+//! sample, in turn, with three times the step: a third of the products);
+//! its horizontal world
 //! axes turn into body axes as the device turns, so every axis is learned
 //! in time. It learns only while |a| is within
 //! [`EstimatorSettings::quaternion_rest_mg`] of 1 g: a translation's
@@ -172,7 +174,8 @@ impl<N: WorldLowPass> QuaternionGains<N> {
         let per_rad_s = N::factor(u32::from(scale.gyro_lsb_per_ten_dps) * 18 * 113, 355);
         let motion_bias = (settings.quaternion_motion_bias_ms > 0).then(|| {
             let per_tau = N::factor(1000, samples_per_tau(settings.quaternion_time_constant_ms));
-            let per_bias = N::factor(1000, u32::from(settings.quaternion_motion_bias_ms));
+            // Three times Δt/T_b: each axis learns every third sample.
+            let per_bias = N::factor(3000, u32::from(settings.quaternion_motion_bias_ms));
             N::rate_gain(N::factor_times(
                 N::factor_times(per_tau, per_bias),
                 per_rad_s,
@@ -253,6 +256,9 @@ pub struct QuaternionFilter<N: WorldLowPass> {
     still_us: u32,
     /// Whether the latest reading's magnitude is within the band about 1 g.
     near_gravity: bool,
+    /// The body axis whose bias is learned in motion this sample (each
+    /// takes every third, with three times the gain).
+    motion_axis: u8,
 }
 
 impl<N: WorldLowPass> QuaternionFilter<N> {
@@ -276,8 +282,13 @@ impl<N: WorldLowPass> QuaternionFilter<N> {
         let correction = N::filter(&mut self.filtered, world, &gains.per_g, gain);
         if let Some(motion_bias) = gains.motion_bias.filter(|_| self.near_gravity) {
             let step = N::correction_of(&N::tilt_of(&self.filtered), motion_bias);
-            N::learn(bias, frame, &step, true);
+            N::learn_axis(bias, frame, &step, usize::from(self.motion_axis), true);
         }
+        self.motion_axis = if self.motion_axis < 2 {
+            self.motion_axis + 1
+        } else {
+            0
+        };
         correction
     }
 
