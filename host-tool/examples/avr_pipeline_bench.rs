@@ -32,9 +32,9 @@ const CALIBRATING: Limit = Limit::new(1_500, 1_500);
 /// The output's worst (orientation and Euler angles), cycles.
 const OUTPUT: Limit = Limit::new(3_000, 4_085);
 /// The pipeline's code, bytes.
-const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 23_870);
+const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 23_740);
 /// The whole benchmark binary, bytes.
-const BENCH_FLASH: Limit = Limit::new(16 * 1024, 27_830);
+const BENCH_FLASH: Limit = Limit::new(16 * 1024, 27_700);
 /// The pipeline's state, bytes.
 const STATE: Limit = Limit::new(160, 372);
 
@@ -126,13 +126,13 @@ fn main() -> ExitCode {
             name: "average subtraction",
             estimator: EstimatorKind::GyroIntegration,
             flags: average,
-            cycles: Limit::new(4_000, 5_950),
+            cycles: Limit::new(4_000, 5_960),
         },
         Run {
             name: "accelerometer",
             estimator: EstimatorKind::Accelerometer,
             flags: average,
-            cycles: Limit::new(4_000, 5_950),
+            cycles: Limit::new(4_000, 5_960),
         },
         Run {
             name: "complementary 1st",
@@ -150,7 +150,7 @@ fn main() -> ExitCode {
             name: "Kalman",
             estimator: EstimatorKind::Kalman,
             flags: average,
-            cycles: Limit::new(6_000, 10_970),
+            cycles: Limit::new(6_000, 10_980),
         },
         Run {
             name: "Kalman, all filters",
@@ -163,7 +163,7 @@ fn main() -> ExitCode {
             name: "quaternion",
             estimator: EstimatorKind::Quaternion,
             flags: average,
-            cycles: Limit::new(6_000, 10_100),
+            cycles: Limit::new(6_000, 10_090),
         },
     ];
     println!(

@@ -267,6 +267,7 @@ impl<N: WorldLowPass> QuaternionFilter<N> {
     /// device still for as long, and the learned `bias` taking up its
     /// lasting rate (at `frame`) while `learn_at_rest` found the reading
     /// near 1 g.
+    #[inline(never)]
     pub fn update(
         &mut self,
         gains: &QuaternionGains<N>,
