@@ -303,34 +303,52 @@ fn a_board_resting_on_a_thirty_degree_wedge_is_read_within_a_degree() {
     assert!(level > 25.0, "{level}°");
 }
 
-/// The disturbances of `DISTURBANCES`, each (start, end) in seconds, with
-/// what it stands for.
-const DISTURBED: [(f64, f64, &str); 6] = [
-    (8.0, 8.1, "a knock, 3 g at 40 Hz"),
-    (16.1, 19.1, "shaken by hand, 2 g at 5 Hz"),
-    (27.1, 28.1, "0.5 m there and back in 1 s"),
-    (36.1, 39.1, "carried 3 m in 3 s"),
-    (47.1, 51.1, "a vehicle's 10 m in 4 s"),
-    (59.1, 64.1, "a motor's vibration, 1 g at 25 Hz"),
+/// Accelerations that are not gravity: each its script lines, how long
+/// they last, s, and what it stands for.
+const DISTURBANCES: [(&str, f64, &str); 6] = [
+    ("vibrate 0.1 3 40", 0.1, "a knock, 3 g at 40 Hz"),
+    ("vibrate 3 2 5", 3.0, "shaken by hand, 2 g at 5 Hz"),
+    (
+        "move x 0.5 0.5\nmove x -0.5 0.5",
+        1.0,
+        "0.5 m there and back in 1 s",
+    ),
+    ("move y 3 3", 3.0, "carried 3 m in 3 s"),
+    ("move y 10 4", 4.0, "a vehicle's 10 m in 4 s"),
+    ("vibrate 5 1 25", 5.0, "a motor's vibration, 1 g at 25 Hz"),
 ];
 
+/// The rest before each disturbance and after the last, s.
+const DISTURBANCE_REST_S: f64 = 8.0;
+
 /// The board on a 20° slope (no accelerometer offset: at rest no
-/// calibration can tell one from a tilt) disturbed by accelerations that
-/// are not gravity, each followed by 8 s at rest.
-const DISTURBANCES: &str = "seed 40\naccel_fs_g 4\naccel_offset_g 0\ntilt x 20\nrest 8\n\
-    vibrate 0.1 3 40\nrest 8\n\
-    vibrate 3 2 5\nrest 8\n\
-    move x 0.5 0.5\nmove x -0.5 0.5\nrest 8\n\
-    move y 3 3\nrest 8\n\
-    move y 10 4\nrest 8\n\
-    vibrate 5 1 25\nrest 8";
+/// calibration can tell one from a tilt), disturbed by each of
+/// [`DISTURBANCES`] in turn with rests between: the fixture, and each
+/// disturbance's start and end, s.
+fn disturbed_board() -> (Fixture, Vec<(f64, f64, &'static str)>) {
+    let mut script = String::from("seed 40\naccel_fs_g 4\naccel_offset_g 0\ntilt x 20\n");
+    let mut spans = Vec::new();
+    let mut t = 0.0;
+    for (lines, duration_s, what) in DISTURBANCES {
+        script += &format!("rest {DISTURBANCE_REST_S}\n{lines}\n");
+        t += DISTURBANCE_REST_S;
+        spans.push((t, t + duration_s, what));
+        t += duration_s;
+    }
+    script += &format!("rest {DISTURBANCE_REST_S}\n");
+    let fixture = generate::generate(&generate::parse_script(&script).unwrap(), "disturbances");
+    // The durations above are the script's: the fixture ends where they say.
+    let last_s = fixture.rows.last().unwrap().t_s;
+    assert!(
+        (last_s - (t + DISTURBANCE_REST_S)).abs() < 0.01,
+        "{last_s} s"
+    );
+    (fixture, spans)
+}
 
 #[test]
 fn the_quaternion_estimator_is_back_under_a_degree_within_two_seconds_of_each_disturbance() {
-    let fixture = generate::generate(
-        &generate::parse_script(DISTURBANCES).unwrap(),
-        "disturbances",
-    );
+    let (fixture, spans) = disturbed_board();
     for mode in ESTIMATORS {
         for numeric in [Numeric::Fixed, Numeric::F32] {
             let options = ReplayOptions {
@@ -345,10 +363,11 @@ fn the_quaternion_estimator_is_back_under_a_degree_within_two_seconds_of_each_di
                         .inclination_error_deg(row.truth_quaternion().unwrap())
                 })
                 .collect();
-            for (start_s, end_s, what) in DISTURBED {
+            for &(start_s, end_s, what) in &spans {
                 let start = index_at(&fixture, start_s).unwrap();
                 let end = index_at(&fixture, end_s).unwrap();
-                let rest_end = index_at(&fixture, end_s + 8.0).unwrap_or(errors.len());
+                let rest_end =
+                    index_at(&fixture, end_s + DISTURBANCE_REST_S).unwrap_or(errors.len());
                 let peak = errors[start..rest_end].iter().copied().fold(0.0, f32::max);
                 // From the end of the disturbance to the last sample at 1°
                 // or more in the rest after it.
