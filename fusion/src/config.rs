@@ -147,8 +147,10 @@ pub struct EstimatorSettings {
     pub quaternion_time_constant_ms: u16,
     /// The quaternion estimator's time constant τ_r once the device has
     /// rested for as long, ms: the accelerometer then reads gravity alone,
-    /// and what a disturbance left in the estimate goes in about 2τ_r. The
-    /// rest's accelerometer level follows over τ_r/4. Default 500.
+    /// and what a disturbance left in the estimate goes in about 2τ_r (0:
+    /// τ throughout). The rest's accelerometer level follows over τ_r/4,
+    /// taken to the nearest power of two samples (2⁵, 0.16 s, at 200 Hz).
+    /// Default 500.
     pub quaternion_rest_time_constant_ms: u16,
     /// The quaternion estimator's rest: the gyroscope's residual rate, on
     /// every axis, at most this, m°/s. Default 500, some fifteen times the
@@ -159,7 +161,8 @@ pub struct EstimatorSettings {
     pub quaternion_rest_mdps: u16,
     /// The quaternion estimator's rest: the accelerometer, on every axis,
     /// within this of its level (its own low-pass over τ_r/4), mg; and the
-    /// band about 1 g in which it learns the bias in motion.
+    /// band about 1 g (as read at the latest rest) in which it learns the
+    /// bias in motion.
     /// Default 20, some eight times the MPU-6050's noise (VQF's 50 mg took
     /// the slow peaks of a 3 s move for rest: 5.6° off, against 2.0°).
     pub quaternion_rest_mg: u16,

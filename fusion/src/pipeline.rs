@@ -787,6 +787,8 @@ mod tests {
         unlimited.estimators.accel_limit_mdeg = 0;
         unlimited.estimators.kalman.gate_tenths_sigma = 0;
         unlimited.calibration_max_noise_mdps = 0;
+        unlimited.estimators.quaternion_motion_bias_ms = 0;
+        unlimited.estimators.quaternion_rest_time_constant_ms = 0;
         let rates = [16, 100, 286, 500, 1000].map(|rate_hz| PipelineConfig {
             rate_hz,
             ..PipelineConfig::default()

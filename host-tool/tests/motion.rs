@@ -304,18 +304,25 @@ fn a_board_resting_on_a_thirty_degree_wedge_is_read_within_a_degree() {
 }
 
 /// Accelerations that are not gravity: each its script lines, how long
-/// they last, s, and what it stands for.
-const DISTURBANCES: [(&str, f64, &str); 6] = [
-    ("vibrate 0.1 3 40", 0.1, "a knock, 3 g at 40 Hz"),
-    ("vibrate 3 2 5", 3.0, "shaken by hand, 2 g at 5 Hz"),
+/// they last, s, what it stands for, and whether quat must stay within 1°
+/// throughout (the short or shaking ones, which average away).
+const DISTURBANCES: [(&str, f64, &str, bool); 6] = [
+    ("vibrate 0.1 3 40", 0.1, "a knock, 3 g at 40 Hz", true),
+    ("vibrate 3 2 5", 3.0, "shaken by hand, 2 g at 5 Hz", true),
     (
         "move x 0.5 0.5\nmove x -0.5 0.5",
         1.0,
         "0.5 m there and back in 1 s",
+        true,
     ),
-    ("move y 3 3", 3.0, "carried 3 m in 3 s"),
-    ("move y 10 4", 4.0, "a vehicle's 10 m in 4 s"),
-    ("vibrate 5 1 25", 5.0, "a motor's vibration, 1 g at 25 Hz"),
+    ("move y 3 3", 3.0, "carried 3 m in 3 s", false),
+    ("move y 10 4", 4.0, "a vehicle's 10 m in 4 s", false),
+    (
+        "vibrate 5 1 25",
+        5.0,
+        "a motor's vibration, 1 g at 25 Hz",
+        true,
+    ),
 ];
 
 /// The rest before each disturbance and after the last, s.
@@ -324,15 +331,16 @@ const DISTURBANCE_REST_S: f64 = 8.0;
 /// The board on a 20° slope (no accelerometer offset: at rest no
 /// calibration can tell one from a tilt), disturbed by each of
 /// [`DISTURBANCES`] in turn with rests between: the fixture, and each
-/// disturbance's start and end, s.
-fn disturbed_board() -> (Fixture, Vec<(f64, f64, &'static str)>) {
+/// disturbance's start and end, s, with what it is and whether it is held
+/// within 1°.
+fn disturbed_board() -> (Fixture, Vec<(f64, f64, &'static str, bool)>) {
     let mut script = String::from("seed 40\naccel_fs_g 4\naccel_offset_g 0\ntilt x 20\n");
     let mut spans = Vec::new();
     let mut t = 0.0;
-    for (lines, duration_s, what) in DISTURBANCES {
+    for (lines, duration_s, what, held) in DISTURBANCES {
         script += &format!("rest {DISTURBANCE_REST_S}\n{lines}\n");
         t += DISTURBANCE_REST_S;
-        spans.push((t, t + duration_s, what));
+        spans.push((t, t + duration_s, what, held));
         t += duration_s;
     }
     script += &format!("rest {DISTURBANCE_REST_S}\n");
@@ -363,7 +371,7 @@ fn the_quaternion_estimator_is_back_under_a_degree_within_two_seconds_of_each_di
                         .inclination_error_deg(row.truth_quaternion().unwrap())
                 })
                 .collect();
-            for &(start_s, end_s, what) in &spans {
+            for &(start_s, end_s, what, held) in &spans {
                 let start = index_at(&fixture, start_s).unwrap();
                 let end = index_at(&fixture, end_s).unwrap();
                 let rest_end =
@@ -381,40 +389,63 @@ fn the_quaternion_estimator_is_back_under_a_degree_within_two_seconds_of_each_di
                 );
                 if mode == Mode::Quaternion {
                     assert!(recovery_s <= 2.0, "{numeric:?}, {what}: {recovery_s} s");
+                    assert!(!held || peak < 1.0, "{numeric:?}, {what}: {peak}°");
                 }
             }
         }
     }
 }
 
+/// Inclination RMSE of quat on `fixture` in `numeric`, the bias learned
+/// in motion over `motion_bias_ms` (0: not).
+fn quat_rmse_learning_in_motion(fixture: &Fixture, numeric: Numeric, motion_bias_ms: u16) -> f64 {
+    let mut config = ReplayOptions::new(Mode::Quaternion).config(fixture);
+    config.estimators.quaternion_motion_bias_ms = motion_bias_ms;
+    inclination_rmse(fixture, &replay::run_with_config(fixture, config, numeric)).unwrap()
+}
+
+/// Four minutes of smooth random rotation after 8 s at rest, while the
+/// gyroscope's bias wanders (0.03 °/s/√s, some 0.5 °/s by the end, as a
+/// warming sensor's may): what the calibration took no longer holds. The
+/// wobble starts and ends gently, so the rest's own learning sees a few
+/// seconds of it; in between only the bias learned in motion follows.
+fn drifting_gyroscope(seed: u64, accel_offset: bool) -> Fixture {
+    let offset = if accel_offset {
+        ""
+    } else {
+        "accel_offset_g 0\n"
+    };
+    let script =
+        format!("seed {seed}\n{offset}gyro_bias_walk_dps_rts 0.03\nrest 8\nwobble 240 60\nrest 4");
+    generate::generate(&generate::parse_script(&script).unwrap(), "drift")
+}
+
 #[test]
 fn the_bias_learned_in_motion_holds_the_inclination_under_a_drifting_gyroscope() {
-    // Four minutes of smooth random rotation, never at rest, while the
-    // gyroscope's bias wanders (0.03 °/s/√s, some 0.5 °/s by the end, as a
-    // warming sensor's may): what the calibration took no longer holds,
-    // and only the bias learned in motion can follow it.
-    let script =
-        "seed 41\naccel_offset_g 0\ngyro_bias_walk_dps_rts 0.03\nrest 8\nwobble 240 60\nrest 4";
-    let fixture = generate::generate(&generate::parse_script(script).unwrap(), "drift");
-    let options = ReplayOptions::new(Mode::Quaternion);
+    let learning = fusion::config::EstimatorSettings::default().quaternion_motion_bias_ms;
+    let fixture = drifting_gyroscope(41, false);
     for numeric in [Numeric::Fixed, Numeric::F32] {
-        let rmse_with = |motion_bias_ms: u16| {
-            let mut config = options.config(&fixture);
-            config.estimators.quaternion_motion_bias_ms = motion_bias_ms;
-            inclination_rmse(
-                &fixture,
-                &replay::run_with_config(&fixture, config, numeric),
-            )
-            .unwrap()
-        };
-        let (learned, not_learned) = (
-            rmse_with(fusion::config::EstimatorSettings::default().quaternion_motion_bias_ms),
-            rmse_with(0),
-        );
+        let learned = quat_rmse_learning_in_motion(&fixture, numeric, learning);
+        let not_learned = quat_rmse_learning_in_motion(&fixture, numeric, 0);
         println!(
             "drifting gyroscope, quat {numeric:?}: inclination RMSE {learned:.3}° learning in motion, {not_learned:.3}° without"
         );
         assert!(learned <= 0.6, "{numeric:?}: {learned}°");
         assert!(not_learned > 1.0, "{numeric:?}: {not_learned}°");
+    }
+    // With the accelerometer's offsets (σ 20 mg, as the MPU-6050's are),
+    // which tilt the estimate by themselves and put |a| off the nominal
+    // 1 g by more than the band: the band is about the 1 g read at rest.
+    for seed in [41, 42, 44] {
+        let fixture = drifting_gyroscope(seed, true);
+        let learned = quat_rmse_learning_in_motion(&fixture, Numeric::Fixed, learning);
+        let not_learned = quat_rmse_learning_in_motion(&fixture, Numeric::Fixed, 0);
+        println!(
+            "drifting gyroscope with offsets, seed {seed}: {learned:.3}° learning in motion, {not_learned:.3}° without"
+        );
+        assert!(
+            learned <= 0.75 * not_learned,
+            "seed {seed}: {learned}° against {not_learned}°"
+        );
     }
 }

@@ -13,9 +13,10 @@
 //! For a tilt error θ (h ≈ θ) the loop is θ̈ + (2/τ)θ̇ + (2/τ²)θ = 0: a
 //! second-order low-pass with poles at (−1 ± i)/τ, damping 1/√2. Linear
 //! acceleration integrates to a bounded velocity, so the low-pass averages
-//! it away; there is no gate and no limit (gating a reading breaks the
-//! averaging: a disturbance simply decays through the filter, with no
-//! separate recovery rule). The reading is divided by 1 g, not by |a|: it
+//! it away; no reading is gated or limited (gating a reading breaks the
+//! averaging: a disturbance decays through the filter, and the rest's
+//! shorter time constant, below, is all there is of a recovery rule). The
+//! reading is divided by 1 g, not by |a|: it
 //! needs no root, and a vertical acceleration does not rectify into a
 //! tilt (h/|a| under a shake along a tilted axis has a mean that h/g has
 //! not). τ is [`EstimatorSettings::quaternion_time_constant_ms`].
@@ -23,7 +24,8 @@
 //! Rest (after VQF's rest detection): the device is still while every axis
 //! of the accelerometer stays within [`EstimatorSettings::quaternion_rest_mg`]
 //! of its level ā (ā ← ā + (a − ā)/2ʲ, 2ʲ samples the nearest power of two
-//! to a quarter of the rest time constant τ_r) and every axis of the
+//! to a quarter of the rest time constant τ_r: 2⁵, 0.16 s at 200 Hz) and
+//! every axis of the
 //! gyroscope's residual rate (the calibrated reading less the learned
 //! bias) within [`EstimatorSettings::quaternion_rest_mdps`]. Two things
 //! follow from it:
@@ -50,11 +52,15 @@
 //! its horizontal world
 //! axes turn into body axes as the device turns, so every axis is learned
 //! in time. It learns only while |a| is within
-//! [`EstimatorSettings::quaternion_rest_mg`] of 1 g: a translation's
+//! [`EstimatorSettings::quaternion_rest_mg`] of 1 g as the accelerometer
+//! read it at the latest rest (offsets and sensitivity included; the
+//! nominal 1 g before the first): a translation's
 //! acceleration, averaged into u, would teach it a false bias (ungated,
 //! the BROAD translation trials lost 0.06–0.17°; gated, the six score as
 //! without it). With T_b = 30 s, four minutes of rotation under a
 //! wandering bias keep 0.44° of inclination RMSE, against 1.35° unlearned.
+//! While the rest's time constant runs, u is τ_r/τ of what it is in
+//! motion, and so is this learning; the rest's own learning covers it.
 //!
 //! The level starts at zero and catches up within a few of its time
 //! constants. It is the accelerometer's own, not translation's verdict:
@@ -101,9 +107,9 @@ pub trait WorldLowPass: Attitude {
     /// accelerometer's departure from its level). Fixed: 2⁻⁸ LSB.
     type RestRate: Copy + Debug + PartialEq;
 
-    /// `mdps` m°/s for a gyroscope of `scale`, in 2⁻⁸ LSB.
+    /// `mdps` m°/s for a gyroscope of `scale` (fixed: in 2⁻⁸ LSB).
     fn rest_rate(mdps: u16, scale: SensorScale) -> Self::RestRate;
-    /// `mg` mg for an accelerometer of `scale`, in 2⁻⁸ LSB.
+    /// `mg` mg for an accelerometer of `scale` (fixed: in 2⁻⁸ LSB).
     fn rest_accel(mg: u16, scale: SensorScale) -> Self::RestRate;
     /// Whether every axis of the residual rate, the reading `gyro_q8` (2⁻⁸
     /// LSB) less the learned `bias`, is within `limit`.
@@ -113,13 +119,21 @@ pub trait WorldLowPass: Attitude {
     /// and the bias to 31 bits.
     fn follow_rate(bias: &mut Self::Rate, gyro_q8: &[i32; 3], k: u8);
 
-    /// A band about 1 g on the squared accelerometer reading. Fixed: LSB².
-    type GravityBand: Copy + Debug + PartialEq;
+    /// A squared accelerometer reading. Fixed: `u32` in LSB².
+    type AccelSquare: Copy + Debug + Default + PartialEq;
 
-    /// The band of ±`mg` about 1 g for an accelerometer of `accel_lsb_per_g`.
-    fn gravity_band(mg: u16, accel_lsb_per_g: u16) -> Self::GravityBand;
-    /// Whether the reading `accel`'s magnitude is within `band`.
-    fn near_gravity(accel: &[i16; 3], band: &Self::GravityBand) -> bool;
+    /// |`accel`|².
+    fn accel_square(accel: &[i16; 3]) -> Self::AccelSquare;
+    /// 1 g squared, and how far a square may be from the square of 1 g
+    /// read at rest for its magnitude to be within `mg` of it, for an
+    /// accelerometer of `accel_lsb_per_g`: (1 g + mg)² − (1 g)².
+    fn gravity_band(mg: u16, accel_lsb_per_g: u16) -> [Self::AccelSquare; 2];
+    /// Whether `square` is within `width` of `reference`.
+    fn is_near(
+        square: Self::AccelSquare,
+        reference: Self::AccelSquare,
+        width: Self::AccelSquare,
+    ) -> bool;
 
     /// The filtered force as a tilt error. Fixed: in 2⁻¹⁴, saturated.
     fn tilt_of(filtered: &Self::Correction) -> Self::Tilt;
@@ -129,7 +143,7 @@ pub trait WorldLowPass: Attitude {
 
     /// Whether every axis of the reading `accel` is within `limit` of the
     /// `level`, which then follows it: `level += (accel − level) / 2^k`
-    /// (fixed: rounded down).
+    /// (fixed: rounded half up).
     fn is_steady(level: &mut Self::Level, accel: &[i16; 3], k: u8, limit: &Self::RestRate) -> bool;
 }
 
@@ -149,10 +163,13 @@ pub struct QuaternionGains<N: WorldLowPass> {
     gain: N::Gain,
     /// 2Δt/τ at rest.
     rest_gain: N::Gain,
-    /// The learned bias's change, LSB, per radian of filtered tilt and
-    /// sample (`None`: not learned in motion).
+    /// The learned bias's change, LSB, per radian of filtered tilt, on the
+    /// one axis learned each sample (three times the step of all three:
+    /// `None`, not learned in motion).
     motion_bias: Option<N::Gain>,
-    gravity_band: N::GravityBand,
+    /// 1 g squared (nominal, until the device has rested) and the band's
+    /// width.
+    gravity_band: [N::AccelSquare; 2],
     per_g: N::PerG,
     rest_rate: N::RestRate,
     rest_accel: N::RestRate,
@@ -170,8 +187,10 @@ impl<N: WorldLowPass> QuaternionGains<N> {
     pub fn new(settings: &EstimatorSettings, rate_hz: u16, scale: SensorScale) -> Self {
         // 2Δt/τ = 2000 / (τ_ms · rate)
         let samples_per_tau = |tau_ms: u16| (u32::from(tau_ms) * u32::from(rate_hz)).max(2000);
-        // Δt/(τ·T_b) per sample, in LSB per rad/s: 10⁶ / (rate · τ_ms · T_b_ms).
+        // LSB per rad/s: LSB per 10 °/s · 18/π, with π ≈ 355/113.
         let per_rad_s = N::factor(u32::from(scale.gyro_lsb_per_ten_dps) * 18 * 113, 355);
+        // The bias's step in LSB per radian of u: 3Δt/(τ·T_b) (per second)
+        // times LSB per rad/s, 3·10⁶ / (rate · τ_ms · T_b_ms) of it.
         let motion_bias = (settings.quaternion_motion_bias_ms > 0).then(|| {
             let per_tau = N::factor(1000, samples_per_tau(settings.quaternion_time_constant_ms));
             // Three times Δt/T_b: each axis learns every third sample.
@@ -193,7 +212,10 @@ impl<N: WorldLowPass> QuaternionGains<N> {
             rest_rate: N::rest_rate(settings.quaternion_rest_mdps, scale),
             rest_accel: N::rest_accel(settings.quaternion_rest_mg, scale),
             rest_us: u32::from(settings.quaternion_rest_ms) * 1000,
-            settle_us: u32::from(settings.quaternion_rest_time_constant_ms) * 1000,
+            settle_us: match settings.quaternion_rest_time_constant_ms {
+                0 => u32::MAX,
+                ms => u32::from(ms) * 1000,
+            },
             bias_shift: nearest_power_of_two(settings.quaternion_bias_ms, rate_hz),
             level_shift: nearest_power_of_two(
                 settings.quaternion_rest_time_constant_ms / 4,
@@ -254,7 +276,10 @@ pub struct QuaternionFilter<N: WorldLowPass> {
     filtered: N::Correction,
     accel_level: N::Level,
     still_us: u32,
-    /// Whether the latest reading's magnitude is within the band about 1 g.
+    /// The squared reading at the latest rest (none yet: zero).
+    gravity_square: N::AccelSquare,
+    /// Whether the latest reading's magnitude is within the band about the
+    /// one read at rest.
     near_gravity: bool,
     /// The body axis whose bias is learned in motion this sample (each
     /// takes every third, with three times the gain).
@@ -293,9 +318,10 @@ impl<N: WorldLowPass> QuaternionFilter<N> {
         correction
     }
 
-    /// The rest (see the module docs) and the learned `bias` at it: the
-    /// calibrated gyroscope reading `gyro_q8` and the accelerometer reading
-    /// `accel` of a step of `dt_us`.
+    /// The rest (see the module docs) and the learned `bias` at it, and
+    /// whether the reading is near 1 g (for [`update`](Self::update)'s
+    /// learning in motion): the calibrated gyroscope reading `gyro_q8` and
+    /// the accelerometer reading `accel` of a step of `dt_us`.
     #[inline(never)]
     pub fn learn_at_rest(
         &mut self,
@@ -311,13 +337,27 @@ impl<N: WorldLowPass> QuaternionFilter<N> {
             gains.level_shift,
             &gains.rest_accel,
         );
-        self.near_gravity = N::near_gravity(accel, &gains.gravity_band);
+        let square = N::accel_square(accel);
+        let [nominal, width] = gains.gravity_band;
+        let reference = if self.gravity_square == N::AccelSquare::default() {
+            nominal
+        } else {
+            self.gravity_square
+        };
+        self.near_gravity = N::is_near(square, reference, width);
         if !steady || !N::is_still(gyro_q8, bias, &gains.rest_rate) {
             self.still_us = 0;
-        } else if self.still_us < gains.rest_us {
-            self.still_us += u32::from(dt_us);
-        } else {
+            return;
+        }
+        // At rest the accelerometer reads 1 g whatever its offsets and
+        // sensitivity.
+        self.gravity_square = square;
+        if self.still_us >= gains.rest_us {
             N::follow_rate(bias, gyro_q8, gains.bias_shift);
+        }
+        // Counted for as long as either the bias or the gain waits for.
+        if self.still_us < gains.rest_us.max(gains.settle_us) {
+            self.still_us += u32::from(dt_us);
         }
     }
 }
@@ -362,22 +402,23 @@ impl WorldLowPass for Fixed {
         }
     }
 
-    type GravityBand = [u32; 2];
+    type AccelSquare = u32;
 
-    fn gravity_band(mg: u16, accel_lsb_per_g: u16) -> [u32; 2] {
-        // (g · (1000 ∓ mg) / 1000)², rounded, within u32.
-        let square = |milli: u32| {
-            let lsb = (u64::from(accel_lsb_per_g) * u64::from(milli) + 500) / 1000;
-            (lsb * lsb).min(u64::from(u32::MAX)) as u32
-        };
-        let mg = u32::from(mg);
-        [square(1000u32.saturating_sub(mg)), square(1000 + mg)]
+    fn accel_square(accel: &[i16; 3]) -> u32 {
+        // Each square at most 2³⁰: their sum fits a u32.
+        accel.iter().map(|&a| mul(a, a) as u32).sum()
     }
 
-    fn near_gravity(accel: &[i16; 3], band: &[u32; 2]) -> bool {
-        // Each square at most 2³⁰: their sum fits a u32.
-        let square: u32 = accel.iter().map(|&a| mul(a, a) as u32).sum();
-        band[0] <= square && square <= band[1]
+    fn gravity_band(mg: u16, accel_lsb_per_g: u16) -> [u32; 2] {
+        // (g · (1000 + mg) / 1000)², rounded, within u32, less g².
+        let g = u64::from(accel_lsb_per_g);
+        let wide = (g * (1000 + u64::from(mg)) + 500) / 1000;
+        let width = (wide * wide - g * g).min(u64::from(u32::MAX)) as u32;
+        [(g * g) as u32, width]
+    }
+
+    fn is_near(square: u32, reference: u32, width: u32) -> bool {
+        square.abs_diff(reference) <= width
     }
 
     fn tilt_of(filtered: &[i32; 2]) -> [i16; 2] {
@@ -395,7 +436,10 @@ impl WorldLowPass for Fixed {
             // Both within 2²³: the difference fits.
             let departure = (i32::from(reading) << 8) - *level;
             steady &= (departure + *limit) as u32 <= width;
-            *level += departure >> k.min(31);
+            // Rounded half up, so that the level reaches a steady reading
+            // from either side (k ≤ 16 from any setting).
+            let k = k.min(30);
+            *level += (departure + ((1 << k) >> 1)) >> k;
         }
         steady
     }
@@ -466,18 +510,20 @@ impl WorldLowPass for Float {
         }
     }
 
-    type GravityBand = [f32; 2];
+    type AccelSquare = f32;
+
+    fn accel_square(accel: &[i16; 3]) -> f32 {
+        accel.iter().map(|&a| f32::from(a) * f32::from(a)).sum()
+    }
 
     fn gravity_band(mg: u16, accel_lsb_per_g: u16) -> [f32; 2] {
         let g = f32::from(accel_lsb_per_g);
-        let d = f32::from(mg) / 1000.0;
-        let square = |x: f32| x * x;
-        [square(g * (1.0 - d)), square(g * (1.0 + d))]
+        let wide = g * (1.0 + f32::from(mg) / 1000.0);
+        [g * g, wide * wide - g * g]
     }
 
-    fn near_gravity(accel: &[i16; 3], band: &[f32; 2]) -> bool {
-        let square: f32 = accel.iter().map(|&a| f32::from(a) * f32::from(a)).sum();
-        band[0] <= square && square <= band[1]
+    fn is_near(square: f32, reference: f32, width: f32) -> bool {
+        (square - reference).abs() <= width
     }
 
     fn tilt_of(filtered: &[f32; 2]) -> [f32; 2] {
@@ -559,6 +605,34 @@ mod tests {
         }
         check::<Fixed>();
         check::<Float>();
+    }
+
+    /// The rest's gain waits for τ_r even when the bias waits less, and a
+    /// τ_r of zero never comes.
+    #[test]
+    fn the_rest_gain_comes_after_its_own_wait_whatever_the_bias_waits() {
+        let scale = SensorScale::default();
+        let at_rest = [0, 0, scale.accel_lsb_per_g as i16];
+        let rested_for = |rest_ms: u16, rest_time_constant_ms: u16, samples: u32| {
+            let settings = EstimatorSettings {
+                quaternion_rest_ms: rest_ms,
+                quaternion_rest_time_constant_ms: rest_time_constant_ms,
+                ..EstimatorSettings::default()
+            };
+            let gains = QuaternionGains::<Fixed>::new(&settings, 100, scale);
+            let mut filter = QuaternionFilter::<Fixed>::default();
+            for _ in 0..samples {
+                filter.learn_at_rest(&gains, &[0; 3], &at_rest, 10_000, &mut [0; 3]);
+            }
+            filter.still_us >= gains.settle_us
+        };
+        // The level needs some 0.7 s (τ_r of 0.5 s) to 2.5 s (2 s) to find
+        // the reading from zero.
+        assert!(rested_for(100, 500, 150));
+        assert!(rested_for(3000, 500, 150));
+        assert!(!rested_for(100, 2000, 150));
+        assert!(rested_for(100, 2000, 600));
+        assert!(!rested_for(100, 0, 1000));
     }
 
     #[test]
