@@ -105,15 +105,15 @@ pub trait WorldLowPass: Attitude {
 
     /// A bound on a rest measure (the gyroscope's residual rate, the
     /// accelerometer's departure from its level). Fixed: 2⁻⁸ LSB.
-    type RestRate: Copy + Debug + PartialEq;
+    type RestBound: Copy + Debug + PartialEq;
 
     /// `mdps` m°/s for a gyroscope of `scale` (fixed: in 2⁻⁸ LSB).
-    fn rest_rate(mdps: u16, scale: SensorScale) -> Self::RestRate;
+    fn rest_rate(mdps: u16, scale: SensorScale) -> Self::RestBound;
     /// `mg` mg for an accelerometer of `scale` (fixed: in 2⁻⁸ LSB).
-    fn rest_accel(mg: u16, scale: SensorScale) -> Self::RestRate;
+    fn rest_accel(mg: u16, scale: SensorScale) -> Self::RestBound;
     /// Whether every axis of the residual rate, the reading `gyro_q8` (2⁻⁸
     /// LSB) less the learned `bias`, is within `limit`.
-    fn is_still(gyro_q8: &[i32; 3], bias: &Self::Rate, limit: &Self::RestRate) -> bool;
+    fn is_still(gyro_q8: &[i32; 3], bias: &Self::Rate, limit: &Self::RestBound) -> bool;
     /// `bias += (rate − bias) / 2^k` for the rate `gyro_q8` (2⁻⁸ LSB).
     /// Fixed: the difference limited to 2²² (2⁻⁸ LSB), rounded half up,
     /// and the bias to 31 bits.
@@ -144,7 +144,8 @@ pub trait WorldLowPass: Attitude {
     /// Whether every axis of the reading `accel` is within `limit` of the
     /// `level`, which then follows it: `level += (accel − level) / 2^k`
     /// (fixed: rounded half up).
-    fn is_steady(level: &mut Self::Level, accel: &[i16; 3], k: u8, limit: &Self::RestRate) -> bool;
+    fn is_steady(level: &mut Self::Level, accel: &[i16; 3], k: u8, limit: &Self::RestBound)
+        -> bool;
 }
 
 /// k for the power of two samples nearest to `ms` at `rate_hz` (⌊log₂⌋,
@@ -171,8 +172,8 @@ pub struct QuaternionGains<N: WorldLowPass> {
     /// width.
     gravity_band: [N::AccelSquare; 2],
     per_g: N::PerG,
-    rest_rate: N::RestRate,
-    rest_accel: N::RestRate,
+    rest_rate: N::RestBound,
+    rest_accel: N::RestBound,
     rest_us: u32,
     settle_us: u32,
     /// k, the bias at rest following over 2ᵏ samples.
@@ -364,7 +365,7 @@ impl<N: WorldLowPass> QuaternionFilter<N> {
 
 impl WorldLowPass for Fixed {
     type PerG = u16;
-    type RestRate = i32;
+    type RestBound = i32;
 
     fn rest_rate(mdps: u16, scale: SensorScale) -> i32 {
         // m°/s · LSB per 10 °/s / 10⁴ · 2⁸, rounded.
@@ -489,7 +490,7 @@ impl WorldLowPass for Fixed {
 
 impl WorldLowPass for Float {
     type PerG = f32;
-    type RestRate = f32;
+    type RestBound = f32;
 
     fn rest_rate(mdps: u16, scale: SensorScale) -> f32 {
         f32::from(mdps) * f32::from(scale.gyro_lsb_per_ten_dps) / 10_000.0
