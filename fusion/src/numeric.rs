@@ -28,6 +28,7 @@
 
 use crate::fixed::gain::{Factor, Gain};
 use crate::fixed::product::saturate_i31;
+use crate::reading::SensorScale;
 use core::fmt::Debug;
 
 /// Fixed point for the 8-bit core (see the module docs).
@@ -70,6 +71,11 @@ pub trait Numeric: Copy + Debug + Default + PartialEq + 'static {
     fn factor(numerator: u32, denominator: u32) -> Self::Factor;
     /// `a · b`.
     fn factor_times(a: Self::Factor, b: Self::Factor) -> Self::Factor;
+    /// The gyroscope's LSB per rad/s at `scale`: LSB per 10 °/s · 18/π,
+    /// with π ≈ 355/113.
+    fn lsb_per_rad_s(scale: SensorScale) -> Self::Factor {
+        Self::factor(u32::from(scale.gyro_lsb_per_ten_dps) * 18 * 113, 355)
+    }
     /// The gain that turns a tilt error into a change of the learned bias
     /// of `factor` LSB per radian, as [`correction_of`](Self::correction_of)
     /// applies a gain and [`learn`](crate::attitude::Attitude::learn)

@@ -85,8 +85,7 @@ impl<N: Numeric> SecondOrderGains<N> {
     pub fn new(settings: &EstimatorSettings, rate_hz: u16, scale: SensorScale) -> Self {
         let k_milli = u32::from(settings.second_order_gain_milli);
         let rate = u32::from(rate_hz).max(1);
-        // LSB per rad/s: LSB per 10 °/s · 18/π, with π ≈ 355/113.
-        let per_rad_s = N::factor(u32::from(scale.gyro_lsb_per_ten_dps) * 18 * 113, 355);
+        let per_rad_s = N::lsb_per_rad_s(scale);
         // k² Δt = k_milli² / 10⁶ / rate (10⁶ · rate would overflow).
         let integral = N::factor(k_milli * k_milli / 1000, 1000 * rate);
         Self {

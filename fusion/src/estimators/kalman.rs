@@ -65,7 +65,7 @@ use crate::fixed::product::{
     shr_round, shr_u32, umul,
 };
 use crate::fixed::root::root_of_ratio;
-use crate::numeric::{Fixed, Float};
+use crate::numeric::{Fixed, Float, Numeric};
 use core::fmt::Debug;
 
 /// The filter's arithmetic: its covariance, its noise and the update.
@@ -381,8 +381,7 @@ impl Covariance for Fixed {
             }
         };
         // LSB per (rad per 2^m samples): rate · LSB per 10 °/s · 18/π / 2^m.
-        let per_rad_s = Factor::ratio(u32::from(config.scale.gyro_lsb_per_ten_dps) * 18 * 113, 355)
-            .times(Factor::ratio(rate, 1));
+        let per_rad_s = Fixed::lsb_per_rad_s(config.scale).times(Factor::ratio(rate, 1));
         let known = FixedCovariance::of_angle(0, 1 << 15);
         let mut noise = FixedNoise {
             q_angle: q30(q_angle),

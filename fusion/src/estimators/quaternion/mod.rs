@@ -188,8 +188,7 @@ impl<N: WorldLowPass> QuaternionGains<N> {
     pub fn new(settings: &EstimatorSettings, rate_hz: u16, scale: SensorScale) -> Self {
         // 2Δt/τ = 2000 / (τ_ms · rate)
         let samples_per_tau = |tau_ms: u16| (u32::from(tau_ms) * u32::from(rate_hz)).max(2000);
-        // LSB per rad/s: LSB per 10 °/s · 18/π, with π ≈ 355/113.
-        let per_rad_s = N::factor(u32::from(scale.gyro_lsb_per_ten_dps) * 18 * 113, 355);
+        let per_rad_s = N::lsb_per_rad_s(scale);
         // The bias's step in LSB per radian of u: 3Δt/(τ·T_b) (per second)
         // times LSB per rad/s, 3·10⁶ / (rate · τ_ms · T_b_ms) of it.
         let motion_bias = (settings.quaternion_motion_bias_ms > 0).then(|| {
