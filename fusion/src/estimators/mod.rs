@@ -104,7 +104,7 @@ impl<N: Estimation> Estimator<N> {
             EstimatorKind::Complementary1 => Self::Complementary1,
             EstimatorKind::Complementary2 => Self::Complementary2(SecondOrder::default()),
             EstimatorKind::Kalman => Self::Kalman(Kalman::new(&gains.kalman, settled)),
-            EstimatorKind::Quaternion => Self::Quaternion(QuaternionFilter::default()),
+            EstimatorKind::Quaternion => Self::Quaternion(QuaternionFilter::new(&gains.quaternion)),
         }
     }
 

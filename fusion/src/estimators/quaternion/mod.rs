@@ -168,8 +168,8 @@ pub struct QuaternionGains<N: WorldLowPass> {
     /// one axis learned each sample (three times the step of all three:
     /// `None`, not learned in motion).
     motion_bias: Option<N::Gain>,
-    /// 1 g squared (nominal, until the device has rested) and the band's
-    /// width.
+    /// 1 g squared (nominal, the filter's until the device has rested) and
+    /// the band's width.
     gravity_band: [N::AccelSquare; 2],
     per_g: N::PerG,
     rest_rate: N::RestBound,
@@ -270,13 +270,15 @@ impl QuaternionGains<Fixed> {
 
 /// The estimator's state: u, the low-passed horizontal specific force, the
 /// accelerometer's level, how long the device has been still, µs (up to
-/// the rest time), and whether it may learn in motion.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+/// the longer of the rest's waits), and what the learning in motion needs
+/// (1 g as read at rest, whether the reading is near it, the axis).
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct QuaternionFilter<N: WorldLowPass> {
     filtered: N::Correction,
     accel_level: N::Level,
     still_us: u32,
-    /// The squared reading at the latest rest (none yet: zero).
+    /// The squared reading at the latest rest (the nominal 1 g² before
+    /// any).
     gravity_square: N::AccelSquare,
     /// Whether the latest reading's magnitude is within the band about the
     /// one read at rest.
@@ -287,6 +289,18 @@ pub struct QuaternionFilter<N: WorldLowPass> {
 }
 
 impl<N: WorldLowPass> QuaternionFilter<N> {
+    /// Nothing filtered or learned yet, 1 g the nominal one of `gains`.
+    pub fn new(gains: &QuaternionGains<N>) -> Self {
+        Self {
+            filtered: N::Correction::default(),
+            accel_level: N::Level::default(),
+            still_us: 0,
+            gravity_square: gains.gravity_band[0],
+            near_gravity: false,
+            motion_axis: 0,
+        }
+    }
+
     /// The correction for the world reading `world`, with the rest's time
     /// constant once [`learn_at_rest`](Self::learn_at_rest) has found the
     /// device still for as long, and the learned `bias` taking up its
@@ -338,13 +352,7 @@ impl<N: WorldLowPass> QuaternionFilter<N> {
             &gains.rest_accel,
         );
         let square = N::accel_square(accel);
-        let [nominal, width] = gains.gravity_band;
-        let reference = if self.gravity_square == N::AccelSquare::default() {
-            nominal
-        } else {
-            self.gravity_square
-        };
-        self.near_gravity = N::is_near(square, reference, width);
+        self.near_gravity = N::is_near(square, self.gravity_square, gains.gravity_band[1]);
         if !steady || !N::is_still(gyro_q8, bias, &gains.rest_rate) {
             self.still_us = 0;
             return;
@@ -620,7 +628,7 @@ mod tests {
                 ..EstimatorSettings::default()
             };
             let gains = QuaternionGains::<Fixed>::new(&settings, 100, scale);
-            let mut filter = QuaternionFilter::<Fixed>::default();
+            let mut filter = QuaternionFilter::<Fixed>::new(&gains);
             for _ in 0..samples {
                 filter.learn_at_rest(&gains, &[0; 3], &at_rest, 10_000, &mut [0; 3]);
             }
@@ -657,8 +665,8 @@ mod tests {
         let float_gains = QuaternionGains::<Float>::new(settings, 100, config.scale);
         let g = f32::from(config.scale.accel_lsb_per_g);
         let (mut fixed, mut float) = (
-            QuaternionFilter::<Fixed>::default(),
-            QuaternionFilter::<Float>::default(),
+            QuaternionFilter::<Fixed>::new(&fixed_gains),
+            QuaternionFilter::<Float>::new(&float_gains),
         );
         let fixed_frame = Fixed::frame(&Fixed::IDENTITY, &mut Default::default());
         let float_frame = Float::frame(&Float::IDENTITY, &mut ());
