@@ -13,7 +13,7 @@ impl Average2 {
     /// Records `reading` and replaces it by the mean of it and the previous
     /// one (the reading itself at the start), the gyroscope's in
     /// `gyro_q8` (2⁻⁸ LSB).
-    #[inline(never)]
+    #[cfg_attr(target_arch = "avr", inline(never))]
     pub fn smooth(&mut self, reading: &mut [i16; 6], gyro_q8: &mut [i32; 3]) {
         #[cfg(target_arch = "avr")]
         {
@@ -54,7 +54,7 @@ mod avr {
     /// (17 bits, in r21:r19:r18), halved into the reading; the gyroscope's
     /// three also as sum · 2⁷ (the halved sum a byte up, the bit shifted
     /// out below it), all four bytes written.
-    #[inline(never)]
+    #[cfg_attr(target_arch = "avr", inline(never))]
     pub(super) extern "C" fn smooth(
         previous: &mut [i16; 6],
         reading: &mut [i16; 6],

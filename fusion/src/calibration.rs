@@ -54,7 +54,7 @@ impl CalibrationWindow {
     }
 
     /// Adds one reading, `dt_us` after the previous one.
-    #[inline(never)]
+    #[cfg_attr(target_arch = "avr", inline(never))]
     pub fn add(&mut self, gyro: &[i16; 3], accel: &[i16; 3], dt_us: u16) {
         if self.count == 0 {
             self.first_gyro = *gyro;
@@ -96,7 +96,7 @@ impl Finishing {
     /// one reading); true once the last is done and
     /// [`calibration`](Self::calibration) is complete, with the ideal
     /// accelerometer reading `lsb_per_g` on the axis closest to up.
-    #[inline(never)]
+    #[cfg_attr(target_arch = "avr", inline(never))]
     pub fn step(&mut self, window: &CalibrationWindow, lsb_per_g: u16) -> bool {
         let part = self.next;
         self.next = self.next.saturating_add(1);
@@ -175,7 +175,7 @@ impl Divisor {
     /// ⌊x/n⌋: the top half of x·inverse is that or one less (the inverse
     /// is short of 2³²/n by at most one, which costs x/2³² < 1), and one
     /// comparison of the remainder settles which.
-    #[inline(never)]
+    #[cfg_attr(target_arch = "avr", inline(never))]
     fn quotient(&self, x: u32) -> u32 {
         let q = mul_high(x, self.inverse);
         if x - q * self.n >= self.n {

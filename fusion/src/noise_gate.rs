@@ -7,7 +7,7 @@ use crate::fixed::product::{mul, saturate_i16};
 
 /// `rate_q8` (2⁻⁸ LSB) set to zero if its magnitude in whole LSB is not
 /// above the threshold whose square is `threshold_squared` (LSB²).
-#[inline(never)]
+#[cfg_attr(target_arch = "avr", inline(never))]
 pub fn gate(rate_q8: &mut [i32; 3], threshold_squared: u32) {
     let square = |c: i32| {
         let lsb = saturate_i16((c + 128) >> 8);

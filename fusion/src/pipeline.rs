@@ -126,7 +126,7 @@ impl Constants<Fixed> {
     /// The constants [`to_bytes`](Self::to_bytes) encoded (at compile time
     /// too, in a `const`). Out of line: on the chip it is the pipeline's
     /// code, not its caller's.
-    #[inline(never)]
+    #[cfg_attr(target_arch = "avr", inline(never))]
     pub const fn from_bytes(bytes: &[u8; Self::BYTES]) -> Self {
         Self::read_from(&mut ByteReader::new(bytes))
     }
@@ -204,7 +204,7 @@ impl<N: Fusion> Fusing<N> {
     /// that reading and `gyro_q8`), the estimator's correction, one
     /// rotation by it and this sample's gyroscope reading, translation and
     /// direction.
-    #[inline(never)]
+    #[cfg_attr(target_arch = "avr", inline(never))]
     fn update(
         &mut self,
         constants: &Constants<N>,
@@ -356,7 +356,7 @@ impl<N: Fusion> Pipeline<N> {
     /// [`new`](Self::new) with `config`'s constants derived elsewhere
     /// (`constants` is `Constants::new(config)`, on a host or at build
     /// time): of `config` only the estimator and the switches are read.
-    #[inline(never)]
+    #[cfg_attr(target_arch = "avr", inline(never))]
     pub fn with_constants(config: &PipelineConfig, constants: Constants<N>) -> Self {
         Self {
             stage: if config.subtract_average {
@@ -496,7 +496,7 @@ impl<N: Fusion> Pipeline<N> {
     }
 
     /// Feeds one reading.
-    #[inline(never)]
+    #[cfg_attr(target_arch = "avr", inline(never))]
     pub fn update(&mut self, reading: Reading) {
         let dt_us = self.advance_clock(reading.t_us);
         // The enabled smoothing (a filter switched on starts from no
@@ -574,7 +574,7 @@ impl<N: Fusion> Pipeline<N> {
     /// The first fused reading: the orientation from the latest
     /// accelerometer reading (calibrated; the window's mean if `from_rest`),
     /// nothing integrated yet.
-    #[inline(never)]
+    #[cfg_attr(target_arch = "avr", inline(never))]
     fn start(&mut self, from_rest: bool) {
         let orientation = N::tilt_quaternion(&self.accel).unwrap_or(N::IDENTITY);
         self.stage = Stage::Running(Fusing::start(
@@ -587,7 +587,7 @@ impl<N: Fusion> Pipeline<N> {
 
     /// The calibration of a finished window: taken, or the window started
     /// over if the device moved.
-    #[inline(never)]
+    #[cfg_attr(target_arch = "avr", inline(never))]
     fn conclude_calibration(&mut self, calibration: &Calibration) {
         if calibration.gyro_variance > self.constants.calibration_variance_limit {
             self.calibration_restarts = self.calibration_restarts.saturating_add(1);
@@ -736,7 +736,7 @@ impl<N: Fusion> Pipeline<N> {
 
 /// The calibration subtracted from a reading: the gyroscope's bias, and
 /// the accelerometer's offsets when the device was known to lie level.
-#[inline(never)]
+#[cfg_attr(target_arch = "avr", inline(never))]
 fn calibrate(
     calibration: &Option<Calibration>,
     switches: Switches,

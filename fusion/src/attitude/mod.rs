@@ -277,7 +277,7 @@ fn q28_to_q14(value: i32) -> i16 {
 
 /// `value` (a sum of products of 2⁻¹⁴ factors, or anything in 2⁻¹⁴ LSB)
 /// divided by |a| given as `1/|a| = mantissa · 2^(shift − 31)`, in 2⁻¹⁴.
-#[inline(never)]
+#[cfg_attr(target_arch = "avr", inline(never))]
 fn over_norm(value: i32, mantissa: u16, shift: u8) -> i16 {
     saturate_i16(shr_round(mul_hi(value, mantissa), 15 - shift))
 }
@@ -345,7 +345,7 @@ impl Attitude for Fixed {
         }
     }
 
-    #[inline(never)]
+    #[cfg_attr(target_arch = "avr", inline(never))]
     fn frame(q: &[i32; 4], carry: &mut FixedCarry) -> FixedFrame {
         #[cfg(target_arch = "avr")]
         #[allow(unsafe_code)]
@@ -421,7 +421,7 @@ impl Attitude for Fixed {
         }
     }
 
-    #[inline(never)]
+    #[cfg_attr(target_arch = "avr", inline(never))]
     fn gyro_step(gyro_q8: &[i32; 3], bias: &[i32; 3], scale: &FixedStepScale) -> [i32; 3] {
         let FixedStepScale { k, pre, post } = *scale;
         #[cfg(target_arch = "avr")]
@@ -451,7 +451,7 @@ impl Attitude for Fixed {
         }
     }
 
-    #[inline(never)]
+    #[cfg_attr(target_arch = "avr", inline(never))]
     fn to_world(frame: &FixedFrame, accel: &[i16; 3]) -> [i32; 3] {
         #[cfg(target_arch = "avr")]
         #[allow(unsafe_code)]
@@ -469,7 +469,7 @@ impl Attitude for Fixed {
         }
     }
 
-    #[inline(never)]
+    #[cfg_attr(target_arch = "avr", inline(never))]
     fn innovation(
         world: &[i32; 3],
         accel: &[i16; 3],
@@ -518,7 +518,7 @@ impl Attitude for Fixed {
         square(correction[0]) + square(correction[1]) <= limit.sin_squared
     }
 
-    #[inline(never)]
+    #[cfg_attr(target_arch = "avr", inline(never))]
     fn learn(bias: &mut [i32; 3], frame: &FixedFrame, change: &[i32; 2], subtract: bool) {
         #[cfg(target_arch = "avr")]
         avr::learn(bias, frame, change, subtract);
@@ -528,7 +528,7 @@ impl Attitude for Fixed {
         }
     }
 
-    #[inline(never)]
+    #[cfg_attr(target_arch = "avr", inline(never))]
     fn learn_axis(
         bias: &mut [i32; 3],
         frame: &FixedFrame,
@@ -547,7 +547,7 @@ impl Attitude for Fixed {
         );
     }
 
-    #[inline(never)]
+    #[cfg_attr(target_arch = "avr", inline(never))]
     fn rotate(
         q: &mut [i32; 4],
         frame: &FixedFrame,
@@ -618,7 +618,7 @@ impl Attitude for Fixed {
         }
     }
 
-    #[inline(never)]
+    #[cfg_attr(target_arch = "avr", inline(never))]
     fn tilt_euler(accel: &[i16; 3]) -> Option<EulerAngles<i32>> {
         let [ax, ay, az] = *accel;
         if ax | ay | az == 0 {
@@ -632,7 +632,7 @@ impl Attitude for Fixed {
         })
     }
 
-    #[inline(never)]
+    #[cfg_attr(target_arch = "avr", inline(never))]
     fn from_tilt(tilt: &EulerAngles<i32>) -> [i32; 4] {
         // Each half angle's cosine and sine in 2⁻¹⁶ (cos 0 is 1 − 2⁻¹⁶): the
         // length is within 6·10⁻⁵ of one, which the first rotation takes out.
@@ -654,7 +654,7 @@ impl Attitude for Fixed {
         ]
     }
 
-    #[inline(never)]
+    #[cfg_attr(target_arch = "avr", inline(never))]
     fn euler(q: &[i32; 4]) -> EulerAngles<i32> {
         let c = |v: i32| saturate_i16(round_shift::<16>(v));
         let [w, x, y, z] = [c(q[0]), c(q[1]), c(q[2]), c(q[3])];

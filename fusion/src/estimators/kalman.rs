@@ -281,13 +281,13 @@ fn s_q14(p00: i32) -> u16 {
 
 /// `e · factor / 2¹⁵`, rounded and saturated: a tilt error scaled by a
 /// weight of at most one in 2⁻¹⁵.
-#[inline(never)]
+#[cfg_attr(target_arch = "avr", inline(never))]
 fn scaled(e: i16, factor: u16) -> i16 {
     saturate_i16(round_shift::<15>(mul_su(e, factor)))
 }
 
 /// `gain · e` in 2⁻³⁰: a gain in 2⁻²⁹ times a 2⁻¹⁴ tilt error, saturated.
-#[inline(never)]
+#[cfg_attr(target_arch = "avr", inline(never))]
 fn apply(gain: i32, e: i16) -> i32 {
     saturating_shl::<3>(mul_hi_signed(gain, e))
 }
@@ -311,13 +311,13 @@ fn bias_gain(k1: i32, factor: &Factor) -> i32 {
 
 /// `a + b`, saturated (out of line: the covariance's steps run while it
 /// settles, and one copy of the saturation is smaller than one each).
-#[inline(never)]
+#[cfg_attr(target_arch = "avr", inline(never))]
 fn sum_saturating(a: i32, b: i32) -> i32 {
     a.saturating_add(b)
 }
 
 /// `a − b`, saturated (see [`sum_saturating`]).
-#[inline(never)]
+#[cfg_attr(target_arch = "avr", inline(never))]
 fn difference_saturating(a: i32, b: i32) -> i32 {
     a.saturating_sub(b)
 }
@@ -406,7 +406,7 @@ impl Covariance for Fixed {
         }
     }
 
-    #[inline(never)]
+    #[cfg_attr(target_arch = "avr", inline(never))]
     fn predict(p: &mut FixedCovariance, noise: &FixedNoise) {
         p.steady = false;
         let m = noise.bias_shift;
@@ -423,7 +423,7 @@ impl Covariance for Fixed {
         p.inverse = (i32::from(p.inverse) + step).clamp(1 << 13, 1 << 15) as u16;
     }
 
-    #[inline(never)]
+    #[cfg_attr(target_arch = "avr", inline(never))]
     fn kalman_gain(p: &mut FixedCovariance, noise: &FixedNoise) -> FixedGain {
         if !p.steady {
             let (p00, p01, p11, inverse) = (p.p00, p.p01, p.p11, p.inverse);
@@ -458,7 +458,7 @@ impl Covariance for Fixed {
         }
     }
 
-    #[inline(never)]
+    #[cfg_attr(target_arch = "avr", inline(never))]
     fn correct(gain: &FixedGain, y: [i16; 2]) -> ([i32; 2], [i32; 2]) {
         // |y|² in 2⁻²⁸.
         let y_squared = mul(y[0], y[0]) as u32 + mul(y[1], y[1]) as u32;

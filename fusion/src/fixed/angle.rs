@@ -16,7 +16,7 @@ pub const ATAN2_MAX_ERROR_RAD: f64 = 6e-5;
 const ATAN_POLYNOMIAL: [i16; 5] = [8949, -13782, 7516, -3552, 869];
 
 /// atan2(y, x) in m°, in [−180 000, 180 000]; zero when both are zero.
-#[inline(never)]
+#[cfg_attr(target_arch = "avr", inline(never))]
 pub fn atan2(y: i32, x: i32) -> i32 {
     #[cfg(target_arch = "avr")]
     {
@@ -154,7 +154,7 @@ mod avr {
     }
 
     /// See `atan2`; `end` points just past the polynomial's coefficients.
-    #[inline(never)]
+    #[cfg_attr(target_arch = "avr", inline(never))]
     pub(super) fn atan2(y: i32, x: i32, end: *const i16) -> i32 {
         let [y0, y1, y2, y3] = y.to_le_bytes();
         let [x0, x1, x2, x3] = x.to_le_bytes();

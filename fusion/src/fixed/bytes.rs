@@ -72,7 +72,7 @@ impl<'a> ByteReader<'a> {
         self.at
     }
 
-    #[inline(never)]
+    #[cfg_attr(target_arch = "avr", inline(never))]
     pub(crate) const fn u8(&mut self) -> u8 {
         let value = self.bytes[self.at];
         self.at += 1;
@@ -83,7 +83,7 @@ impl<'a> ByteReader<'a> {
         self.u8() as i8
     }
 
-    #[inline(never)]
+    #[cfg_attr(target_arch = "avr", inline(never))]
     pub(crate) const fn u16(&mut self) -> u16 {
         let low = self.u8();
         u16::from_le_bytes([low, self.u8()])
@@ -93,7 +93,7 @@ impl<'a> ByteReader<'a> {
         self.u16() as i16
     }
 
-    #[inline(never)]
+    #[cfg_attr(target_arch = "avr", inline(never))]
     pub(crate) const fn u32(&mut self) -> u32 {
         let low = self.u16();
         low as u32 | (self.u16() as u32) << 16

@@ -192,13 +192,13 @@ impl Gain {
     }
 
     /// `value · gain`, rounded.
-    #[inline(never)]
+    #[cfg_attr(target_arch = "avr", inline(never))]
     pub fn of(self, value: i32) -> i32 {
         shift_bytes(mul_hi(value, self.mantissa), self.bytes)
     }
 
     /// A 2⁻¹⁴ tilt times the gain in 2⁻³⁰: `tilt · mantissa / 2^(8·bytes)`.
-    #[inline(never)]
+    #[cfg_attr(target_arch = "avr", inline(never))]
     pub fn of_tilt(self, tilt: i16) -> i32 {
         shift_bytes(mul_su(tilt, self.mantissa), self.bytes)
     }

@@ -84,7 +84,7 @@ pub fn mul_hi_signed(a: i32, b: i16) -> i32 {
 
 /// `value · 2^shift` for a positive `shift`, `value / 2^−shift` rounded
 /// half up for a negative one.
-#[inline(never)]
+#[cfg_attr(target_arch = "avr", inline(never))]
 pub fn shift_by(value: i32, shift: i8) -> i32 {
     if shift >= 0 {
         value << shift
@@ -189,7 +189,7 @@ pub fn saturating_shl<const SHIFT: u32>(value: i32) -> i32 {
 }
 
 /// `value` limited to the `i16` range.
-#[inline(never)]
+#[cfg_attr(target_arch = "avr", inline(never))]
 pub fn saturate_i16(value: i32) -> i16 {
     // In range when the top 17 bits agree: the top half is the sign of
     // the low one (one comparison of two bytes pairs on the AVR, where
@@ -278,7 +278,7 @@ mod avr {
     /// leaves where that convention returns it (r25…r22): no glue.
     macro_rules! product_16x16 {
         ($name:ident($a:ty, $b:ty) -> $result:ty, $code:expr) => {
-            #[inline(never)]
+            #[cfg_attr(target_arch = "avr", inline(never))]
             pub(super) extern "C" fn $name(a: $a, b: $b) -> $result {
                 let (low, high): (u16, u16);
                 // SAFETY: register-only arithmetic; every register it
@@ -334,7 +334,7 @@ mod avr {
     /// and a 16-bit `b` (r21:r20).
     macro_rules! product_32x16 {
         ($name:ident($b:ty), $code:expr) => {
-            #[inline(never)]
+            #[cfg_attr(target_arch = "avr", inline(never))]
             pub(super) extern "C" fn $name(a: i32, b: $b) -> i32 {
                 let (low, high): (u16, u16);
                 // SAFETY: as `product_16x16`.
@@ -357,7 +357,7 @@ mod avr {
     /// See `shr_round`: `value` (r25‥r22) shifted right by `shift` − 1
     /// (r20), two bytes, then one byte, then bit by bit, sign-extended;
     /// then once more, the bit shifted out (the carry) added back.
-    #[inline(never)]
+    #[cfg_attr(target_arch = "avr", inline(never))]
     pub(super) extern "C" fn shr_round(value: i32, shift: u8) -> i32 {
         let (low, high): (u16, u16);
         // SAFETY: register-only arithmetic on the registers declared.

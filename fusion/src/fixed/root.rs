@@ -109,7 +109,7 @@ fn root_of(s: u32) -> (u16, u16, u8) {
 }
 
 /// `1/√s` for `s` > 0; for zero, the largest value.
-#[inline(never)]
+#[cfg_attr(target_arch = "avr", inline(never))]
 pub fn inverse_sqrt(s: u32) -> InverseSqrt {
     if s == 0 {
         return InverseSqrt {
@@ -125,7 +125,7 @@ pub fn inverse_sqrt(s: u32) -> InverseSqrt {
 }
 
 /// `√s`, within one unit and [`INVERSE_SQRT_MAX_ERROR`].
-#[inline(never)]
+#[cfg_attr(target_arch = "avr", inline(never))]
 pub fn sqrt(s: u32) -> u16 {
     if s == 0 {
         return 0;
@@ -142,7 +142,7 @@ pub fn sqrt(s: u32) -> u16 {
 /// root, of the product of both mantissas (where a root of each would take
 /// two). Within half a unit plus [`INVERSE_SQRT_MAX_ERROR`] of the value
 /// below one, and within a unit of one above it.
-#[inline(never)]
+#[cfg_attr(target_arch = "avr", inline(never))]
 pub fn root_of_ratio(numerator: u32, denominator: u32) -> u16 {
     if numerator == 0 {
         return 0;
@@ -208,7 +208,7 @@ mod avr {
     }
 
     /// See `normalized`.
-    #[inline(never)]
+    #[cfg_attr(target_arch = "avr", inline(never))]
     pub(super) fn normalized(s: u32) -> (u16, u8) {
         let [s0, s1, s2, s3] = s.to_le_bytes();
         let (x, shift): (u16, u8);
@@ -235,7 +235,7 @@ mod avr {
 
     /// See `half_inverse_root`, with the table at `table` in flash, for
     /// `x` in [2¹⁴, 2¹⁶).
-    #[inline(never)]
+    #[cfg_attr(target_arch = "avr", inline(never))]
     pub(super) fn half_inverse_root(x: u16, table: *const u16) -> u16 {
         let root: u16;
         // SAFETY: reads two entries of the 25-entry table from flash;

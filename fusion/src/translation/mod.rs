@@ -186,7 +186,7 @@ impl<N: Motion> Translation<N> {
     /// correction this sample, the time step; with `zero_velocity_rule`
     /// (the thesis's optimization mode) the velocity is set to zero while
     /// the device is at rest.
-    #[inline(never)]
+    #[cfg_attr(target_arch = "avr", inline(never))]
     pub fn update(
         &mut self,
         gains: &TranslationGains<N>,
@@ -288,7 +288,7 @@ impl Motion for Fixed {
         saturating_square(sixteenths)
     }
 
-    #[inline(never)]
+    #[cfg_attr(target_arch = "avr", inline(never))]
     fn turn_back(world: &mut [i32; 3], offset: &[i32; 2]) {
         // Γ in 2⁻³⁰ rad times a reading in whole LSB, over 2¹⁶, is in 2⁻¹⁴
         // LSB: the offset keeps its resolution, the reading's sub-LSB part
@@ -309,7 +309,7 @@ impl Motion for Fixed {
         }
     }
 
-    #[inline(never)]
+    #[cfg_attr(target_arch = "avr", inline(never))]
     fn low_pass(value: &mut [i32; 3], target: &[i32; 3], gain: crate::fixed::gain::Gain) {
         #[cfg(target_arch = "avr")]
         avr::low_pass(value, target, gain.mantissa, gain.bytes);

@@ -306,7 +306,7 @@ impl<N: WorldLowPass> QuaternionFilter<N> {
     /// device still for as long, and the learned `bias` taking up its
     /// lasting rate (at `frame`) while `learn_at_rest` found the reading
     /// near 1 g.
-    #[inline(never)]
+    #[cfg_attr(target_arch = "avr", inline(never))]
     pub fn update(
         &mut self,
         gains: &QuaternionGains<N>,
@@ -336,7 +336,7 @@ impl<N: WorldLowPass> QuaternionFilter<N> {
     /// whether the reading is near 1 g (for [`update`](Self::update)'s
     /// learning in motion): the calibrated gyroscope reading `gyro_q8` and
     /// the accelerometer reading `accel` of a step of `dt_us`.
-    #[inline(never)]
+    #[cfg_attr(target_arch = "avr", inline(never))]
     pub fn learn_at_rest(
         &mut self,
         gains: &QuaternionGains<N>,
@@ -459,7 +459,7 @@ impl WorldLowPass for Fixed {
             .min(u32::from(u16::MAX)) as u16
     }
 
-    #[inline(never)]
+    #[cfg_attr(target_arch = "avr", inline(never))]
     fn filter(filtered: &mut [i32; 2], world: &[i32; 3], per_g: &u16, gain: Gain) -> [i32; 2] {
         #[cfg(target_arch = "avr")]
         #[allow(unsafe_code)]
