@@ -14,6 +14,7 @@ impl Average2 {
     /// one (the reading itself at the start), the gyroscope's in
     /// `gyro_q8` (2⁻⁸ LSB).
     #[cfg_attr(target_arch = "avr", inline(never))]
+    #[cfg_attr(not(target_arch = "avr"), inline(always))]
     pub fn smooth(&mut self, reading: &mut [i16; 6], gyro_q8: &mut [i32; 3]) {
         #[cfg(target_arch = "avr")]
         {
@@ -54,7 +55,7 @@ mod avr {
     /// (17 bits, in r21:r19:r18), halved into the reading; the gyroscope's
     /// three also as sum · 2⁷ (the halved sum a byte up, the bit shifted
     /// out below it), all four bytes written.
-    #[cfg_attr(target_arch = "avr", inline(never))]
+    #[inline(never)]
     pub(super) extern "C" fn smooth(
         previous: &mut [i16; 6],
         reading: &mut [i16; 6],

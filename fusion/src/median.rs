@@ -20,6 +20,7 @@ impl Median3 {
     /// previous two (of fewer at the start: the reading itself, then the
     /// mean of two).
     #[cfg_attr(target_arch = "avr", inline(never))]
+    #[cfg_attr(not(target_arch = "avr"), inline(always))]
     pub fn filter(&mut self, reading: &mut [i16; 6]) {
         #[cfg(target_arch = "avr")]
         if self.count == 2 {
@@ -65,7 +66,7 @@ mod avr {
     /// For each channel (the two rows of `history` at Z and Z+12, the
     /// reading at X): the reading replaced by the median of the three, and
     /// kept in the older row (row 1 when `older` is 1).
-    #[cfg_attr(target_arch = "avr", inline(never))]
+    #[inline(never)]
     pub(super) extern "C" fn filter(
         history: &mut [[i16; 6]; 2],
         reading: &mut [i16; 6],

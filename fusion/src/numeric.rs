@@ -36,6 +36,14 @@ use core::fmt::Debug;
 pub struct Fixed;
 
 /// `f32` arithmetic (see the module docs).
+///
+/// Every method of its arithmetic's traits is `#[inline(always)]`: each is
+/// a few flops, called from the generic pipeline in whichever crate
+/// instantiates it, and inlined there it keeps its values in registers.
+/// Called, they stored their values and read them back wider, and the host
+/// stalled on each such load (store forwarding). With the pipeline's own
+/// stages inlined on the host too (out of line on the chip only), quat f32
+/// went from 110 to 65 ns a sample (`cargo bench --bench estimators`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Float;
 
@@ -155,6 +163,7 @@ impl Numeric for Fixed {
     }
 }
 
+// Every method inlined, as `Float`'s docs say why.
 impl Numeric for Float {
     type Gain = f32;
     type Factor = f32;
@@ -162,9 +171,11 @@ impl Numeric for Float {
     type Correction = [f32; 2];
     type Rate = [f32; 3];
 
+    #[inline(always)]
     fn gain(numerator: u32, denominator: u32) -> f32 {
         Self::factor(numerator, denominator).min(1.0)
     }
+    #[inline(always)]
     fn half_power(k: u8) -> f32 {
         if k < 127 {
             // 2⁻ᵏ exactly, in the exponent alone (no libm call a sample).
@@ -173,6 +184,7 @@ impl Numeric for Float {
             libm::exp2f(-f32::from(k))
         }
     }
+    #[inline(always)]
     fn factor(numerator: u32, denominator: u32) -> f32 {
         if denominator == 0 {
             0.0
@@ -180,28 +192,35 @@ impl Numeric for Float {
             numerator as f32 / denominator as f32
         }
     }
+    #[inline(always)]
     fn factor_times(a: f32, b: f32) -> f32 {
         a * b
     }
+    #[inline(always)]
     fn rate_gain(factor: f32) -> f32 {
         factor.min(4096.0)
     }
+    #[inline(always)]
     fn correction_of(tilt: &[f32; 2], gain: f32) -> [f32; 2] {
         [tilt[0] * gain, tilt[1] * gain]
     }
+    #[inline(always)]
     fn add_correction(value: &mut [f32; 2], change: &[f32; 2]) {
         for i in 0..2 {
             value[i] = (value[i] + change[i]).clamp(-1.0, 1.0);
         }
     }
+    #[inline(always)]
     fn is_zero(value: &[f32; 2]) -> bool {
         value[0] == 0.0 && value[1] == 0.0
     }
+    #[inline(always)]
     fn correction_toward(value: &mut [f32; 2], target: &[f32; 2], gain: f32) {
         for i in 0..2 {
             value[i] += (target[i] - value[i]) * gain;
         }
     }
+    #[inline(always)]
     fn decay(value: &mut [f32; 2], gain: f32) {
         for c in value {
             *c -= *c * gain;

@@ -180,6 +180,16 @@ fn limit_step(value: i32) -> i32 {
     }
 }
 
+/// `value` (rad) clamped to ±[`STEP_LIMIT`], as a maximum and a minimum:
+/// the same as `clamp` for every value a reading gives (never NaN), where
+/// `clamp`'s handling of NaN cost the host some 4 % of a sample.
+#[inline(always)]
+#[allow(clippy::manual_clamp)]
+fn limit_step_f32(value: f32) -> f32 {
+    const LIMIT: f32 = STEP_LIMIT as f32 / (1u32 << 30) as f32;
+    value.max(-LIMIT).min(LIMIT)
+}
+
 /// The rate a fixed-point gyroscope reading (2⁻⁸ LSB) shows less the
 /// learned `bias` (2⁻¹⁶ LSB) rounded to 2⁻⁸ LSB, as the AVR kernels that
 /// take it subtract it.
@@ -692,6 +702,7 @@ pub struct FloatFrame {
 /// Half-angle radians per LSB·µs for 1 LSB per 10 °/s.
 const GYRO_SCALE_F32: f64 = core::f64::consts::PI / 180.0 / 2.0 * 1e-6 * 10.0;
 
+// Every method inlined, as `Float`'s docs (crate::numeric) say why.
 impl Attitude for Float {
     type Quaternion = Quaternion;
     type Frame = FloatFrame;
@@ -705,14 +716,17 @@ impl Attitude for Float {
 
     const IDENTITY: Quaternion = Quaternion::IDENTITY;
 
+    #[inline(always)]
     fn step_factor(scale: SensorScale) -> f32 {
         (GYRO_SCALE_F32 / f64::from(scale.gyro_lsb_per_ten_dps.max(1))) as f32
     }
 
+    #[inline(always)]
     fn limit(mdeg: u16) -> f32 {
         libm::sinf((f32::from(mdeg) / 1000.0).to_radians())
     }
 
+    #[inline(always)]
     fn frame(q: &Quaternion, _carry: &mut ()) -> FloatFrame {
         FloatFrame {
             q: *q,
@@ -721,15 +735,18 @@ impl Attitude for Float {
         }
     }
 
+    #[inline(always)]
     fn step_scale(dt_us: u16, factor: &f32) -> f32 {
         f32::from(dt_us) * factor
     }
 
+    #[inline(always)]
     fn gyro_step(gyro_q8: &[i32; 3], bias: &[f32; 3], scale: &f32) -> [f32; 3] {
-        let limit = STEP_LIMIT as f32 / (1u32 << 30) as f32;
-        [0, 1, 2].map(|i| ((gyro_q8[i] as f32 / 256.0 - bias[i]) * scale).clamp(-limit, limit))
+        let step = |i: usize| limit_step_f32((gyro_q8[i] as f32 / 256.0 - bias[i]) * scale);
+        [step(0), step(1), step(2)]
     }
 
+    #[inline(always)]
     fn to_world(frame: &FloatFrame, accel: &[i16; 3]) -> [f32; 3] {
         let a = accel.map(f32::from);
         frame
@@ -737,6 +754,7 @@ impl Attitude for Float {
             .map(|row| row[0] * a[0] + row[1] * a[1] + row[2] * a[2])
     }
 
+    #[inline(always)]
     fn innovation(
         world: &[f32; 3],
         accel: &[i16; 3],
@@ -769,16 +787,19 @@ impl Attitude for Float {
         })
     }
 
+    #[inline(always)]
     fn within_limit(correction: &[f32; 2], limit: &f32) -> bool {
         correction[0] * correction[0] + correction[1] * correction[1] <= limit * limit
     }
 
+    #[inline(always)]
     fn learn(bias: &mut [f32; 3], frame: &FloatFrame, change: &[f32; 2], subtract: bool) {
         for axis in 0..3 {
             Self::learn_axis(bias, frame, change, axis, subtract);
         }
     }
 
+    #[inline(always)]
     fn learn_axis(
         bias: &mut [f32; 3],
         frame: &FloatFrame,
@@ -790,6 +811,7 @@ impl Attitude for Float {
         bias[axis] += sign * (frame.r[0][axis] * change[0] + frame.r[1][axis] * change[1]);
     }
 
+    #[inline(always)]
     fn rotate(
         q: &mut Quaternion,
         frame: &FloatFrame,
@@ -798,15 +820,13 @@ impl Attitude for Float {
         _carry: &mut (),
     ) {
         if let Some(c) = correction {
-            let limit = STEP_LIMIT as f32 / (1u32 << 30) as f32;
             for (i, h) in h.iter_mut().enumerate() {
-                *h =
-                    (*h + 0.5 * (frame.r[0][i] * c[0] + frame.r[1][i] * c[1])).clamp(-limit, limit);
+                *h = limit_step_f32(*h + 0.5 * (frame.r[0][i] * c[0] + frame.r[1][i] * c[1]));
             }
         }
         let h_squared = h[0] * h[0] + h[1] * h[1] + h[2] * h[2];
         if h_squared > 1.0 / 65_536.0 {
-            *h = h.map(|c| c * (1.0 - h_squared / 6.0));
+            *h = h.map(|c| c * (1.0 - h_squared * (1.0 / 6.0)));
         }
         let [hx, hy, hz] = *h;
         let Quaternion { w, x, y, z } = frame.q;
@@ -817,6 +837,7 @@ impl Attitude for Float {
         q.z += z * norm + (w * hz + x * hy - y * hx);
     }
 
+    #[inline(always)]
     fn tilt_euler(accel: &[i16; 3]) -> Option<EulerAngles<f32>> {
         if *accel == [0; 3] {
             return None;
@@ -829,6 +850,7 @@ impl Attitude for Float {
         })
     }
 
+    #[inline(always)]
     fn from_tilt(tilt: &EulerAngles<f32>) -> Quaternion {
         let half = |deg: f32| {
             let h = deg.to_radians() / 2.0;
@@ -838,10 +860,12 @@ impl Attitude for Float {
         Quaternion::new(cp * cr, cp * sr, sp * cr, -sp * sr)
     }
 
+    #[inline(always)]
     fn euler(q: &Quaternion) -> EulerAngles<f32> {
         q.to_euler()
     }
 
+    #[inline(always)]
     fn to_f32(q: &Quaternion) -> Quaternion {
         *q
     }

@@ -517,11 +517,13 @@ pub struct FloatNoise {
     settled: FloatCovariance,
 }
 
+// Every method inlined, as `Float`'s docs (crate::numeric) say why.
 impl Covariance for Float {
     type Covariance = FloatCovariance;
     type Noise = FloatNoise;
     type KalmanGain = FloatGain;
 
+    #[inline(always)]
     fn noise(settings: &KalmanSettings, config: &PipelineConfig) -> FloatNoise {
         let rate = f32::from(config.rate_hz.max(1));
         let r = settings.r_measure_ndeg2.max(1) as f32;
@@ -543,6 +545,7 @@ impl Covariance for Float {
         noise
     }
 
+    #[inline(always)]
     fn initial(noise: &FloatNoise, settled: bool) -> FloatCovariance {
         if settled {
             return noise.settled;
@@ -554,12 +557,14 @@ impl Covariance for Float {
         }
     }
 
+    #[inline(always)]
     fn predict(p: &mut FloatCovariance, noise: &FloatNoise) {
         p.p00 = (p.p00 + p.p11 - 2.0 * p.p01 + noise.q_angle).clamp(0.0, 2.0);
         p.p01 -= p.p11;
         p.p11 = (p.p11 + noise.q_bias).max(0.0);
     }
 
+    #[inline(always)]
     fn kalman_gain(p: &mut FloatCovariance, noise: &FloatNoise) -> FloatGain {
         Self::predict(p, noise);
         let threshold = if noise.gate == 0.0 {
@@ -579,6 +584,7 @@ impl Covariance for Float {
         }
     }
 
+    #[inline(always)]
     fn correct(gain: &FloatGain, y: [f32; 2]) -> ([f32; 2], [f32; 2]) {
         let y_squared = y[0] * y[0] + y[1] * y[1];
         let beta = if y_squared <= gain.threshold {

@@ -154,7 +154,7 @@ mod avr {
     }
 
     /// See `atan2`; `end` points just past the polynomial's coefficients.
-    #[cfg_attr(target_arch = "avr", inline(never))]
+    #[inline(never)]
     pub(super) fn atan2(y: i32, x: i32, end: *const i16) -> i32 {
         let [y0, y1, y2, y3] = y.to_le_bytes();
         let [x0, x1, x2, x3] = x.to_le_bytes();

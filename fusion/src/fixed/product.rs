@@ -278,7 +278,7 @@ mod avr {
     /// leaves where that convention returns it (r25…r22): no glue.
     macro_rules! product_16x16 {
         ($name:ident($a:ty, $b:ty) -> $result:ty, $code:expr) => {
-            #[cfg_attr(target_arch = "avr", inline(never))]
+            #[inline(never)]
             pub(super) extern "C" fn $name(a: $a, b: $b) -> $result {
                 let (low, high): (u16, u16);
                 // SAFETY: register-only arithmetic; every register it
@@ -334,7 +334,7 @@ mod avr {
     /// and a 16-bit `b` (r21:r20).
     macro_rules! product_32x16 {
         ($name:ident($b:ty), $code:expr) => {
-            #[cfg_attr(target_arch = "avr", inline(never))]
+            #[inline(never)]
             pub(super) extern "C" fn $name(a: i32, b: $b) -> i32 {
                 let (low, high): (u16, u16);
                 // SAFETY: as `product_16x16`.
@@ -357,7 +357,7 @@ mod avr {
     /// See `shr_round`: `value` (r25‥r22) shifted right by `shift` − 1
     /// (r20), two bytes, then one byte, then bit by bit, sign-extended;
     /// then once more, the bit shifted out (the carry) added back.
-    #[cfg_attr(target_arch = "avr", inline(never))]
+    #[inline(never)]
     pub(super) extern "C" fn shr_round(value: i32, shift: u8) -> i32 {
         let (low, high): (u16, u16);
         // SAFETY: register-only arithmetic on the registers declared.

@@ -208,7 +208,7 @@ mod avr {
     }
 
     /// See `normalized`.
-    #[cfg_attr(target_arch = "avr", inline(never))]
+    #[inline(never)]
     pub(super) fn normalized(s: u32) -> (u16, u8) {
         let [s0, s1, s2, s3] = s.to_le_bytes();
         let (x, shift): (u16, u8);
@@ -235,7 +235,7 @@ mod avr {
 
     /// See `half_inverse_root`, with the table at `table` in flash, for
     /// `x` in [2¹⁴, 2¹⁶).
-    #[cfg_attr(target_arch = "avr", inline(never))]
+    #[inline(never)]
     pub(super) fn half_inverse_root(x: u16, table: *const u16) -> u16 {
         let root: u16;
         // SAFETY: reads two entries of the 25-entry table from flash;

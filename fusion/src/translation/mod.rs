@@ -187,6 +187,7 @@ impl<N: Motion> Translation<N> {
     /// (the thesis's optimization mode) the velocity is set to zero while
     /// the device is at rest.
     #[cfg_attr(target_arch = "avr", inline(never))]
+    #[cfg_attr(not(target_arch = "avr"), inline(always))]
     pub fn update(
         &mut self,
         gains: &TranslationGains<N>,
@@ -389,28 +390,33 @@ impl Motion for Fixed {
     }
 }
 
+// Every method inlined, as `Float`'s docs (crate::numeric) say why.
 impl Motion for Float {
     type Velocity = [f32; 3];
     type Displacement = [f32; 3];
     type Threshold = f32;
 
+    #[inline(always)]
     fn threshold(mm_s2: u16, accel_lsb_per_g: u16) -> f32 {
         let lsb = f32::from(mm_s2) / 1000.0 / STANDARD_GRAVITY_MPS2 * f32::from(accel_lsb_per_g);
         lsb * lsb
     }
 
+    #[inline(always)]
     fn turn_back(world: &mut [f32; 3], offset: &[f32; 2]) {
         let [gx, gy] = *offset;
         let [ax, ay, az] = *world;
         *world = [ax - gy * az, ay + gx * az, az - gx * ay + gy * ax];
     }
 
+    #[inline(always)]
     fn low_pass(value: &mut [f32; 3], target: &[f32; 3], gain: f32) {
         for i in 0..3 {
             value[i] += (target[i] - value[i]) * gain;
         }
     }
 
+    #[inline(always)]
     fn separate(accel: &mut [f32; 3], gravity: &[f32; 3], threshold: &f32) -> bool {
         for i in 0..3 {
             accel[i] -= gravity[i];
@@ -418,6 +424,7 @@ impl Motion for Float {
         accel.iter().map(|c| c * c).sum::<f32>() <= *threshold
     }
 
+    #[inline(always)]
     fn integrate(
         velocity: &mut [f32; 3],
         displacement: &mut [f32; 3],
@@ -428,25 +435,31 @@ impl Motion for Float {
     ) {
         let dt_s = f32::from(dt_us) * 1e-6;
         let factor = STANDARD_GRAVITY_MPS2 / f32::from(accel_lsb_per_g.max(1)) * dt_s;
-        for i in 0..3 {
-            velocity[i] = if stop {
+        // Whole arrays written at once: the host reads them back whole.
+        let v = |i: usize| {
+            if stop {
                 0.0
             } else {
                 velocity[i] + linear[i] * factor
-            };
-            displacement[i] += velocity[i] * dt_s;
-        }
+            }
+        };
+        *velocity = [v(0), v(1), v(2)];
+        let d = |i: usize| displacement[i] + velocity[i] * dt_s;
+        *displacement = [d(0), d(1), d(2)];
     }
 
+    #[inline(always)]
     fn dominant(velocity: &[f32; 3]) -> Option<Direction> {
         (velocity.iter().any(|&c| c != 0.0))
             .then(|| Direction::dominant(velocity.map(f32::abs), velocity.map(|c| c < 0.0)))
     }
 
+    #[inline(always)]
     fn velocity_f32(velocity: &[f32; 3], _accel_lsb_per_g: u16) -> [f32; 3] {
         *velocity
     }
 
+    #[inline(always)]
     fn displacement_f32(displacement: &[f32; 3], _accel_lsb_per_g: u16) -> [f32; 3] {
         *displacement
     }

@@ -337,6 +337,7 @@ impl<N: WorldLowPass> QuaternionFilter<N> {
     /// learning in motion): the calibrated gyroscope reading `gyro_q8` and
     /// the accelerometer reading `accel` of a step of `dt_us`.
     #[cfg_attr(target_arch = "avr", inline(never))]
+    #[cfg_attr(not(target_arch = "avr"), inline(always))]
     pub fn learn_at_rest(
         &mut self,
         gains: &QuaternionGains<N>,
@@ -495,22 +496,27 @@ impl WorldLowPass for Fixed {
     }
 }
 
+// Every method inlined, as `Float`'s docs (crate::numeric) say why.
 impl WorldLowPass for Float {
     type PerG = f32;
     type RestBound = f32;
 
+    #[inline(always)]
     fn rest_rate(mdps: u16, scale: SensorScale) -> f32 {
         f32::from(mdps) * f32::from(scale.gyro_lsb_per_ten_dps) / 10_000.0
     }
 
+    #[inline(always)]
     fn rest_accel(mg: u16, scale: SensorScale) -> f32 {
         f32::from(mg) * f32::from(scale.accel_lsb_per_g) / 1000.0
     }
 
+    #[inline(always)]
     fn is_still(gyro_q8: &[i32; 3], bias: &[f32; 3], limit: &f32) -> bool {
         (0..3).all(|i| (gyro_q8[i] as f32 / 256.0 - bias[i]).abs() <= *limit)
     }
 
+    #[inline(always)]
     fn follow_rate(bias: &mut [f32; 3], gyro_q8: &[i32; 3], k: u8) {
         let gain = <Self as Numeric>::half_power(k);
         for i in 0..3 {
@@ -520,26 +526,31 @@ impl WorldLowPass for Float {
 
     type AccelSquare = f32;
 
+    #[inline(always)]
     fn accel_square(accel: &[i16; 3]) -> f32 {
         accel.iter().map(|&a| f32::from(a) * f32::from(a)).sum()
     }
 
+    #[inline(always)]
     fn gravity_band(mg: u16, accel_lsb_per_g: u16) -> [f32; 2] {
         let g = f32::from(accel_lsb_per_g);
         let wide = g * (1.0 + f32::from(mg) / 1000.0);
         [g * g, wide * wide - g * g]
     }
 
+    #[inline(always)]
     fn is_near(square: f32, reference: f32, width: f32) -> bool {
         (square - reference).abs() <= width
     }
 
+    #[inline(always)]
     fn tilt_of(filtered: &[f32; 2]) -> [f32; 2] {
         *filtered
     }
 
     type Level = [f32; 3];
 
+    #[inline(always)]
     fn is_steady(level: &mut [f32; 3], accel: &[i16; 3], k: u8, limit: &f32) -> bool {
         let gain = <Self as Numeric>::half_power(k);
         let mut steady = true;
@@ -551,10 +562,12 @@ impl WorldLowPass for Float {
         steady
     }
 
+    #[inline(always)]
     fn per_g(accel_lsb_per_g: u16) -> f32 {
         1.0 / f32::from(accel_lsb_per_g.max(1))
     }
 
+    #[inline(always)]
     fn filter(filtered: &mut [f32; 2], world: &[f32; 3], per_g: &f32, gain: f32) -> [f32; 2] {
         let horizontal = [world[1] * per_g, -world[0] * per_g];
         core::array::from_fn(|i| {
