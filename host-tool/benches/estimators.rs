@@ -139,9 +139,11 @@ fn main() {
     group.finish();
     criterion.final_summary();
 
-    // criterion's own rule: `--bench` without `--test` measures.
+    // criterion's own rule: `--bench` without `--test` measures (and
+    // `--profile-time`, for a profiler, runs the one filter it names alone).
     let args: Vec<String> = std::env::args().collect();
-    let measuring = args.iter().any(|a| a == "--bench") && !args.iter().any(|a| a == "--test");
+    let measuring = args.iter().any(|a| a == "--bench")
+        && !args.iter().any(|a| a == "--test" || a == "--profile-time");
     if measuring {
         print_ratios(&filters, &samples, count);
     }
