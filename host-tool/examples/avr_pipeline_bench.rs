@@ -32,9 +32,9 @@ const CALIBRATING: Limit = Limit::new(1_500, 1_500);
 /// The output's worst (orientation and Euler angles), cycles.
 const OUTPUT: Limit = Limit::new(3_000, 4_085);
 /// The pipeline's code, bytes.
-const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 23_800);
+const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 23_688);
 /// The whole benchmark binary, bytes.
-const BENCH_FLASH: Limit = Limit::new(16 * 1024, 27_760);
+const BENCH_FLASH: Limit = Limit::new(16 * 1024, 27_648);
 /// The pipeline's state, bytes.
 const STATE: Limit = Limit::new(160, 376);
 
@@ -120,50 +120,50 @@ fn main() -> ExitCode {
             name: "gyro integration",
             estimator: EstimatorKind::GyroIntegration,
             flags: 0,
-            cycles: Limit::new(4_000, 5_900),
+            cycles: Limit::new(4_000, 5_790),
         },
         Run {
             name: "average subtraction",
             estimator: EstimatorKind::GyroIntegration,
             flags: average,
-            cycles: Limit::new(4_000, 5_960),
+            cycles: Limit::new(4_000, 5_830),
         },
         Run {
             name: "accelerometer",
             estimator: EstimatorKind::Accelerometer,
             flags: average,
-            cycles: Limit::new(4_000, 5_960),
+            cycles: Limit::new(4_000, 5_830),
         },
         Run {
             name: "complementary 1st",
             estimator: EstimatorKind::Complementary1,
             flags: average,
-            cycles: Limit::new(5_000, 8_620),
+            cycles: Limit::new(5_000, 8_480),
         },
         Run {
             name: "complementary 2nd",
             estimator: EstimatorKind::Complementary2,
             flags: average,
-            cycles: Limit::new(5_000, 10_160),
+            cycles: Limit::new(5_000, 10_020),
         },
         Run {
             name: "Kalman",
             estimator: EstimatorKind::Kalman,
             flags: average,
-            cycles: Limit::new(6_000, 10_980),
+            cycles: Limit::new(6_000, 10_850),
         },
         Run {
             name: "Kalman, all filters",
             estimator: EstimatorKind::Kalman,
             flags: all,
-            cycles: Limit::new(7_000, 11_940),
+            cycles: Limit::new(7_000, 11_760),
         },
         // Issue 15's budget, translation included.
         Run {
             name: "quaternion",
             estimator: EstimatorKind::Quaternion,
             flags: average,
-            cycles: Limit::new(6_000, 10_200),
+            cycles: Limit::new(6_000, 10_130),
         },
     ];
     println!(

@@ -185,9 +185,10 @@ impl<N: Motion> Translation<N> {
     /// One sample: the accelerometer in world axes `world`, the estimator's
     /// correction this sample, the time step; with `zero_velocity_rule`
     /// (the thesis's optimization mode) the velocity is set to zero while
-    /// the device is at rest.
-    #[cfg_attr(target_arch = "avr", inline(never))]
-    #[cfg_attr(not(target_arch = "avr"), inline(always))]
+    /// the device is at rest. Inlined into the fused sample that calls it:
+    /// on the chip a call of its own cost a save and restore of every
+    /// register, some 120 cycles and 112 B.
+    #[inline(always)]
     pub fn update(
         &mut self,
         gains: &TranslationGains<N>,
