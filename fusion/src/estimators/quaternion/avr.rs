@@ -127,8 +127,9 @@ pub(super) extern "C" fn is_still(gyro_q8: &[i32; 3], bias: &[i32; 3], limit: i3
 }
 
 /// See `Fixed::follow_rate`: for each axis, the residual rate limited to
-/// ±2²², times 2⁸, over 2ᵏ rounded half up (the last bit out added back),
-/// added to the bias ([i32; 3], in place), limited to 31 bits.
+/// ±2²², times 2⁸, over 2ᵏ rounded half up (the last bit out added back;
+/// for k ≥ 8, over 2ᵏ⁻⁸ alone: k is 9 at the default 3 s and 200 Hz), added
+/// to the bias ([i32; 3], in place), limited to 31 bits.
 #[inline(never)]
 pub(super) extern "C" fn follow_rate(bias: &mut [i32; 3], gyro_q8: &[i32; 3], k: u8) {
     // SAFETY: reads the reading, reads and writes the bias; every register
@@ -142,8 +143,10 @@ pub(super) extern "C" fn follow_rate(bias: &mut [i32; 3], gyro_q8: &[i32; 3], k:
             "ldi r16, 0\nldi r17, 0\nldi r18, 0x40\nldi r19, 0\nrjmp 12f",
             "11:\ncpi r16, 0\nldi r20, 0\ncpc r17, r20\nldi r20, 0xc0\ncpc r18, r20\nldi r20, 0xff\ncpc r19, r20\nbrge 12f",
             "ldi r16, 0\nldi r17, 0\nldi r18, 0xc0\nldi r19, 0xff",
-            // times 2⁸, over 2ᵏ
-            "12:\nmov r19, r18\nmov r18, r17\nmov r17, r16\nclr r16",
+            // times 2⁸, over 2ᵏ: from k = 8 on, over 2ᵏ⁻⁸ (the same bits
+            // shifted out, the last of them the same)
+            "12:\nmov r20, r8\nsubi r20, 8\nbrcs 16f\nbreq 14f\nrjmp 13f",
+            "16:\nmov r19, r18\nmov r18, r17\nmov r17, r16\nclr r16",
             "mov r20, r8\ntst r20\nbreq 14f",
             "13:\nasr r19\nror r18\nror r17\nror r16\ndec r20\nbrne 13b",
             "adc r16, r9\nadc r17, r9\nadc r18, r9\nadc r19, r9",
