@@ -37,13 +37,14 @@ pub struct Fixed;
 
 /// `f32` arithmetic (see the module docs).
 ///
-/// Every method of its arithmetic's traits is `#[inline(always)]`: each is
-/// a few flops, called from the generic pipeline in whichever crate
-/// instantiates it, and inlined there it keeps its values in registers.
-/// Called, they stored their values and read them back wider, and the host
-/// stalled on each such load (store forwarding). With the pipeline's own
-/// stages inlined on the host too (out of line on the chip only), quat f32
-/// went from 110 to 65 ns a sample (`cargo bench --bench estimators`).
+/// Every method its arithmetic's impls define is `#[inline(always)]` (one
+/// rule for all of them, though only the per-sample ones matter): each of
+/// those is a few flops, called from the generic pipeline in whichever
+/// crate instantiates it, and inlined there it keeps its values in
+/// registers. Called, they stored their values and read them back wider,
+/// and the host stalled on each such load (store forwarding). With the
+/// pipeline's own stages inlined on the host too (out of line on the chip
+/// only), this halved the f32 pipeline's time (the README's host figures).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Float;
 

@@ -1,5 +1,5 @@
-//! Host speed, ns a sample: our pipeline (cf1 and Kalman, fixed point and
-//! `f32`), the `vqf` crate (as published, and with its gyroscope step
+//! Host speed, ns a sample: our pipeline (cf1, Kalman and quat, fixed
+//! point and `f32`), the `vqf` crate (as published, and with its gyroscope step
 //! redone with the bias as `--test broad` holds it to the BROAD README) and
 //! the `ahrs` crate's Madgwick, over the same samples of one BROAD trial,
 //! preloaded in memory, in one run.
@@ -19,7 +19,8 @@
 //! [`RUNS`] times, the fastest run divided by the samples.
 //!
 //! Under `cargo test` (no `--bench`) criterion runs each benchmark once
-//! as a test and the ratios are skipped.
+//! as a test, and under `--profile-time` (for a profiler) it runs the
+//! benchmarks asked for alone; the ratios are skipped in both.
 
 #[path = "../tests/common/mod.rs"]
 mod common;
@@ -139,11 +140,12 @@ fn main() {
     group.finish();
     criterion.final_summary();
 
-    // criterion's own rule: `--bench` without `--test` measures (and
-    // `--profile-time`, for a profiler, runs the one filter it names alone).
+    // criterion's own rule: `--bench` without `--test` measures; under
+    // `--profile-time` the profiler sees the benchmarks alone.
     let args: Vec<String> = std::env::args().collect();
-    let measuring = args.iter().any(|a| a == "--bench")
-        && !args.iter().any(|a| a == "--test" || a == "--profile-time");
+    let profiling = |a: &String| a == "--profile-time" || a.starts_with("--profile-time=");
+    let measuring =
+        args.iter().any(|a| a == "--bench") && !args.iter().any(|a| a == "--test" || profiling(a));
     if measuring {
         print_ratios(&filters, &samples, count);
     }

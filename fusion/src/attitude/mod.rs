@@ -181,8 +181,10 @@ fn limit_step(value: i32) -> i32 {
 }
 
 /// `value` (rad) clamped to ±[`STEP_LIMIT`], as a maximum and a minimum:
-/// the same as `clamp` for every value a reading gives (never NaN), where
-/// `clamp`'s handling of NaN cost the host some 4 % of a sample.
+/// the same as `clamp` for every number, where `clamp`'s handling of NaN
+/// cost the host some 4 % of a sample. A NaN becomes −limit (`clamp` keeps
+/// it); none arises, the steps coming from integer readings and bounded
+/// corrections.
 #[inline(always)]
 #[allow(clippy::manual_clamp)]
 fn limit_step_f32(value: f32) -> f32 {
@@ -892,6 +894,33 @@ mod tests {
             ])
         {
             assert_eq!(limit_step(v), v.clamp(-STEP_LIMIT, STEP_LIMIT), "{v}");
+        }
+    }
+
+    #[test]
+    fn f32_steps_are_limited_as_by_a_clamp() {
+        let limit = STEP_LIMIT as f32 / (1u32 << 30) as f32;
+        let near = |v: f32| {
+            [
+                v,
+                v.next_up(),
+                v.next_down(),
+                -v,
+                (-v).next_up(),
+                (-v).next_down(),
+            ]
+        };
+        for v in [0.0, -0.0, f32::INFINITY, 1e-30, 0.1, 1.0, f32::MAX]
+            .into_iter()
+            .chain(near(limit))
+        {
+            let clamped = v.clamp(-limit, limit);
+            assert_eq!(limit_step_f32(v).to_bits(), clamped.to_bits(), "{v}");
+            assert_eq!(
+                limit_step_f32(-v).to_bits(),
+                (-v).clamp(-limit, limit).to_bits(),
+                "{v}"
+            );
         }
     }
 

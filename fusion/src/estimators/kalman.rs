@@ -309,8 +309,9 @@ fn bias_gain(k1: i32, factor: &Factor) -> i32 {
     gain
 }
 
-/// `a + b`, saturated (out of line: the covariance's steps run while it
-/// settles, and one copy of the saturation is smaller than one each).
+/// `a + b`, saturated (out of line on the chip: the covariance's steps run
+/// while it settles, and one copy of the saturation is smaller than one
+/// each).
 #[cfg_attr(target_arch = "avr", inline(never))]
 fn sum_saturating(a: i32, b: i32) -> i32 {
     a.saturating_add(b)

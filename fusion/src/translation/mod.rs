@@ -187,7 +187,7 @@ impl<N: Motion> Translation<N> {
     /// (the thesis's optimization mode) the velocity is set to zero while
     /// the device is at rest. Inlined into the fused sample that calls it:
     /// on the chip a call of its own cost a save and restore of every
-    /// register, some 120 cycles and 112 B.
+    /// register, 116–135 cycles and 112 B.
     #[inline(always)]
     pub fn update(
         &mut self,
