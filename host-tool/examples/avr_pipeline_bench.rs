@@ -32,9 +32,9 @@ const CALIBRATING: Limit = Limit::new(1_500, 1_500);
 /// The output's worst (orientation and Euler angles), cycles.
 const OUTPUT: Limit = Limit::new(3_000, 4_085);
 /// The pipeline's code, bytes.
-const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 23_698);
+const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 23_680);
 /// The whole benchmark binary, bytes.
-const BENCH_FLASH: Limit = Limit::new(16 * 1024, 27_658);
+const BENCH_FLASH: Limit = Limit::new(16 * 1024, 27_640);
 /// The pipeline's state, bytes.
 const STATE: Limit = Limit::new(160, 376);
 
@@ -163,7 +163,7 @@ fn main() -> ExitCode {
             name: "quaternion",
             estimator: EstimatorKind::Quaternion,
             flags: average,
-            cycles: Limit::new(6_000, 9_960),
+            cycles: Limit::new(6_000, 9_900),
         },
     ];
     println!(

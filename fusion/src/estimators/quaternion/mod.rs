@@ -446,9 +446,14 @@ impl WorldLowPass for Fixed {
             let departure = (i32::from(reading) << 8) - *level;
             steady &= (departure + *limit) as u32 <= width;
             // Rounded half up, so that the level reaches a steady reading
-            // from either side (k ≤ 16 from any setting).
+            // from either side (k ≤ 16 from any setting): (d + 2ᵏ⁻¹) >> k
+            // as ((d >> (k − 1)) + 1) >> 1, the same bits without the half.
             let k = k.min(30);
-            *level += (departure + ((1 << k) >> 1)) >> k;
+            *level += if k == 0 {
+                departure
+            } else {
+                ((departure >> (k - 1)) + 1) >> 1
+            };
         }
         steady
     }
@@ -626,6 +631,24 @@ mod tests {
         }
         check::<Fixed>();
         check::<Float>();
+    }
+
+    /// The fixed level moves by its departure over 2ᵏ rounded half up,
+    /// (d + 2ᵏ⁻¹) >> k, for every k a setting gives and departures of
+    /// either sign and any size.
+    #[test]
+    fn the_fixed_level_follows_by_its_departure_rounded_half_up() {
+        for k in 0..=16u8 {
+            for reading in (i16::MIN..=i16::MAX).step_by(997).chain([-1, 0, 1]) {
+                for start in [0i32, 1, -1, 127, -128, 1 << 20, -(1 << 22) + 3] {
+                    let mut level = [start; 3];
+                    Fixed::is_steady(&mut level, &[reading; 3], k, &0);
+                    let departure = i64::from(reading) * 256 - i64::from(start);
+                    let expected = i64::from(start) + ((departure + ((1i64 << k) >> 1)) >> k);
+                    assert_eq!(i64::from(level[0]), expected, "k {k}, {reading}, {start}");
+                }
+            }
+        }
     }
 
     /// The rest's gain waits for τ_r even when the bias waits less, and a
