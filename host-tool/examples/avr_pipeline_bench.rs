@@ -29,12 +29,16 @@ use std::process::{Command, ExitCode};
 const CYCLES_AT_1_KHZ: u32 = 16_000;
 /// The calibrating samples' worst, cycles.
 const CALIBRATING: Limit = Limit::new(1_500, 1_500);
-/// The output's worst (orientation and Euler angles), cycles.
-const OUTPUT: Limit = Limit::new(3_000, 4_085);
+/// The output's worst (orientation and Euler angles), cycles. Its code
+/// unchanged, its worst over the fixture still moves by a few cycles
+/// between builds (4,079 to 4,086 seen): the cycle counter's read takes a
+/// few more when Timer1's overflow is pending, and the samples' timing
+/// relative to the overflow shifts as the update's cycles do.
+const OUTPUT: Limit = Limit::new(3_000, 4_090);
 /// The pipeline's code, bytes.
-const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 23_680);
+const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 23_430);
 /// The whole benchmark binary, bytes.
-const BENCH_FLASH: Limit = Limit::new(16 * 1024, 27_640);
+const BENCH_FLASH: Limit = Limit::new(16 * 1024, 27_390);
 /// The pipeline's state, bytes.
 const STATE: Limit = Limit::new(160, 376);
 
@@ -120,50 +124,50 @@ fn main() -> ExitCode {
             name: "gyro integration",
             estimator: EstimatorKind::GyroIntegration,
             flags: 0,
-            cycles: Limit::new(4_000, 5_790),
+            cycles: Limit::new(4_000, 5_640),
         },
         Run {
             name: "average subtraction",
             estimator: EstimatorKind::GyroIntegration,
             flags: average,
-            cycles: Limit::new(4_000, 5_830),
+            cycles: Limit::new(4_000, 5_690),
         },
         Run {
             name: "accelerometer",
             estimator: EstimatorKind::Accelerometer,
             flags: average,
-            cycles: Limit::new(4_000, 5_830),
+            cycles: Limit::new(4_000, 5_690),
         },
         Run {
             name: "complementary 1st",
             estimator: EstimatorKind::Complementary1,
             flags: average,
-            cycles: Limit::new(5_000, 8_480),
+            cycles: Limit::new(5_000, 8_280),
         },
         Run {
             name: "complementary 2nd",
             estimator: EstimatorKind::Complementary2,
             flags: average,
-            cycles: Limit::new(5_000, 10_020),
+            cycles: Limit::new(5_000, 9_790),
         },
         Run {
             name: "Kalman",
             estimator: EstimatorKind::Kalman,
             flags: average,
-            cycles: Limit::new(6_000, 10_850),
+            cycles: Limit::new(6_000, 10_630),
         },
         Run {
             name: "Kalman, all filters",
             estimator: EstimatorKind::Kalman,
             flags: all,
-            cycles: Limit::new(7_000, 11_760),
+            cycles: Limit::new(7_000, 11_540),
         },
         // Issue 15's budget, translation included.
         Run {
             name: "quaternion",
             estimator: EstimatorKind::Quaternion,
             flags: average,
-            cycles: Limit::new(6_000, 9_900),
+            cycles: Limit::new(6_000, 9_680),
         },
     ];
     println!(

@@ -357,7 +357,7 @@ impl Attitude for Fixed {
         }
     }
 
-    #[cfg_attr(target_arch = "avr", inline(never))]
+    #[inline(always)]
     fn frame(q: &[i32; 4], carry: &mut FixedCarry) -> FixedFrame {
         #[cfg(target_arch = "avr")]
         #[allow(unsafe_code)]
@@ -433,7 +433,7 @@ impl Attitude for Fixed {
         }
     }
 
-    #[cfg_attr(target_arch = "avr", inline(never))]
+    #[inline(always)]
     fn gyro_step(gyro_q8: &[i32; 3], bias: &[i32; 3], scale: &FixedStepScale) -> [i32; 3] {
         let FixedStepScale { k, pre, post } = *scale;
         #[cfg(target_arch = "avr")]
@@ -463,7 +463,7 @@ impl Attitude for Fixed {
         }
     }
 
-    #[cfg_attr(target_arch = "avr", inline(never))]
+    #[inline(always)]
     fn to_world(frame: &FixedFrame, accel: &[i16; 3]) -> [i32; 3] {
         #[cfg(target_arch = "avr")]
         #[allow(unsafe_code)]
@@ -481,7 +481,7 @@ impl Attitude for Fixed {
         }
     }
 
-    #[cfg_attr(target_arch = "avr", inline(never))]
+    #[inline(always)]
     fn innovation(
         world: &[i32; 3],
         accel: &[i16; 3],
@@ -530,7 +530,7 @@ impl Attitude for Fixed {
         square(correction[0]) + square(correction[1]) <= limit.sin_squared
     }
 
-    #[cfg_attr(target_arch = "avr", inline(never))]
+    #[inline(always)]
     fn learn(bias: &mut [i32; 3], frame: &FixedFrame, change: &[i32; 2], subtract: bool) {
         #[cfg(target_arch = "avr")]
         avr::learn(bias, frame, change, subtract);
@@ -540,7 +540,7 @@ impl Attitude for Fixed {
         }
     }
 
-    #[cfg_attr(target_arch = "avr", inline(never))]
+    #[inline(always)]
     fn learn_axis(
         bias: &mut [i32; 3],
         frame: &FixedFrame,
@@ -559,7 +559,7 @@ impl Attitude for Fixed {
         );
     }
 
-    #[cfg_attr(target_arch = "avr", inline(never))]
+    #[inline(always)]
     fn rotate(
         q: &mut [i32; 4],
         frame: &FixedFrame,

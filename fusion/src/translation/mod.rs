@@ -290,7 +290,7 @@ impl Motion for Fixed {
         saturating_square(sixteenths)
     }
 
-    #[cfg_attr(target_arch = "avr", inline(never))]
+    #[inline(always)]
     fn turn_back(world: &mut [i32; 3], offset: &[i32; 2]) {
         // Γ in 2⁻³⁰ rad times a reading in whole LSB, over 2¹⁶, is in 2⁻¹⁴
         // LSB: the offset keeps its resolution, the reading's sub-LSB part
@@ -311,7 +311,7 @@ impl Motion for Fixed {
         }
     }
 
-    #[cfg_attr(target_arch = "avr", inline(never))]
+    #[inline(always)]
     fn low_pass(value: &mut [i32; 3], target: &[i32; 3], gain: crate::fixed::gain::Gain) {
         #[cfg(target_arch = "avr")]
         avr::low_pass(value, target, gain.mantissa, gain.bytes);
