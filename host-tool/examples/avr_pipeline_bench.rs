@@ -36,9 +36,9 @@ const CALIBRATING: Limit = Limit::new(1_500, 1_500);
 /// relative to the overflow shifts as the update's cycles do.
 const OUTPUT: Limit = Limit::new(3_000, 4_090);
 /// The pipeline's code, bytes.
-const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 23_430);
+const PIPELINE_FLASH: Limit = Limit::new(12 * 1024, 23_166);
 /// The whole benchmark binary, bytes.
-const BENCH_FLASH: Limit = Limit::new(16 * 1024, 27_390);
+const BENCH_FLASH: Limit = Limit::new(16 * 1024, 27_126);
 /// The pipeline's state, bytes.
 const STATE: Limit = Limit::new(160, 376);
 
@@ -124,19 +124,19 @@ fn main() -> ExitCode {
             name: "gyro integration",
             estimator: EstimatorKind::GyroIntegration,
             flags: 0,
-            cycles: Limit::new(4_000, 5_640),
+            cycles: Limit::new(4_000, 5_660),
         },
         Run {
             name: "average subtraction",
             estimator: EstimatorKind::GyroIntegration,
             flags: average,
-            cycles: Limit::new(4_000, 5_690),
+            cycles: Limit::new(4_000, 5_710),
         },
         Run {
             name: "accelerometer",
             estimator: EstimatorKind::Accelerometer,
             flags: average,
-            cycles: Limit::new(4_000, 5_690),
+            cycles: Limit::new(4_000, 5_710),
         },
         Run {
             name: "complementary 1st",
@@ -148,19 +148,19 @@ fn main() -> ExitCode {
             name: "complementary 2nd",
             estimator: EstimatorKind::Complementary2,
             flags: average,
-            cycles: Limit::new(5_000, 9_790),
+            cycles: Limit::new(5_000, 9_780),
         },
         Run {
             name: "Kalman",
             estimator: EstimatorKind::Kalman,
             flags: average,
-            cycles: Limit::new(6_000, 10_630),
+            cycles: Limit::new(6_000, 10_440),
         },
         Run {
             name: "Kalman, all filters",
             estimator: EstimatorKind::Kalman,
             flags: all,
-            cycles: Limit::new(7_000, 11_540),
+            cycles: Limit::new(7_000, 11_410),
         },
         // Issue 15's budget, translation included.
         Run {

@@ -459,7 +459,7 @@ impl Covariance for Fixed {
         }
     }
 
-    #[cfg_attr(target_arch = "avr", inline(never))]
+    #[inline(always)]
     fn correct(gain: &FixedGain, y: [i16; 2]) -> ([i32; 2], [i32; 2]) {
         // |y|² in 2⁻²⁸.
         let y_squared = mul(y[0], y[0]) as u32 + mul(y[1], y[1]) as u32;

@@ -465,7 +465,7 @@ impl WorldLowPass for Fixed {
             .min(u32::from(u16::MAX)) as u16
     }
 
-    #[cfg_attr(target_arch = "avr", inline(never))]
+    #[inline(always)]
     fn filter(filtered: &mut [i32; 2], world: &[i32; 3], per_g: &u16, gain: Gain) -> [i32; 2] {
         #[cfg(target_arch = "avr")]
         #[allow(unsafe_code)]
