@@ -326,6 +326,11 @@ fn sin_q14(mdeg: u16) -> i16 {
     (umul(inner as u16, x) >> 14).min(i16::MAX as u32) as i16
 }
 
+// The methods that only wrap an AVR kernel (and a little Rust around one)
+// are `#[inline(always)]`: the kernel stays out of line, and the fused
+// sample that calls them saves a call and its register saves each (139–227
+// cycles a sample and 250 B together, measured by avr_pipeline_bench). The
+// rest stay out of line on the chip, where inlining them measured worse.
 impl Attitude for Fixed {
     type Quaternion = [i32; 4];
     type Frame = FixedFrame;

@@ -350,6 +350,7 @@ fn mul_q29(a: i32, b: i32) -> i32 {
     shift_by(mul_hi_signed(a, top), shift as i8 - 13)
 }
 
+// Kernel wrappers `#[inline(always)]`, as at `impl Attitude for Fixed` (crate::attitude).
 impl Covariance for Fixed {
     type Covariance = FixedCovariance;
     type Noise = FixedNoise;

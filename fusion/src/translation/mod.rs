@@ -276,6 +276,7 @@ const VELOCITY_UNIT: f32 = 1024.0 * STANDARD_GRAVITY_MPS2 * 1e-6;
 /// times 2²⁰ µs.
 const DISPLACEMENT_UNIT: f32 = VELOCITY_UNIT * 1_048_576.0 * 1e-6;
 
+// Kernel wrappers `#[inline(always)]`, as at `impl Attitude for Fixed` (crate::attitude).
 impl Motion for Fixed {
     type Velocity = [i32; 3];
     type Displacement = [i32; 3];

@@ -371,6 +371,7 @@ impl<N: WorldLowPass> QuaternionFilter<N> {
     }
 }
 
+// Kernel wrappers `#[inline(always)]`, as at `impl Attitude for Fixed` (crate::attitude).
 impl WorldLowPass for Fixed {
     type PerG = u16;
     type RestBound = i32;
