@@ -120,8 +120,19 @@ pub trait Attitude: Numeric {
     /// horizontal axes turned into body axes. The change is in LSB, the
     /// estimator's gain having scaled the tilt error to it; in fixed point
     /// in 2⁻¹⁸ LSB, so that its products with the Q14 matrix entries are
-    /// in the bias's 2⁻¹⁶ LSB.
-    fn learn(bias: &mut Self::Rate, frame: &Self::Frame, change: &Self::Correction, subtract: bool);
+    /// in the bias's 2⁻¹⁶ LSB. Each axis in turn by
+    /// [`learn_axis`](Self::learn_axis) (on the chip, one kernel).
+    #[inline(always)]
+    fn learn(
+        bias: &mut Self::Rate,
+        frame: &Self::Frame,
+        change: &Self::Correction,
+        subtract: bool,
+    ) {
+        for axis in 0..3 {
+            Self::learn_axis(bias, frame, change, axis, subtract);
+        }
+    }
     /// One body axis (0, 1, 2) of [`learn`](Self::learn), with the bits
     /// `learn` gives it: a third of its work, for a bias learned one axis a
     /// sample.
@@ -188,9 +199,11 @@ fn limit_step(value: i32) -> i32 {
 #[inline(always)]
 #[allow(clippy::manual_clamp)]
 fn limit_step_f32(value: f32) -> f32 {
-    const LIMIT: f32 = STEP_LIMIT as f32 / (1u32 << 30) as f32;
-    value.max(-LIMIT).min(LIMIT)
+    value.max(-STEP_LIMIT_F32).min(STEP_LIMIT_F32)
 }
+
+/// [`STEP_LIMIT`] in radians.
+const STEP_LIMIT_F32: f32 = STEP_LIMIT as f32 / (1u32 << 30) as f32;
 
 /// The rate a fixed-point gyroscope reading (2⁻⁸ LSB) shows less the
 /// learned `bias` (2⁻¹⁶ LSB) rounded to 2⁻⁸ LSB, as the AVR kernels that
@@ -535,14 +548,10 @@ impl Attitude for Fixed {
         square(correction[0]) + square(correction[1]) <= limit.sin_squared
     }
 
+    #[cfg(target_arch = "avr")]
     #[inline(always)]
     fn learn(bias: &mut [i32; 3], frame: &FixedFrame, change: &[i32; 2], subtract: bool) {
-        #[cfg(target_arch = "avr")]
         avr::learn(bias, frame, change, subtract);
-        #[cfg(not(target_arch = "avr"))]
-        for axis in 0..3 {
-            Self::learn_axis(bias, frame, change, axis, subtract);
-        }
     }
 
     #[inline(always)]
@@ -800,13 +809,6 @@ impl Attitude for Float {
     }
 
     #[inline(always)]
-    fn learn(bias: &mut [f32; 3], frame: &FloatFrame, change: &[f32; 2], subtract: bool) {
-        for axis in 0..3 {
-            Self::learn_axis(bias, frame, change, axis, subtract);
-        }
-    }
-
-    #[inline(always)]
     fn learn_axis(
         bias: &mut [f32; 3],
         frame: &FloatFrame,
@@ -904,7 +906,7 @@ mod tests {
 
     #[test]
     fn f32_steps_are_limited_as_by_a_clamp() {
-        let limit = STEP_LIMIT as f32 / (1u32 << 30) as f32;
+        let limit = STEP_LIMIT_F32;
         let near = |v: f32| {
             [
                 v,
